@@ -1,8 +1,11 @@
-# The library: one folder per module (core, closures, rom, io); the CLI is a thin layer on top.
+# The library: one folder per module (core, closures, rom, dem, calib, io); the CLI is a thin
+# layer on top, one file per command group.
 file(GLOB PROPDUNE_LIB_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/closures/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/rom/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/dem/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/calib/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
 add_library(propdune_lib STATIC ${PROPDUNE_LIB_SOURCES})
 target_include_directories(propdune_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
@@ -12,9 +15,10 @@ target_compile_definitions(propdune_lib PUBLIC
 target_link_libraries(propdune_lib
   PUBLIC fmt::fmt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json GSL::gsl
          SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixband SUNDIALS::sunlinsolband
-         propdune_sanitizers
+         Eigen3::Eigen OpenMP::OpenMP_CXX propdune_sanitizers
   PRIVATE propdune_warnings)
 
-add_executable(propdune cli/main.cpp)
+file(GLOB PROPDUNE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+add_executable(propdune ${PROPDUNE_CLI_SOURCES})
 target_link_libraries(propdune PRIVATE propdune_lib CLI11::CLI11 propdune_warnings)
 install(TARGETS propdune)

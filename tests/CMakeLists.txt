@@ -22,6 +22,15 @@ foreach(case_file IN LISTS PROPDUNE_CLI_CASES)
   set_tests_properties(cli_case_${case_name} PROPERTIES LABELS cli TIMEOUT 120)
 endforeach()
 
+# Command scripts tests/cli/cmd_*.sh (label cli): each is called with the binary and the
+# project's source folder.
+file(GLOB PROPDUNE_CMD_SCRIPTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/cmd_*.sh)
+foreach(script IN LISTS PROPDUNE_CMD_SCRIPTS)
+  get_filename_component(script_name ${script} NAME_WE)
+  add_test(NAME cli_${script_name} COMMAND bash ${script} $<TARGET_FILE:propdune> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli_${script_name} PROPERTIES LABELS cli TIMEOUT 300)
+endforeach()
+
 # The generated case-file reference in docs/ must match the declarations (regenerate with
 # `build/bin/propdune reference > docs/case-file.md`).
 add_test(NAME docs_case_file_reference_up_to_date
