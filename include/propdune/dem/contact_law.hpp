@@ -1,0 +1,168 @@
+#pragma once
+// Hertz-Mindlin (no-slip) contact law with restitution damping, a Coulomb-limited tangential
+// spring and rolling resistance; the corrected forms of the seed's Eqs 12-23 (Energies 2020, 13,
+// 2099), see ../shared/DESIGN.md section 4.
+//
+//   normal      F_n = (4/3) E* sqrt(R*) d^{3/2} - eta_n v_n,   1/R* = 1/R1 + 1/R2 (Eq. 14 corrected)
+//               S_n = 2 E* sqrt(R* d),  eta_n = 2 sqrt(5/6) |beta| sqrt(S_n m*)       (Eqs 15-18)
+//               beta = ln e / sqrt(ln^2 e + pi^2)                                     (Eq. 17)
+//               The damping opposes the relative normal motion (the printed sign of Eq. 15 with
+//               beta < 0 would pull approaching grains together). With eta_n ~ d^{1/4} the
+//               restitution is independent of the impact speed and equals e (tests/test_dem_contact).
+//   tangential  S_t = 8 G* sqrt(R* d), 1/G* = (2 - nu1)/G1 + (2 - nu2)/G2 (Eq. 21 corrected: nu,
+//               not nu^2), F_t = -S_t xi - eta_t v_t, eta_t = 2 sqrt(5/6)|beta| sqrt(S_t m*)
+//               (Eq. 22 corrected: S_t, not S_n); |F_t| <= mu_s F_n, the spring xi truncated to
+//               -F_t / S_t while sliding. xi is kept per contact across steps and rotated into the
+//               current tangent plane each step (magnitude preserved).
+//   rolling     constant directional torque (Eq. 23): M_r = -mu_r F_n R_r w_r / |w_r|, w_r the
+//               relative angular velocity with its twist (normal) part removed; R_r = 2 R* for a
+//               grain pair (= R for equal grains, the seed's "distance from the centre to the contact
+//               point", and equal and opposite on both grains so angular momentum is conserved) and
+//               R for a grain on a wall. The torque is capped so it never reverses w_r in one step
+//               (no chatter at rest). Alternative: elastic-plastic spring-dashpot (Ai et al. 2011,
+//               model C): k_r = 2.25 S_n mu_r^2 R_r^2, M_k -= k_r w_r dt limited to mu_r F_n R_r,
+//               viscous part -C_r w_r (C_r = 2 eta_r sqrt(I_r k_r)) only while the spring is elastic.
+//   twisting    none: a grain spinning about the contact normal keeps spinning (nothing in the
+//               seed's model resists it). "At rest" is therefore judged on translational motion and
+//               rolling, never on the total kinetic energy (see dem/system.hpp, rest_state()).
+//
+// REF: Tsuji, Tanaka & Ishida (1992) Powder Technol. 71, 239 (damping of the Hertz contact).
+// REF: Mindlin & Deresiewicz (1953) J. Appl. Mech. 20, 327 (no-slip tangential stiffness).
+// REF: Ai, Chen, Rotter & Ooi (2011) Powder Technol. 206, 269 (rolling resistance models).
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry> // cross products
+
+namespace propdune::dem {
+
+using Vec3 = Eigen::Vector3d;
+
+enum class RollingModel { none, constant_torque, epsd };
+
+/// Coefficients of one pair of materials (grain-grain or grain-wall), derived once.
+struct PairCoefficients {
+  double E_star = 0;       // effective Young's modulus, Pa (Eq. 13)
+  double G_star = 0;       // effective shear modulus, Pa (Eq. 21 corrected)
+  double damping = 0;      // 2 sqrt(5/6) |beta|, beta from the restitution (Eq. 17)
+  double mu_s = 0;         // static (Coulomb) friction
+  double mu_r = 0;         // rolling friction
+  double rolling_viscous = 0.3; // eta_r of the EPSD model (Ai et al. 2011)
+};
+
+/// The two bodies of one contact, as the kernel sees them (body 2 may be a wall: inv_m2 = 0).
+struct ContactGeometry {
+  Vec3 n;          // unit normal from body 2 to body 1
+  double overlap;  // d > 0
+  double R_eff;    // R*, m
+  double m_eff;    // m*, kg
+  double arm1;     // distance from the centre of body 1 to the contact point, m
+  double arm2;     // same for body 2 (0 for a wall)
+  double R_roll;   // lever of the rolling torque, m
+  double inv_I;    // 1/I1 + 1/I2 (rolling cap), 1/(kg m^2)
+  double I_roll;   // equivalent rolling inertia of the pair (EPSD damping), kg m^2
+};
+
+/// Result of one contact evaluation, on body 1 (body 2 receives -force, torque2).
+struct ContactResult {
+  Vec3 force;
+  Vec3 torque1;
+  Vec3 torque2;
+  double normal_force; // F_n >= 0 (for diagnostics and the rolling law)
+};
+
+/// Hertz normal force constant: F = k d^{3/2}, k = (4/3) E* sqrt(R*).
+inline double hertz_k(double E_star, double R_eff) { return 4.0 / 3.0 * E_star * std::sqrt(R_eff); }
+
+/// beta of Eq. 17, < 0 for e < 1 (0 for e = 1).
+inline double restitution_beta(double e) {
+  const double l = std::log(e);
+  return l / std::sqrt(l * l + M_PI * M_PI);
+}
+
+/// Relative motion at a contact: of body 1's contact point with respect to body 2's, and
+/// w1 - w2. Two estimates: `mid` from the half-step velocities of velocity Verlet (exactly the
+/// displacement over the step / dt: it increments the springs) and `end` predicted at the end
+/// of the step (v_half + a dt/2: it feeds the damping, which otherwise lags half a step; with
+/// the lag a binary impact at e = 0.1 resolved in 100 steps rebounds 2.5 % too slowly).
+struct RelativeMotion {
+  Vec3 v_mid, w_mid, v_end, w_end;
+};
+
+/// One contact: updates the tangential spring `xi` and the rolling spring `mk` (EPSD only),
+/// both kept from body 1's side, and returns forces and torques.
+template <RollingModel Rolling>
+inline ContactResult hertz_mindlin(const PairCoefficients& c, const ContactGeometry& g, const RelativeMotion& rel,
+                                   double dt, Vec3& xi, Vec3& mk) {
+  const Vec3& n = g.n;
+  const double vn = rel.v_end.dot(n);
+  const Vec3 vt = rel.v_end - vn * n;
+  const Vec3 vt_mid = rel.v_mid - rel.v_mid.dot(n) * n;
+  const double sqrt_Rd = std::sqrt(g.R_eff * g.overlap);
+  const double S_n = 2.0 * c.E_star * sqrt_Rd;
+  const double S_t = 8.0 * c.G_star * sqrt_Rd;
+  // Normal: Hertz spring (k d^{3/2} = (2/3) S_n d) and restitution damping opposing v_n.
+  double fn = (2.0 / 3.0) * S_n * g.overlap - c.damping * std::sqrt(S_n * g.m_eff) * vn;
+  // Tangential spring: rotate the history into the current tangent plane, keeping its length.
+  const double xi2 = xi.squaredNorm();
+  if (xi2 > 0) {
+    xi -= xi.dot(n) * n;
+    const double l2 = xi.squaredNorm();
+    if (l2 > 0) xi *= std::sqrt(xi2 / l2);
+  }
+  xi += vt_mid * dt;
+  Vec3 ft = -S_t * xi - c.damping * std::sqrt(S_t * g.m_eff) * vt;
+  const double fn_pos = std::max(fn, 0.0);
+  const double ft2 = ft.squaredNorm();
+  const double ft_max = c.mu_s * fn_pos;
+  if (ft2 > ft_max * ft_max) { // Coulomb: slide, truncate the spring to the limit force
+    ft *= ft_max / std::sqrt(ft2);
+    xi = -ft / S_t;
+  }
+  ContactResult r;
+  r.force = fn * n + ft;
+  r.normal_force = fn_pos;
+  // Tangential force acts at the contact point: arm -arm1 n on body 1, +arm2 n on body 2.
+  const Vec3 nxft = n.cross(ft);
+  r.torque1 = -g.arm1 * nxft;
+  r.torque2 = -g.arm2 * nxft; // (arm2 n) x (-ft)
+  if constexpr (Rolling == RollingModel::constant_torque) {
+    const Vec3 wr = rel.w_end - rel.w_end.dot(n) * n;
+    const double wr_norm = wr.norm();
+    if (wr_norm > 0 && c.mu_r > 0) {
+      // Never reverse the relative rolling in one step: cap at |w_r| / (dt (1/I1 + 1/I2)).
+      const double m = std::min(c.mu_r * fn_pos * g.R_roll, wr_norm / (dt * g.inv_I));
+      const Vec3 tr = (-m / wr_norm) * wr;
+      r.torque1 += tr;
+      r.torque2 -= tr;
+    }
+  } else if constexpr (Rolling == RollingModel::epsd) {
+    const Vec3 wr = rel.w_end - rel.w_end.dot(n) * n;
+    const Vec3 wr_mid = rel.w_mid - rel.w_mid.dot(n) * n;
+    const double m2 = mk.squaredNorm();
+    if (m2 > 0) { // keep the spring torque perpendicular to n, with its magnitude
+      mk -= mk.dot(n) * n;
+      const double l2 = mk.squaredNorm();
+      if (l2 > 0) mk *= std::sqrt(m2 / l2);
+    }
+    const double k_r = 2.25 * S_n * c.mu_r * c.mu_r * g.R_roll * g.R_roll;
+    mk -= k_r * dt * wr_mid;
+    const double m_max = c.mu_r * fn_pos * g.R_roll;
+    const double mk_norm = mk.norm();
+    Vec3 tr = mk;
+    if (mk_norm > m_max) { // plastic: full mobilisation, no viscous part
+      mk *= m_max / mk_norm;
+      tr = mk;
+    } else {
+      tr -= c.rolling_viscous * 2.0 * std::sqrt(g.I_roll * k_r) * wr;
+    }
+    r.torque1 += tr;
+    r.torque2 -= tr;
+  } else {
+    (void)mk;
+  }
+  return r;
+}
+
+} // namespace propdune::dem

@@ -1,0 +1,267 @@
+#pragma once
+// The DEM engine: soft spheres of several sizes and materials, Hertz-Mindlin contacts with
+// rolling resistance (contact_law.hpp), plane and height-field walls that move, tilt, carry a
+// load or vanish on a schedule, a cell + Verlet neighbour list, velocity-Verlet integration,
+// and exact checkpoint/restart.
+//
+// Conventions: SI; z up; gravity is a vector. Particles are stored as arrays (structure of
+// arrays) sorted by cell at every list rebuild, so neighbours are near in memory; a particle
+// keeps its `id` for life. The neighbour list is a half list (pair stored once, at the lower
+// index) with skin; it is rebuilt when a particle has moved more than half the skin. The
+// tangential (and EPSD rolling) spring of each pair lives beside the list entry and is carried
+// over at rebuilds by particle id.
+//
+// Integration (velocity Verlet, kick-drift-kick): v += a dt/2, x += v dt, forces at the new
+// positions with the half-step velocities, v += a dt/2; the same for the angular velocity of
+// the spheres. Second order for conservative forces (tests/test_dem_integrator.cpp asserts the
+// observed order).
+//
+// Threads: the force loop runs over particles with OpenMP; the partner's share of each pair
+// force goes to a per-thread buffer summed after the loop, so there is no data race and a run
+// with a given thread count is reproducible bit for bit.
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "propdune/dem/contact_law.hpp"
+
+namespace propdune::dem {
+
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// A solid material (grains or walls).
+struct Material {
+  std::string name;
+  double density = 0;       // kg/m^3
+  double young_modulus = 0; // Pa
+  double poisson_ratio = 0; // -
+  double shear_modulus() const { return young_modulus / (2.0 * (1.0 + poisson_ratio)); }
+};
+
+/// The physical contact parameters a user gives for a pair of materials.
+struct ContactSpec {
+  double restitution = 0.5;     // e in (0, 1]
+  double static_friction = 0.5; // mu_s >= 0
+  double rolling_friction = 0;  // mu_r >= 0
+};
+
+/// Coefficients of a material pair from the materials and the contact parameters (Eqs 13, 17, 21).
+PairCoefficients pair_coefficients(const Material& a, const Material& b, const ContactSpec& spec,
+                                   double rolling_viscous = 0.3);
+
+/// Rayleigh time of a sphere of radius R: T_R = pi R sqrt(rho / G) / (0.1631 nu + 0.8766).
+double rayleigh_time(const Material& m, double radius);
+
+/// A plane wall, optionally a finite rectangle, with a motion schedule.
+struct Wall {
+  std::string name;
+  int material = 0;     // index into the system's materials
+  Vec3 point{0, 0, 0};  // a point of the plane at t = 0
+  Vec3 normal{0, 0, 1}; // unit, pointing to the side of the grains
+  // Finite extent (rectangle): in-plane axis u (unit, perpendicular to the normal) and half sizes
+  // along u and along normal x u. Infinite by default. Grains touch the face only (no edges).
+  Vec3 u_axis{1, 0, 0};
+  double half_u = kInf, half_w = kInf;
+  // Rough face: heights h(s) (m, along the normal) at spacing `profile_spacing` along u,
+  // starting at s = profile_start (u coordinate relative to `point`), extruded along normal x u.
+  std::vector<double> profile;
+  double profile_spacing = 0, profile_start = 0;
+  // Kinematic schedule: translation at `velocity` during [move_start, move_end); rotation about
+  // the line through hinge_point along hinge_axis at tilt_rate (rad/s) during [tilt_start,
+  // tilt_end); removal at remove_time (the gate of the collapse test).
+  Vec3 velocity{0, 0, 0};
+  double move_start = 0, move_end = kInf;
+  Vec3 hinge_point{0, 0, 0}, hinge_axis{0, 1, 0};
+  double tilt_rate = 0, tilt_start = 0, tilt_end = kInf;
+  double remove_time = kInf;
+  // Load control: a wall with mass > 0 moves along its normal under `load` (N, along +normal)
+  // and the grains' reaction (the upper plate of the rolling test).
+  double mass = 0, load = 0;
+  // State of a load-controlled wall.
+  double offset = 0, offset_velocity = 0;
+};
+
+/// Where a wall is at time t.
+struct WallPose {
+  Vec3 point, normal, u, w; // w = normal x u
+  Vec3 hinge;               // current hinge point (rotation centre)
+  Vec3 omega;               // angular velocity, rad/s
+  Vec3 velocity;            // translation velocity (with the load-controlled motion), m/s
+  bool active;
+  double angle;             // rotation so far, rad
+};
+WallPose wall_pose(const Wall& w, double t);
+
+/// Particles as arrays; index i is the current storage slot (changes at rebuilds), id is fixed.
+struct Particles {
+  std::vector<Vec3> x, v, w, f, t;
+  std::vector<double> radius, mass, inv_mass, inv_inertia;
+  std::vector<int> material, id, group;
+  std::size_t size() const { return x.size(); }
+};
+
+/// A rigid translating group (clump): its members move with one velocity and do not rotate; it
+/// may carry extra mass (the glass plate of the tilt test). Rotation of the group is neglected.
+struct Group {
+  double extra_mass = 0; // kg beyond its members
+};
+
+struct Settings {
+  double dt = 0;                      // s
+  RollingModel rolling = RollingModel::constant_torque;
+  double skin = 0;                    // m, Verlet-list skin
+  int threads = 1;                    // OpenMP threads of the force loop
+  Vec3 gravity{0, 0, -9.81};          // m/s^2
+  Vec3 domain_lo{-1, -1, -1}, domain_hi{1, 1, 1}; // grains leaving it are removed (counted)
+  double max_overlap_ratio = 0.2;     // stop when an overlap exceeds this fraction of the radius
+};
+
+/// Counters of the engine, for reports and benchmarks.
+struct Statistics {
+  long steps = 0;
+  long rebuilds = 0;
+  long removed = 0;       // grains that left the domain
+  std::size_t list_pairs = 0;
+  std::size_t contacts = 0; // touching pairs at the last step
+};
+
+/// Translational state summary used to judge rest (spin about contact normals excluded).
+struct RestState {
+  double max_speed = 0;     // max |v| over grains not in a group, m/s
+  double mean_kinetic = 0;  // mean translational kinetic energy, J
+  double max_spin_speed = 0; // max |w| R, m/s: reported, not a rest criterion (twist is undamped)
+};
+
+class System {
+public:
+  System(Settings settings, std::vector<Material> materials);
+
+  /// Contact parameters of a material pair (symmetric); all pairs default to ContactSpec{}.
+  void set_contact(int material_a, int material_b, const ContactSpec& spec, double rolling_viscous = 0.3);
+  const PairCoefficients& coefficients(int a, int b) const { return coeff_[a * nmat_ + b]; }
+
+  /// Adds a grain; returns its id. Throws std::invalid_argument on a bad radius or material.
+  int add_particle(const Vec3& x, const Vec3& v, double radius, int material, int group = -1);
+  int add_group(const Group& g);
+  int add_wall(const Wall& w);
+  /// Removes grains for which `pred(index)` is true (e.g. outflow); returns how many.
+  template <class Pred> std::size_t remove_if(Pred pred);
+
+  /// Advances n steps.
+  void run(long n);
+  void step();
+
+  double time() const { return time_; }
+  const Settings& settings() const { return settings_; }
+  Settings& mutable_settings() { return settings_; }
+  const Particles& particles() const { return p_; }
+  Particles& mutable_particles() { return p_; }
+  const std::vector<Wall>& walls() const { return walls_; }
+  std::vector<Wall>& mutable_walls() { return walls_; }
+  const std::vector<Material>& materials() const { return materials_; }
+  const Statistics& statistics() const { return stats_; }
+  /// Total force (N) the grains exert on wall k at the last step.
+  const Vec3& wall_force(std::size_t k) const { return wall_force_[k]; }
+  /// Index of the grain with this id, or -1.
+  long index_of(int id) const;
+
+  /// Energies (J): translational + rotational kinetic, gravitational (relative to z = 0) and
+  /// elastic (Hertz normal spring, (2/5) k d^{5/2}, plus tangential springs S_t xi^2 / 2).
+  double kinetic_energy() const;
+  double potential_energy() const;
+  double elastic_energy() const;
+  RestState rest_state() const;
+  /// Every pair within r_i + r_j + skin as sorted (id_a < id_b) pairs (tests: vs brute force).
+  std::vector<std::pair<int, int>> list_pairs_by_id() const;
+  /// Memory held per particle, bytes (arrays, list entries with history, wall history).
+  double bytes_per_particle() const;
+
+  /// Binary checkpoint of the whole state (grains, walls, list with history, time); a restart
+  /// from it continues exactly as the uninterrupted run. Written atomically.
+  void write_checkpoint(const std::filesystem::path& file, const std::string& user_blob = {}) const;
+  /// Restores a checkpoint written by a system with the same materials and walls; returns the
+  /// user blob. Throws InputError on a missing, truncated or incompatible file.
+  std::string read_checkpoint(const std::filesystem::path& file);
+
+  /// Rebuilds the neighbour list at the current positions now (sorts the grains by cell).
+  void rebuild_list_now() { build_list(); }
+  /// Forces a neighbour-list rebuild at the next step (after adding or moving grains by hand).
+  void invalidate_list() { list_valid_ = false; }
+
+private:
+  void compute_forces();
+  template <RollingModel R> void pair_forces();
+  template <RollingModel R> void wall_forces();
+  void apply_groups();
+  void build_list();
+  bool list_needs_rebuild() const;
+  void sort_by_cell();
+  void stash_history();
+  void check_health() const;
+
+  Settings settings_;
+  std::vector<Material> materials_;
+  int nmat_;
+  std::vector<PairCoefficients> coeff_;
+  Particles p_;
+  std::vector<Group> groups_;
+  std::vector<Wall> walls_;
+  std::vector<Vec3> wall_force_;
+  double time_ = 0;
+  int next_id_ = 0;
+  Statistics stats_;
+
+  // Neighbour list (half, CSR) with per-pair springs.
+  bool list_valid_ = false;
+  std::vector<Vec3> x_ref_;            // positions at the last rebuild
+  std::vector<std::size_t> list_start_; // size n + 1
+  std::vector<int> list_j_;
+  std::vector<Vec3> hist_t_, hist_r_;  // tangential spring xi (m); rolling spring torque (N m)
+  std::vector<Vec3> wall_hist_t_, wall_hist_r_; // [i * walls + k]
+  // Pair springs keyed by id while the list is rebuilt or grains are added or removed.
+  struct StashedSpring {
+    int a, b; // ids, a < b; springs seen from a
+    Vec3 xi, mk;
+  };
+  std::vector<StashedSpring> stash_;
+  std::vector<Vec3> v_end_, w_end_; // end-of-step velocity estimates for the damping
+  // Per-thread buffers of the partner forces.
+  std::vector<std::vector<Vec3>> buf_f_, buf_t_, buf_wall_;
+};
+
+template <class Pred> std::size_t System::remove_if(Pred pred) {
+  const std::size_t n = p_.size(), nw = walls_.size();
+  bool any = false;
+  for (std::size_t i = 0; i < n && !any; ++i) any = pred(i);
+  if (!any) return 0;
+  stash_history();
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (pred(i)) continue;
+    if (k != i) {
+      p_.x[k] = p_.x[i]; p_.v[k] = p_.v[i]; p_.w[k] = p_.w[i]; p_.f[k] = p_.f[i]; p_.t[k] = p_.t[i];
+      p_.radius[k] = p_.radius[i]; p_.mass[k] = p_.mass[i]; p_.inv_mass[k] = p_.inv_mass[i];
+      p_.inv_inertia[k] = p_.inv_inertia[i]; p_.material[k] = p_.material[i]; p_.id[k] = p_.id[i];
+      p_.group[k] = p_.group[i];
+      for (std::size_t w = 0; w < nw; ++w) {
+        wall_hist_t_[k * nw + w] = wall_hist_t_[i * nw + w];
+        wall_hist_r_[k * nw + w] = wall_hist_r_[i * nw + w];
+      }
+    }
+    ++k;
+  }
+  const std::size_t removed = n - k;
+  if (removed) {
+    for (auto* a : {&p_.x, &p_.v, &p_.w, &p_.f, &p_.t}) a->resize(k);
+    for (auto* a : {&p_.radius, &p_.mass, &p_.inv_mass, &p_.inv_inertia}) a->resize(k);
+    for (auto* a : {&p_.material, &p_.id, &p_.group}) a->resize(k);
+    wall_hist_t_.resize(k * nw);
+    wall_hist_r_.resize(k * nw);
+  }
+  return removed;
+}
+
+} // namespace propdune::dem

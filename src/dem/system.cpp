@@ -1,0 +1,835 @@
+// The DEM engine (see include/propdune/dem/system.hpp for the conventions).
+#include "propdune/dem/system.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <numeric>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include "propdune/core/error.hpp"
+
+namespace propdune::dem {
+
+PairCoefficients pair_coefficients(const Material& a, const Material& b, const ContactSpec& spec,
+                                   double rolling_viscous) {
+  if (!(spec.restitution > 0 && spec.restitution <= 1))
+    throw std::invalid_argument(fmt::format("restitution {} outside (0, 1]", spec.restitution));
+  if (!(spec.static_friction >= 0) || !(spec.rolling_friction >= 0))
+    throw std::invalid_argument("friction coefficients must be >= 0");
+  PairCoefficients c;
+  // Eq. 13: 1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2.
+  c.E_star = 1.0 / ((1 - a.poisson_ratio * a.poisson_ratio) / a.young_modulus +
+                    (1 - b.poisson_ratio * b.poisson_ratio) / b.young_modulus);
+  // Eq. 21 corrected (Mindlin): 1/G* = (2 - nu1)/G1 + (2 - nu2)/G2.
+  c.G_star = 1.0 / ((2 - a.poisson_ratio) / a.shear_modulus() + (2 - b.poisson_ratio) / b.shear_modulus());
+  c.damping = 2.0 * std::sqrt(5.0 / 6.0) * std::abs(restitution_beta(spec.restitution));
+  c.mu_s = spec.static_friction;
+  c.mu_r = spec.rolling_friction;
+  c.rolling_viscous = rolling_viscous;
+  return c;
+}
+
+double rayleigh_time(const Material& m, double radius) {
+  // REF: Li, Xu & Thornton (2005) Powder Technol. 160, 219 (Rayleigh wave speed approximation).
+  return M_PI * radius * std::sqrt(m.density / m.shear_modulus()) / (0.1631 * m.poisson_ratio + 0.8766);
+}
+
+namespace {
+
+/// Rotation of v by angle a about the unit axis k (Rodrigues).
+Vec3 rotate(const Vec3& v, const Vec3& k, double a) {
+  if (a == 0) return v;
+  const double c = std::cos(a), s = std::sin(a);
+  return v * c + k.cross(v) * s + k * (k.dot(v)) * (1 - c);
+}
+
+double clamp_interval(double t, double start, double end) { return std::clamp(t, start, end) - start; }
+
+} // namespace
+
+WallPose wall_pose(const Wall& w, double t) {
+  WallPose p;
+  const Vec3 axis = w.hinge_axis.normalized();
+  p.angle = w.tilt_rate * clamp_interval(t, w.tilt_start, w.tilt_end);
+  const bool tilting = w.tilt_rate != 0 && t >= w.tilt_start && t < w.tilt_end;
+  const bool moving = t >= w.move_start && t < w.move_end;
+  const Vec3 shift = w.velocity * clamp_interval(t, w.move_start, w.move_end);
+  p.normal = rotate(w.normal, axis, p.angle);
+  p.u = rotate(w.u_axis, axis, p.angle);
+  p.w = p.normal.cross(p.u);
+  p.hinge = w.hinge_point + shift;
+  p.point = p.hinge + rotate(w.point - w.hinge_point, axis, p.angle) + w.offset * p.normal;
+  p.omega = tilting ? Vec3(w.tilt_rate * axis) : Vec3::Zero();
+  p.velocity = (moving ? w.velocity : Vec3::Zero()) + w.offset_velocity * p.normal;
+  p.active = t < w.remove_time;
+  return p;
+}
+
+System::System(Settings settings, std::vector<Material> materials)
+    : settings_(settings), materials_(std::move(materials)), nmat_(static_cast<int>(materials_.size())) {
+  if (materials_.empty()) throw std::invalid_argument("DEM system without materials");
+  for (const auto& m : materials_)
+    if (!(m.density > 0 && m.young_modulus > 0 && m.poisson_ratio > -1 && m.poisson_ratio < 0.5))
+      throw std::invalid_argument(fmt::format("material '{}': density, Young's modulus > 0 and Poisson ratio in "
+                                              "(-1, 0.5) required", m.name));
+  if (!(settings_.dt > 0)) throw std::invalid_argument("DEM time step must be > 0");
+  if (!(settings_.skin > 0)) throw std::invalid_argument("DEM neighbour skin must be > 0");
+  settings_.threads = std::max(1, settings_.threads);
+  coeff_.resize(static_cast<std::size_t>(nmat_ * nmat_));
+  for (int a = 0; a < nmat_; ++a)
+    for (int b = 0; b < nmat_; ++b) coeff_[a * nmat_ + b] = pair_coefficients(materials_[a], materials_[b], {});
+}
+
+void System::set_contact(int a, int b, const ContactSpec& spec, double rolling_viscous) {
+  if (a < 0 || b < 0 || a >= nmat_ || b >= nmat_) throw std::invalid_argument("set_contact: no such material");
+  coeff_[a * nmat_ + b] = pair_coefficients(materials_[a], materials_[b], spec, rolling_viscous);
+  coeff_[b * nmat_ + a] = coeff_[a * nmat_ + b];
+}
+
+int System::add_particle(const Vec3& x, const Vec3& v, double radius, int material, int group) {
+  if (!(radius > 0) || material < 0 || material >= nmat_ || group >= static_cast<int>(groups_.size()))
+    throw std::invalid_argument(fmt::format("add_particle: radius {} m, material {}, group {}", radius, material, group));
+  stash_history();
+  const double m = materials_[material].density * 4.0 / 3.0 * M_PI * radius * radius * radius;
+  p_.x.push_back(x);
+  p_.v.push_back(v);
+  p_.w.push_back(Vec3::Zero());
+  p_.f.push_back(Vec3::Zero());
+  p_.t.push_back(Vec3::Zero());
+  p_.radius.push_back(radius);
+  p_.mass.push_back(m);
+  p_.inv_mass.push_back(1.0 / m);
+  p_.inv_inertia.push_back(1.0 / (0.4 * m * radius * radius));
+  p_.material.push_back(material);
+  p_.id.push_back(next_id_);
+  p_.group.push_back(group);
+  for (std::size_t k = 0; k < walls_.size(); ++k) {
+    wall_hist_t_.push_back(Vec3::Zero());
+    wall_hist_r_.push_back(Vec3::Zero());
+  }
+  return next_id_++;
+}
+
+int System::add_group(const Group& g) {
+  groups_.push_back(g);
+  return static_cast<int>(groups_.size()) - 1;
+}
+
+int System::add_wall(const Wall& w) {
+  if (w.material < 0 || w.material >= nmat_) throw std::invalid_argument("add_wall: no such material");
+  if (!p_.x.empty()) throw std::logic_error("add walls before particles");
+  Wall c = w;
+  c.normal.normalize();
+  c.u_axis = (c.u_axis - c.u_axis.dot(c.normal) * c.normal).normalized();
+  walls_.push_back(std::move(c));
+  wall_force_.push_back(Vec3::Zero());
+  return static_cast<int>(walls_.size()) - 1;
+}
+
+long System::index_of(int id) const {
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (p_.id[i] == id) return static_cast<long>(i);
+  return -1;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Neighbour list
+
+void System::stash_history() {
+  if (!list_valid_) return; // already stashed (or nothing built yet)
+  stash_.clear();
+  const bool epsd = !hist_r_.empty();
+  for (std::size_t i = 0; i + 1 < list_start_.size(); ++i)
+    for (std::size_t k = list_start_[i]; k < list_start_[i + 1]; ++k) {
+      const Vec3& xi = hist_t_[k];
+      const Vec3 mk = epsd ? hist_r_[k] : Vec3::Zero();
+      if (xi.squaredNorm() == 0 && mk.squaredNorm() == 0) continue;
+      const int a = p_.id[i], b = p_.id[list_j_[k]];
+      if (a < b) stash_.push_back({a, b, xi, mk});
+      else stash_.push_back({b, a, -xi, -mk});
+    }
+  std::sort(stash_.begin(), stash_.end(),
+            [](const StashedSpring& l, const StashedSpring& r) { return l.a != r.a ? l.a < r.a : l.b < r.b; });
+  list_valid_ = false;
+}
+
+bool System::list_needs_rebuild() const {
+  if (!list_valid_ || x_ref_.size() != p_.size()) return true;
+  const double lim2 = 0.25 * settings_.skin * settings_.skin;
+  const std::size_t n = p_.size();
+  bool rebuild = false;
+#pragma omp parallel for num_threads(settings_.threads) schedule(static) reduction(|| : rebuild)
+  for (std::size_t i = 0; i < n; ++i)
+    if ((p_.x[i] - x_ref_[i]).squaredNorm() > lim2) rebuild = true;
+  return rebuild;
+}
+
+namespace {
+struct Grid {
+  Vec3 lo;
+  double h;
+  long nx, ny, nz;
+  long cell_of(const Vec3& x) const {
+    auto c = [&](double v, double l, long n) {
+      return std::clamp(static_cast<long>(std::floor((v - l) / h)), 0L, n - 1);
+    };
+    return c(x.x(), lo.x(), nx) + nx * (c(x.y(), lo.y(), ny) + ny * c(x.z(), lo.z(), nz));
+  }
+};
+
+Grid make_grid(const Vec3& lo, const Vec3& hi, double h) {
+  Grid g{lo, h, 1, 1, 1};
+  for (;;) {
+    g.nx = std::max(1L, static_cast<long>((hi.x() - lo.x()) / g.h));
+    g.ny = std::max(1L, static_cast<long>((hi.y() - lo.y()) / g.h));
+    g.nz = std::max(1L, static_cast<long>((hi.z() - lo.z()) / g.h));
+    if (static_cast<double>(g.nx) * static_cast<double>(g.ny) * static_cast<double>(g.nz) <= 4e6) return g;
+    g.h *= 1.25; // a huge sparse domain: coarser cells, fewer of them
+  }
+}
+
+template <class T> void permute(std::vector<T>& a, const std::vector<std::size_t>& old_of_new) {
+  std::vector<T> b(a.size());
+  for (std::size_t i = 0; i < old_of_new.size(); ++i) b[i] = a[old_of_new[i]];
+  a.swap(b);
+}
+} // namespace
+
+void System::sort_by_cell() {
+  const std::size_t n = p_.size();
+  if (n == 0) return;
+  double rmax = *std::max_element(p_.radius.begin(), p_.radius.end());
+  const Grid g = make_grid(settings_.domain_lo, settings_.domain_hi, 2 * rmax + settings_.skin);
+  std::vector<long> cell(n);
+  for (std::size_t i = 0; i < n; ++i) cell[i] = g.cell_of(p_.x[i]);
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cell[a] < cell[b]; });
+  for (auto* a : {&p_.x, &p_.v, &p_.w, &p_.f, &p_.t}) permute(*a, order);
+  for (auto* a : {&p_.radius, &p_.mass, &p_.inv_mass, &p_.inv_inertia}) permute(*a, order);
+  for (auto* a : {&p_.material, &p_.id, &p_.group}) permute(*a, order);
+  const std::size_t nw = walls_.size();
+  if (nw) {
+    std::vector<Vec3> ht(n * nw), hr(n * nw);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t k = 0; k < nw; ++k) {
+        ht[i * nw + k] = wall_hist_t_[order[i] * nw + k];
+        hr[i * nw + k] = wall_hist_r_[order[i] * nw + k];
+      }
+    wall_hist_t_.swap(ht);
+    wall_hist_r_.swap(hr);
+  }
+}
+
+void System::build_list() {
+  stash_history();
+  // Grains outside the domain are removed (outflow, or a grain that escaped).
+  const Vec3 lo = settings_.domain_lo, hi = settings_.domain_hi;
+  stats_.removed += static_cast<long>(remove_if([&](std::size_t i) {
+    const Vec3& x = p_.x[i];
+    return !(x.x() >= lo.x() && x.x() <= hi.x() && x.y() >= lo.y() && x.y() <= hi.y() && x.z() >= lo.z() &&
+             x.z() <= hi.z());
+  }));
+  sort_by_cell();
+  const std::size_t n = p_.size();
+  list_start_.assign(n + 1, 0);
+  list_j_.clear();
+  x_ref_ = p_.x;
+  ++stats_.rebuilds;
+  if (n == 0) {
+    hist_t_.clear();
+    hist_r_.clear();
+    list_valid_ = true;
+    return;
+  }
+  const double rmax = *std::max_element(p_.radius.begin(), p_.radius.end());
+  const Grid g = make_grid(lo, hi, 2 * rmax + settings_.skin);
+  const long ncell = g.nx * g.ny * g.nz;
+  std::vector<std::size_t> cell_start(static_cast<std::size_t>(ncell) + 1, 0);
+  std::vector<long> cell(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    cell[i] = g.cell_of(p_.x[i]);
+    ++cell_start[static_cast<std::size_t>(cell[i]) + 1];
+  }
+  std::partial_sum(cell_start.begin(), cell_start.end(), cell_start.begin());
+  const double skin = settings_.skin;
+  // Visit the pairs of i: j > i in the 27 cells around i's cell (cells before it hold only j < i).
+  auto visit = [&](std::size_t i, auto&& on_pair) {
+    const long c = cell[i];
+    const long cx = c % g.nx, cy = (c / g.nx) % g.ny, cz = c / (g.nx * g.ny);
+    for (long dz = -1; dz <= 1; ++dz) {
+      const long z = cz + dz;
+      if (z < 0 || z >= g.nz) continue;
+      for (long dy = -1; dy <= 1; ++dy) {
+        const long y = cy + dy;
+        if (y < 0 || y >= g.ny) continue;
+        for (long dx = -1; dx <= 1; ++dx) {
+          const long x = cx + dx;
+          if (x < 0 || x >= g.nx) continue;
+          const long c2 = x + g.nx * (y + g.ny * z);
+          if (c2 < c) continue;
+          const std::size_t b = std::max(cell_start[static_cast<std::size_t>(c2)], i + 1);
+          for (std::size_t j = b; j < cell_start[static_cast<std::size_t>(c2) + 1]; ++j) {
+            const double cut = p_.radius[i] + p_.radius[j] + skin;
+            if ((p_.x[i] - p_.x[j]).squaredNorm() < cut * cut) on_pair(j);
+          }
+        }
+      }
+    }
+  };
+  const int nt = settings_.threads;
+#pragma omp parallel for num_threads(nt) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    std::size_t count = 0;
+    visit(i, [&](std::size_t) { ++count; });
+    list_start_[i + 1] = count;
+  }
+  std::partial_sum(list_start_.begin(), list_start_.end(), list_start_.begin());
+  list_j_.resize(list_start_[n]);
+  hist_t_.assign(list_start_[n], Vec3::Zero());
+  const bool epsd = settings_.rolling == RollingModel::epsd;
+  hist_r_.assign(epsd ? list_start_[n] : 0, Vec3::Zero());
+  const bool have_stash = !stash_.empty();
+#pragma omp parallel for num_threads(nt) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    std::size_t k = list_start_[i];
+    visit(i, [&](std::size_t j) {
+      list_j_[k] = static_cast<int>(j);
+      if (have_stash) { // carry the pair's springs over by id
+        const int a = p_.id[i], b = p_.id[j];
+        const int lo_id = std::min(a, b), hi_id = std::max(a, b);
+        auto it = std::lower_bound(stash_.begin(), stash_.end(), std::pair{lo_id, hi_id},
+                                   [](const StashedSpring& s, const std::pair<int, int>& key) {
+                                     return s.a != key.first ? s.a < key.first : s.b < key.second;
+                                   });
+        if (it != stash_.end() && it->a == lo_id && it->b == hi_id) {
+          const double sign = a == lo_id ? 1.0 : -1.0;
+          hist_t_[k] = sign * it->xi;
+          if (epsd) hist_r_[k] = sign * it->mk;
+        }
+      }
+      ++k;
+    });
+  }
+  stash_.clear();
+  stats_.list_pairs = list_j_.size();
+  list_valid_ = true;
+}
+
+std::vector<std::pair<int, int>> System::list_pairs_by_id() const {
+  std::vector<std::pair<int, int>> out;
+  for (std::size_t i = 0; i + 1 < list_start_.size(); ++i)
+    for (std::size_t k = list_start_[i]; k < list_start_[i + 1]; ++k) {
+      const int a = p_.id[i], b = p_.id[list_j_[k]];
+      out.emplace_back(std::min(a, b), std::max(a, b));
+    }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Forces
+
+namespace {
+
+/// Contact of a grain with a wall face at `pose`; returns false if none. Fills the normal (from
+/// the wall to the grain), the overlap and the contact point.
+bool wall_contact(const Wall& w, const WallPose& pose, const Vec3& x, double r, Vec3& n, double& overlap, Vec3& q) {
+  const Vec3 d = x - pose.point;
+  const double su = d.dot(pose.u), sw = d.dot(pose.w), sn = d.dot(pose.normal);
+  if (std::abs(su) > w.half_u || std::abs(sw) > w.half_w) return false;
+  if (w.profile.empty()) {
+    if (sn >= r || sn <= -r) return false; // behind the face by more than a radius: not this face
+    n = pose.normal;
+    overlap = r - sn;
+    q = x - sn * pose.normal;
+    return true;
+  }
+  // Rough face: nearest point of the piecewise-linear profile (one contact per grain and wall).
+  const double ds = w.profile_spacing;
+  const long m = static_cast<long>(w.profile.size());
+  auto h_at = [&](long k) { return w.profile[static_cast<std::size_t>(std::clamp(k, 0L, m - 1))]; };
+  const long k0 = static_cast<long>(std::floor((su - r - w.profile_start) / ds)) - 1;
+  const long k1 = static_cast<long>(std::ceil((su + r - w.profile_start) / ds)) + 1;
+  double best = r * r;
+  double bu = 0, bn = 0;
+  bool found = false;
+  for (long k = k0; k < k1; ++k) {
+    const double u0 = w.profile_start + static_cast<double>(k) * ds, u1 = u0 + ds;
+    const double h0 = h_at(k), h1 = h_at(k + 1);
+    const double eu = u1 - u0, en = h1 - h0;
+    const double t = std::clamp(((su - u0) * eu + (sn - h0) * en) / (eu * eu + en * en), 0.0, 1.0);
+    const double pu = u0 + t * eu, pn = h0 + t * en;
+    const double d2 = (su - pu) * (su - pu) + (sn - pn) * (sn - pn);
+    if (d2 < best && sn > pn - r) {
+      best = d2;
+      bu = pu;
+      bn = pn;
+      found = true;
+    }
+  }
+  if (!found) return false;
+  const double dist = std::sqrt(best);
+  if (dist <= 0) return false;
+  n = ((su - bu) * pose.u + (sn - bn) * pose.normal) / dist;
+  overlap = r - dist;
+  q = pose.point + bu * pose.u + sw * pose.w + bn * pose.normal;
+  return true;
+}
+
+} // namespace
+
+template <RollingModel R> void System::pair_forces() {
+  const std::size_t n = p_.size(), nw = walls_.size();
+  const int nt = settings_.threads;
+  const double dt = settings_.dt;
+  const Vec3 g = settings_.gravity;
+  std::vector<WallPose> poses(nw);
+  for (std::size_t k = 0; k < nw; ++k) poses[k] = wall_pose(walls_[k], time_);
+  if (static_cast<int>(buf_f_.size()) != nt) {
+    buf_f_.assign(static_cast<std::size_t>(nt), {});
+    buf_t_.assign(static_cast<std::size_t>(nt), {});
+    buf_wall_.assign(static_cast<std::size_t>(nt), {});
+  }
+  // End-of-step velocity estimates for the damping (see RelativeMotion): v + a dt/2 with the
+  // forces of the previous step.
+  v_end_.resize(n);
+  w_end_.resize(n);
+  const double h = 0.5 * dt;
+#pragma omp parallel for num_threads(nt) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    v_end_[i] = p_.v[i] + (h * p_.inv_mass[i]) * p_.f[i];
+    w_end_[i] = p_.w[i] + (h * p_.inv_inertia[i]) * p_.t[i];
+  }
+  double max_ratio = 0;
+  std::size_t contacts = 0;
+#pragma omp parallel num_threads(nt) reduction(max : max_ratio) reduction(+ : contacts)
+  {
+    const int tid = omp_get_thread_num();
+    const bool direct = nt == 1; // one thread: write the partner's share in place
+    auto& bf = buf_f_[static_cast<std::size_t>(tid)];
+    auto& bt = buf_t_[static_cast<std::size_t>(tid)];
+    auto& bw = buf_wall_[static_cast<std::size_t>(tid)];
+    if (!direct) {
+      bf.assign(n, Vec3::Zero());
+      bt.assign(n, Vec3::Zero());
+    }
+    bw.assign(nw, Vec3::Zero());
+    Vec3* pf = direct ? p_.f.data() : bf.data();
+    Vec3* pt = direct ? p_.t.data() : bt.data();
+    if (direct) {
+      for (std::size_t i = 0; i < n; ++i) {
+        p_.f[i] = p_.mass[i] * g;
+        p_.t[i].setZero();
+      }
+    }
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      Vec3 fi = direct ? Vec3::Zero() : Vec3(p_.mass[i] * g);
+      Vec3 ti = Vec3::Zero();
+      const Vec3 xi_ = p_.x[i], vi = p_.v[i], wi = p_.w[i], vi_end = v_end_[i], wi_end = w_end_[i];
+      const double ri = p_.radius[i], inv_mi = p_.inv_mass[i], inv_Ii = p_.inv_inertia[i];
+      const int mi = p_.material[i];
+      for (std::size_t k = list_start_[i]; k < list_start_[i + 1]; ++k) {
+        const std::size_t j = static_cast<std::size_t>(list_j_[k]);
+        const Vec3 d = xi_ - p_.x[j];
+        const double rs = ri + p_.radius[j];
+        const double d2 = d.squaredNorm();
+        if (d2 >= rs * rs) {
+          hist_t_[k].setZero();
+          if constexpr (R == RollingModel::epsd) hist_r_[k].setZero();
+          continue;
+        }
+        const double dist = std::sqrt(d2);
+        ContactGeometry geo;
+        geo.n = d / dist;
+        geo.overlap = rs - dist;
+        const double rj = p_.radius[j];
+        geo.R_eff = ri * rj / rs;
+        geo.m_eff = 1.0 / (inv_mi + p_.inv_mass[j]);
+        geo.arm1 = ri - 0.5 * geo.overlap;
+        geo.arm2 = rj - 0.5 * geo.overlap;
+        geo.R_roll = 2.0 * geo.R_eff;
+        geo.inv_I = inv_Ii + p_.inv_inertia[j];
+        if constexpr (R == RollingModel::epsd)
+          geo.I_roll = 1.0 / (1.0 / (1.0 / inv_Ii + ri * ri / inv_mi) +
+                              1.0 / (1.0 / p_.inv_inertia[j] + rj * rj / p_.inv_mass[j]));
+        else
+          geo.I_roll = 0;
+        const Vec3 wj = p_.w[j], wj_end = w_end_[j];
+        const RelativeMotion rel{vi - p_.v[j] - (geo.arm1 * wi + geo.arm2 * wj).cross(geo.n), wi - wj,
+                                 vi_end - v_end_[j] - (geo.arm1 * wi_end + geo.arm2 * wj_end).cross(geo.n),
+                                 wi_end - wj_end};
+        Vec3 dummy = Vec3::Zero();
+        Vec3& mk = (R == RollingModel::epsd) ? hist_r_[k] : dummy;
+        const ContactResult c = hertz_mindlin<R>(coeff_[mi * nmat_ + p_.material[j]], geo, rel, dt, hist_t_[k], mk);
+        fi += c.force;
+        ti += c.torque1;
+        pf[j] -= c.force;
+        pt[j] += c.torque2;
+        max_ratio = std::max(max_ratio, geo.overlap / std::min(ri, rj));
+        ++contacts;
+      }
+      // Walls.
+      for (std::size_t k = 0; k < nw; ++k) {
+        const Wall& wl = walls_[k];
+        const WallPose& pose = poses[k];
+        Vec3& xi_w = wall_hist_t_[i * nw + k];
+        Vec3& mk_w = wall_hist_r_[i * nw + k];
+        Vec3 nrm, q;
+        double overlap = 0;
+        if (!pose.active || !wall_contact(wl, pose, xi_, ri, nrm, overlap, q)) {
+          xi_w.setZero();
+          mk_w.setZero();
+          continue;
+        }
+        ContactGeometry geo;
+        geo.n = nrm;
+        geo.overlap = overlap;
+        geo.R_eff = ri;
+        geo.m_eff = 1.0 / inv_mi;
+        geo.arm1 = ri - 0.5 * overlap;
+        geo.arm2 = 0;
+        geo.R_roll = ri;
+        geo.inv_I = inv_Ii;
+        geo.I_roll = 1.0 / inv_Ii + ri * ri / inv_mi;
+        const Vec3 v_wall = pose.velocity + pose.omega.cross(q - pose.hinge);
+        const RelativeMotion rel{vi - (geo.arm1 * wi).cross(nrm) - v_wall, wi - pose.omega,
+                                 vi_end - (geo.arm1 * wi_end).cross(nrm) - v_wall, wi_end - pose.omega};
+        const ContactResult c = hertz_mindlin<R>(coeff_[mi * nmat_ + wl.material], geo, rel, dt, xi_w, mk_w);
+        fi += c.force;
+        ti += c.torque1;
+        bw[k] -= c.force;
+        max_ratio = std::max(max_ratio, overlap / ri);
+        ++contacts;
+      }
+      if (direct) {
+        p_.f[i] += fi;
+        p_.t[i] += ti;
+      } else {
+        p_.f[i] = fi;
+        p_.t[i] = ti;
+      }
+    }
+    // (implicit barrier) Sum the partner shares of all threads, each thread over its own slots.
+    if (!direct) {
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < n; ++i)
+        for (int th = 0; th < nt; ++th) {
+          p_.f[i] += buf_f_[static_cast<std::size_t>(th)][i];
+          p_.t[i] += buf_t_[static_cast<std::size_t>(th)][i];
+        }
+    }
+  }
+  for (std::size_t k = 0; k < nw; ++k) {
+    wall_force_[k].setZero();
+    for (int th = 0; th < nt; ++th) wall_force_[k] += buf_wall_[static_cast<std::size_t>(th)][k];
+  }
+  stats_.contacts = contacts;
+  if (max_ratio > settings_.max_overlap_ratio) {
+    double rmin = *std::min_element(p_.radius.begin(), p_.radius.end());
+    const double tr = rayleigh_time(materials_[p_.material[0]], rmin);
+    throw SolverError(fmt::format(
+        "DEM: an overlap reached {:.1f} % of a grain radius at t = {:.6g} s (limit {:.0f} %). Likely causes: the "
+        "time step ({:.3g} s = {:.0f} % of the Rayleigh time {:.3g} s) is too large for the impact speeds, grains "
+        "were inserted overlapping, or the Young's modulus is too low for the load",
+        100 * max_ratio, time_, 100 * settings_.max_overlap_ratio, settings_.dt, 100 * settings_.dt / tr, tr));
+  }
+}
+
+void System::apply_groups() {
+  if (groups_.empty()) return;
+  std::vector<Vec3> force(groups_.size(), Vec3::Zero());
+  std::vector<double> mass(groups_.size(), 0.0);
+  for (std::size_t g = 0; g < groups_.size(); ++g) {
+    mass[g] = groups_[g].extra_mass;
+    force[g] = groups_[g].extra_mass * settings_.gravity;
+  }
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (p_.group[i] >= 0) {
+      force[static_cast<std::size_t>(p_.group[i])] += p_.f[i];
+      mass[static_cast<std::size_t>(p_.group[i])] += p_.mass[i];
+    }
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (p_.group[i] >= 0) {
+      const auto g = static_cast<std::size_t>(p_.group[i]);
+      p_.f[i] = p_.mass[i] * force[g] / mass[g]; // common acceleration
+      p_.t[i].setZero();                         // the clump translates only
+    }
+}
+
+void System::compute_forces() {
+  switch (settings_.rolling) {
+  case RollingModel::none: pair_forces<RollingModel::none>(); break;
+  case RollingModel::constant_torque: pair_forces<RollingModel::constant_torque>(); break;
+  case RollingModel::epsd: pair_forces<RollingModel::epsd>(); break;
+  }
+  apply_groups();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Integration
+
+void System::step() {
+  const double dt = settings_.dt, h = 0.5 * dt;
+  const std::size_t n = p_.size();
+  if (stats_.steps == 0 || !list_valid_) {
+    if (list_needs_rebuild()) build_list();
+    if (stats_.steps == 0) compute_forces(); // forces at t = 0 for the first half kick
+  }
+  const int nt = settings_.threads;
+#pragma omp parallel for num_threads(nt) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
+    p_.w[i] += (h * p_.inv_inertia[i]) * p_.t[i];
+    p_.x[i] += dt * p_.v[i];
+  }
+  for (std::size_t k = 0; k < walls_.size(); ++k) { // load-controlled walls: same kick-drift
+    Wall& w = walls_[k];
+    if (w.mass <= 0) continue;
+    const Vec3 nrm = wall_pose(w, time_).normal;
+    w.offset_velocity += h * (w.load + wall_force_[k].dot(nrm)) / w.mass;
+    w.offset += dt * w.offset_velocity;
+  }
+  time_ += dt;
+  if (list_needs_rebuild()) build_list();
+  compute_forces();
+  const std::size_t m = p_.size();
+#pragma omp parallel for num_threads(nt) schedule(static)
+  for (std::size_t i = 0; i < m; ++i) {
+    p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
+    p_.w[i] += (h * p_.inv_inertia[i]) * p_.t[i];
+  }
+  for (std::size_t k = 0; k < walls_.size(); ++k) {
+    Wall& w = walls_[k];
+    if (w.mass <= 0) continue;
+    const Vec3 nrm = wall_pose(w, time_).normal;
+    w.offset_velocity += h * (w.load + wall_force_[k].dot(nrm)) / w.mass;
+  }
+  ++stats_.steps;
+  if (stats_.steps % 256 == 0) check_health();
+}
+
+void System::run(long steps) {
+  for (long s = 0; s < steps; ++s) step();
+}
+
+void System::check_health() const {
+  double vmax = 0;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    if (!p_.x[i].allFinite() || !p_.v[i].allFinite() || !p_.w[i].allFinite())
+      throw SolverError(fmt::format("DEM: grain {} has a non-finite position or velocity at t = {:.6g} s: the "
+                                    "time step ({:.3g} s) is far too large or a wall moved through the grains",
+                                    p_.id[i], time_, settings_.dt));
+    vmax = std::max(vmax, p_.v[i].norm());
+  }
+  // A grain faster than 100 m/s in these experiments means the energy blew up.
+  if (vmax > 100.0)
+    throw SolverError(fmt::format("DEM: a grain moves at {:.3g} m/s at t = {:.6g} s: the energy blew up. Likely "
+                                  "causes: the time step ({:.3g} s) is too large or overlapping grains were inserted",
+                                  vmax, time_, settings_.dt));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Diagnostics
+
+double System::kinetic_energy() const {
+  double e = 0;
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    e += 0.5 * p_.mass[i] * p_.v[i].squaredNorm() + 0.5 * p_.w[i].squaredNorm() / p_.inv_inertia[i];
+  return e;
+}
+
+double System::potential_energy() const {
+  double e = 0;
+  for (std::size_t i = 0; i < p_.size(); ++i) e -= p_.mass[i] * settings_.gravity.dot(p_.x[i]);
+  return e;
+}
+
+double System::elastic_energy() const {
+  double e = 0;
+  auto spring = [&](const PairCoefficients& c, double R, double d, const Vec3& xi) {
+    // (2/5) k d^{5/2} with k = (4/3) E* sqrt(R*); tangential S_t xi^2 / 2 (S_t at this overlap).
+    return 0.4 * hertz_k(c.E_star, R) * d * d * std::sqrt(d) + 4.0 * c.G_star * std::sqrt(R * d) * xi.squaredNorm();
+  };
+  for (std::size_t i = 0; i + 1 < list_start_.size(); ++i)
+    for (std::size_t k = list_start_[i]; k < list_start_[i + 1]; ++k) {
+      const std::size_t j = static_cast<std::size_t>(list_j_[k]);
+      const double rs = p_.radius[i] + p_.radius[j], dist = (p_.x[i] - p_.x[j]).norm();
+      if (dist < rs)
+        e += spring(coefficients(p_.material[i], p_.material[j]), p_.radius[i] * p_.radius[j] / rs, rs - dist,
+                    hist_t_[k]);
+    }
+  for (std::size_t k = 0; k < walls_.size(); ++k) {
+    const WallPose pose = wall_pose(walls_[k], time_);
+    if (!pose.active) continue;
+    for (std::size_t i = 0; i < p_.size(); ++i) {
+      Vec3 n, q;
+      double d;
+      if (wall_contact(walls_[k], pose, p_.x[i], p_.radius[i], n, d, q))
+        e += spring(coefficients(p_.material[i], walls_[k].material), p_.radius[i], d,
+                    wall_hist_t_[i * walls_.size() + k]);
+    }
+  }
+  return e;
+}
+
+RestState System::rest_state() const {
+  RestState s;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    if (p_.group[i] >= 0) continue;
+    s.max_speed = std::max(s.max_speed, p_.v[i].norm());
+    s.mean_kinetic += 0.5 * p_.mass[i] * p_.v[i].squaredNorm();
+    s.max_spin_speed = std::max(s.max_spin_speed, p_.w[i].norm() * p_.radius[i]);
+    ++count;
+  }
+  if (count) s.mean_kinetic /= static_cast<double>(count);
+  return s;
+}
+
+double System::bytes_per_particle() const {
+  const double n = std::max<double>(1.0, static_cast<double>(p_.size()));
+  const double per = 6 * sizeof(Vec3) /*x v w f t x_ref*/ + 4 * sizeof(double) + 3 * sizeof(int);
+  const double list = static_cast<double>(list_j_.size()) * (sizeof(int) + sizeof(Vec3)) +
+                      static_cast<double>(hist_r_.size()) * sizeof(Vec3) +
+                      static_cast<double>(list_start_.size()) * sizeof(std::size_t);
+  const double walls = static_cast<double>(wall_hist_t_.size() + wall_hist_r_.size()) * sizeof(Vec3);
+  double buffers = 0;
+  for (const auto& b : buf_f_) buffers += static_cast<double>(b.size()) * sizeof(Vec3) * 2;
+  return per + (list + walls + buffers) / n;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checkpoint
+
+namespace {
+constexpr char kMagic[8] = {'P', 'D', 'D', 'E', 'M', 'C', 'K', '1'};
+
+class Writer {
+public:
+  template <class T> void pod(const T& v) { buf.append(reinterpret_cast<const char*>(&v), sizeof(T)); }
+  template <class T> void vec(const std::vector<T>& v) {
+    pod(static_cast<std::uint64_t>(v.size()));
+    buf.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+  std::string buf;
+};
+
+class Reader {
+public:
+  Reader(std::string data, std::string file) : buf(std::move(data)), file_(std::move(file)) {}
+  template <class T> T pod() {
+    need(sizeof(T));
+    T v;
+    std::memcpy(static_cast<void*>(&v), buf.data() + pos, sizeof(T));
+    pos += sizeof(T);
+    return v;
+  }
+  template <class T> void vec(std::vector<T>& v) {
+    const auto n = pod<std::uint64_t>();
+    if (n > (buf.size() - pos) / std::max<std::size_t>(1, sizeof(T))) fail("array length beyond the file");
+    v.resize(n);
+    need(n * sizeof(T));
+    std::memcpy(static_cast<void*>(v.data()), buf.data() + pos, n * sizeof(T));
+    pos += n * sizeof(T);
+  }
+  [[noreturn]] void fail(const std::string& why) const {
+    throw InputError(fmt::format("{}: not a usable DEM checkpoint: {}", file_, why));
+  }
+  std::string buf;
+  std::size_t pos = 0;
+
+private:
+  void need(std::size_t n) const {
+    if (pos + n > buf.size()) fail("truncated");
+  }
+  std::string file_;
+};
+} // namespace
+
+void System::write_checkpoint(const std::filesystem::path& file, const std::string& user_blob) const {
+  Writer w;
+  w.buf.append(kMagic, sizeof kMagic);
+  w.pod(static_cast<std::uint32_t>(nmat_));
+  w.pod(static_cast<std::uint32_t>(walls_.size()));
+  w.pod(static_cast<std::uint32_t>(groups_.size()));
+  w.pod(static_cast<std::int32_t>(settings_.rolling));
+  w.pod(time_);
+  w.pod(next_id_);
+  w.pod(stats_);
+  for (const auto* a : {&p_.x, &p_.v, &p_.w, &p_.f, &p_.t}) w.vec(*a);
+  for (const auto* a : {&p_.radius, &p_.mass, &p_.inv_mass, &p_.inv_inertia}) w.vec(*a);
+  for (const auto* a : {&p_.material, &p_.id, &p_.group}) w.vec(*a);
+  for (const auto& wl : walls_) {
+    w.pod(wl.offset);
+    w.pod(wl.offset_velocity);
+  }
+  w.vec(wall_force_);
+  w.pod(static_cast<std::uint8_t>(list_valid_));
+  w.vec(x_ref_);
+  w.vec(list_start_);
+  w.vec(list_j_);
+  w.vec(hist_t_);
+  w.vec(hist_r_);
+  w.vec(wall_hist_t_);
+  w.vec(wall_hist_r_);
+  w.vec(stash_);
+  w.pod(static_cast<std::uint64_t>(user_blob.size()));
+  w.buf += user_blob;
+  const auto tmp = std::filesystem::path(file.string() + ".tmp");
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(w.buf.data(), static_cast<std::streamsize>(w.buf.size()));
+    if (!out) throw InputError(fmt::format("{}: cannot write the checkpoint", tmp.string()));
+  }
+  std::filesystem::rename(tmp, file);
+}
+
+std::string System::read_checkpoint(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open the checkpoint", file.string()));
+  std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  Reader r(std::move(data), file.string());
+  if (r.buf.size() < sizeof kMagic || std::memcmp(r.buf.data(), kMagic, sizeof kMagic) != 0)
+    r.fail("wrong magic (not written by this version of propdune)");
+  r.pos = sizeof kMagic;
+  if (r.pod<std::uint32_t>() != static_cast<std::uint32_t>(nmat_)) r.fail("different number of materials");
+  if (r.pod<std::uint32_t>() != walls_.size()) r.fail("different number of walls");
+  if (r.pod<std::uint32_t>() != groups_.size()) r.fail("different number of groups");
+  if (r.pod<std::int32_t>() != static_cast<std::int32_t>(settings_.rolling)) r.fail("different rolling model");
+  time_ = r.pod<double>();
+  next_id_ = r.pod<int>();
+  stats_ = r.pod<Statistics>();
+  for (auto* a : {&p_.x, &p_.v, &p_.w, &p_.f, &p_.t}) r.vec(*a);
+  for (auto* a : {&p_.radius, &p_.mass, &p_.inv_mass, &p_.inv_inertia}) r.vec(*a);
+  for (auto* a : {&p_.material, &p_.id, &p_.group}) r.vec(*a);
+  for (auto& wl : walls_) {
+    wl.offset = r.pod<double>();
+    wl.offset_velocity = r.pod<double>();
+  }
+  r.vec(wall_force_);
+  list_valid_ = r.pod<std::uint8_t>() != 0;
+  r.vec(x_ref_);
+  r.vec(list_start_);
+  r.vec(list_j_);
+  r.vec(hist_t_);
+  r.vec(hist_r_);
+  r.vec(wall_hist_t_);
+  r.vec(wall_hist_r_);
+  r.vec(stash_);
+  const auto n = r.pod<std::uint64_t>();
+  if (n > r.buf.size() - r.pos) r.fail("truncated user data");
+  const std::size_t np = p_.x.size();
+  for (const auto* a : {&p_.v, &p_.w, &p_.f, &p_.t})
+    if (a->size() != np) r.fail("inconsistent particle arrays");
+  if (wall_hist_t_.size() != np * walls_.size()) r.fail("inconsistent wall history");
+  return r.buf.substr(r.pos, n);
+}
+
+} // namespace propdune::dem
