@@ -245,6 +245,8 @@ TEST_CASE("twist is undamped: a grain spinning about the normal keeps spinning, 
 namespace {
 System random_bed(int threads, unsigned seed, int n) {
   Settings st = quiet_settings(1e-6);
+  st.domain_lo = Vec3(-1e-3, -1e-3, -1e-3);
+  st.domain_hi = Vec3(7e-3, 7e-3, 7e-3);
   st.threads = threads;
   st.skin = 0.15e-3;
   st.gravity = Vec3(0, 0, -9.81);

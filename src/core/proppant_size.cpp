@@ -146,7 +146,7 @@ SizeDistribution monodisperse(double d) {
   if (!(std::isfinite(d) && d > 0.0)) {
     throw InputError(fmt::format("proppant diameter {} m must be positive", d));
   }
-  return {{d}, {1.0}};
+  return {{d}, {1.0}, {d}, {d}};
 }
 
 SizeDistribution from_sieve_groups(const std::vector<SieveGroup>& groups, SieveCorrection corr) {
@@ -172,12 +172,21 @@ SizeDistribution from_sieve_groups(const std::vector<SieveGroup>& groups, SieveC
     throw InputError(fmt::format("sieve groups: mass fractions sum to {}, not 1 (tolerance {})",
                                  total, fraction_sum_tolerance));
   }
+  // The range bounds go through Eq. 6 without its positivity check: a pan group has a lower
+  // opening of 0, which Eq. 6 maps to its intercept (an extrapolation of the fit).
+  const auto corrected_bound = [corr](double opening) {
+    return corr == SieveCorrection::paper_eq6
+               ? (eq6_slope * (opening * 1e3) + eq6_intercept_mm) * 1e-3
+               : opening;
+  };
   SizeDistribution out;
   for (const auto& g : groups) {
     const double sieve_d = 0.5 * (g.lower + g.upper); // arithmetic mid of the two openings
     out.diameter.push_back(corr == SieveCorrection::paper_eq6 ? eq6_actual_diameter(sieve_d)
                                                               : sieve_d);
     out.mass_fraction.push_back(g.mass_fraction / total); // exact sum 1
+    out.lower.push_back(corrected_bound(g.lower));
+    out.upper.push_back(corrected_bound(g.upper));
   }
   return out;
 }

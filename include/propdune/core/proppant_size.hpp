@@ -28,6 +28,12 @@ double eq6_actual_diameter(double sieve_diameter_m);
 struct SizeDistribution {
   std::vector<double> diameter;      // m, actual (corrected) diameter of each class
   std::vector<double> mass_fraction; // sums to 1
+  /// m, actual-diameter range of each class: the class's two sieve openings through the same
+  /// correction as `diameter` (Eq. 6 is linear, so diameter is the mid of the range); equal to
+  /// the diameter for monodisperse(). Empty when not known (a hand-built distribution): each
+  /// class is then the single diameter. The DEM's size sampler draws grains within this range.
+  std::vector<double> lower{};
+  std::vector<double> upper{};
 
   /// Sauter (surface-volume) mean d32 = 1 / sum(w_i / d_i): the drag-equivalent diameter.
   double sauter_mean() const;
@@ -37,11 +43,12 @@ struct SizeDistribution {
   double mass_mean() const;
 };
 
-/// One class of diameter d.
+/// One class of diameter d (its range is [d, d]).
 SizeDistribution monodisperse(double d);
 /// Sieve groups to classes: each group's sieve diameter is the arithmetic mid of its openings,
-/// then corrected. Throws InputError if fractions do not sum to 1 within 1e-3, a fraction is
-/// outside [0, 1], or lower >= upper.
+/// then corrected; the class's range (lower, upper) is its two openings, corrected. Throws
+/// InputError if fractions do not sum to 1 within 1e-3, a fraction is outside [0, 1], or
+/// lower >= upper.
 SizeDistribution from_sieve_groups(const std::vector<SieveGroup>& groups, SieveCorrection corr);
 
 /// API mesh designation ("20/40", "30/50", "40/70", "100", "100 mesh", "70/140") to its sieve
