@@ -61,15 +61,28 @@ const std::vector<TableSpec>& case_file_spec() {
             "packing_fraction x density"},
        }},
       {"contacts", false, false,
-       "Contact parameters, proppant-proppant (pp) and proppant-wall (pw); defaults: seed Table 6. "
-       "Restitution is used by the DEM only: the ROM's closures do not depend on it.",
+       "Contact parameters, proppant-proppant (pp) and proppant-wall (pw); defaults: seed Table 6, or "
+       "seed Table 1 when wall_material is given. Restitution is used by the DEM only: the ROM's "
+       "closures do not depend on it.",
        {
-           {"pp_restitution", K::quantity, Dim::dimensionless, 0.21, 0.01, 1.0, "Restitution e, pp (slickwater)."},
+           {"wall_material", K::choice, Dim::dimensionless, {}, 0, 0,
+            "Wall material whose seed Table 1 values become the pw defaults: table6 (seed Table 6: "
+            "plexiglass in slickwater, mu_r 0.005), plexiglass or shale (Table 1).",
+            {"table6", "plexiglass", "shale"}},
+           {"medium", K::choice, Dim::dimensionless, {}, 0, 0,
+            "Medium of the restitution defaults: slickwater (pp 0.21, Table 1 x 0.4) or air (the lab "
+            "tests: pp 0.53 after Mack et al., Table 1 in air).",
+            {"slickwater", "air"}},
+           {"pp_restitution", K::quantity, Dim::dimensionless, {}, 0.01, 1.0, "Restitution e, pp.", {},
+            "0.21 in slickwater, 0.53 in air"},
            {"pp_static_friction", K::quantity, Dim::dimensionless, 0.6, 0.0, 2.0, "Static friction mu_s, pp."},
            {"pp_rolling_friction", K::quantity, Dim::dimensionless, 0.05, 0.0, 1.0, "Rolling friction mu_r, pp."},
-           {"pw_restitution", K::quantity, Dim::dimensionless, 0.24, 0.01, 1.0, "Restitution e, pw (slickwater)."},
-           {"pw_static_friction", K::quantity, Dim::dimensionless, 0.1944, 0.0, 2.0, "Static friction mu_s, pw."},
-           {"pw_rolling_friction", K::quantity, Dim::dimensionless, 0.005, 0.0, 1.0, "Rolling friction mu_r, pw."},
+           {"pw_restitution", K::quantity, Dim::dimensionless, {}, 0.01, 1.0, "Restitution e, pw.", {},
+            "wall_material and medium: 0.24 (Table 6); plexiglass 0.6 air / 0.24; shale 0.36 / 0.144"},
+           {"pw_static_friction", K::quantity, Dim::dimensionless, {}, 0.0, 2.0, "Static friction mu_s, pw.", {},
+            "0.1944 (Table 6, plexiglass); shale 0.84"},
+           {"pw_rolling_friction", K::quantity, Dim::dimensionless, {}, 0.0, 1.0, "Rolling friction mu_r, pw.", {},
+            "0.005 (Table 6); plexiglass 6.5e-4; shale 0.24"},
        }},
       {"schedule", true, true,
        "Pump schedule: one [[schedule]] table per stage, pumped in order (pad, ramps, flush). "
@@ -85,6 +98,82 @@ const std::vector<TableSpec>& case_file_spec() {
            {"concentration", K::concentration, Dim::dimensionless, 0.0, 0.0, 0.6,
             "Proppant concentration: volume fraction (\"0.1\", \"10 %\"), ppa (\"2 ppa\"), mass per "
             "fluid volume (\"240 kg/m3\") or sand ratio (\"20 % sand ratio\"); below packing_fraction."},
+       }},
+      {"dem", false, false,
+       "DEM engine settings (propdune dem ... and calibrate ...). Physical inputs; the engine derives the "
+       "stiffness, damping and time step and reports them.",
+       {
+           {"young_modulus", K::quantity, Dim::pressure, 5e6, 1e5, 1e12,
+            "Young's modulus of the grains. Default: a reduced modulus (issue benchmark); the seed's step "
+            "(5e-6 s = 21 % of the Rayleigh time of 1.4 mm grains) implies about 8e7 Pa at nu = 0.25."},
+           {"poisson_ratio", K::quantity, Dim::dimensionless, 0.25, 0.0, 0.49, "Poisson ratio of the grains."},
+           {"wall_young_modulus", K::quantity, Dim::pressure, {}, 1e5, 1e12, "Young's modulus of the walls.", {},
+            "young_modulus (reduced like the grains)"},
+           {"wall_poisson_ratio", K::quantity, Dim::dimensionless, 0.3, 0.0, 0.49, "Poisson ratio of the walls."},
+           {"time_step_fraction", K::quantity, Dim::dimensionless, 0.2, 0.001, 1.0,
+            "Time step as a fraction of the Rayleigh time of the smallest grain (seed: 0.21; a warning "
+            "above 0.3)."},
+           {"rolling_model", K::choice, Dim::dimensionless, {}, 0, 0,
+            "Rolling resistance: constant-torque (seed Eq. 23), epsd (elastic-plastic spring-dashpot, Ai "
+            "et al. 2011) or none.",
+            {"constant-torque", "epsd", "none"}},
+           {"rolling_damping", K::quantity, Dim::dimensionless, 0.3, 0.0, 1.0,
+            "Viscous damping ratio eta_r of the epsd rolling model."},
+           {"skin", K::quantity, Dim::dimensionless, 0.2, 0.01, 2.0,
+            "Verlet-list skin as a fraction of the smallest grain diameter."},
+           {"threads", K::integer, Dim::dimensionless, 0.0, 0.0, 256.0,
+            "OpenMP threads of the force loop (0: all cores)."},
+           {"seed", K::integer, Dim::dimensionless, 1.0, 0.0, 2e9, "Random seed (sizes, positions)."},
+           {"vtk", K::boolean, Dim::dimensionless, 1.0, 0, 1, "Write VTK files (particles, walls) for ParaView."},
+           {"output_interval", K::quantity, Dim::time, {}, 1e-6, 1e5,
+            "Simulated time between VTK frames and time-series rows.", {}, "the experiment's duration / 50"},
+           {"checkpoint_interval", K::quantity, Dim::time, {}, 1e-5, 1e5,
+            "Simulated time between checkpoints (a killed run resumes from the last).", {},
+            "the experiment's duration / 10"},
+       }},
+      {"tilt", false, false,
+       "Virtual tilt test (seed 2.1.1, Fig. 1): four grains glued under a glass plate on a plane tilted "
+       "slowly; the sliding angle gives mu_s = tan(alpha).",
+       {
+           {"plate_mass", K::quantity, Dim::mass, 2e-4, 1e-7, 1.0, "Mass of the glass plate carrying the four grains."},
+           {"start_angle", K::quantity, Dim::angle, 0.0, 0.0, 1.4, "Tilt at the start."},
+           {"end_angle", K::quantity, Dim::angle, 0.7853981633974483, 0.01, 1.5, "Tilt at the end of the ramp."},
+           {"ramp_time", K::quantity, Dim::time, 4.0, 1e-3, 1e4, "Time of the ramp from start_angle to end_angle."},
+           {"slide_distance", K::quantity, Dim::dimensionless, 0.1, 1e-3, 10.0,
+            "Sliding is declared when the block has moved this many grain diameters down the plane."},
+       }},
+      {"roll", false, false,
+       "Virtual rolling test (seed 2.1.2, Figs 2-3): three grains between two plates; the lower plate is "
+       "pulled at constant speed, the upper one is held by a force sensor.",
+       {
+           {"plate_mass", K::quantity, Dim::mass, 0.01, 1e-6, 10.0, "Mass of the upper plate (its weight loads the grains)."},
+           {"plate_speed", K::quantity, Dim::velocity, 2e-3, 1e-6, 1.0, "Speed of the pulled lower plate."},
+           {"duration", K::quantity, Dim::time, 0.3, 1e-3, 1e3, "Time the lower plate is pulled."},
+       }},
+      {"bounce", false, false,
+       "Virtual bounce test (seed 2.1.3, Fig. 4): a grain dropped from H on a plate at 45 deg; its landing "
+       "points at two depths below the impact give e through Eqs 2-4.",
+       {
+           {"drop_height", K::quantity, Dim::length, 0.1, 1e-3, 10.0, "Drop height H above the impact point."},
+           {"plate_angle", K::quantity, Dim::angle, 0.7853981633974483, 0.1, 1.4, "Angle of the plate (seed: 45 deg)."},
+           {"depth1", K::quantity, Dim::length, 0.05, 1e-3, 10.0, "Depth H1 of the first landing plane below the impact."},
+           {"depth2", K::quantity, Dim::length, 0.1, 1e-3, 10.0, "Depth H2 of the second landing plane (> depth1)."},
+       }},
+      {"repose", false, false,
+       "Virtual collapse test (seed 2.2, Fig. 5): a column of grains behind a gate in a plexiglass cell; the "
+       "gate is removed and the pile comes to rest; alpha = atan(H/L) (Eq. 5) and a line fit of the surface.",
+       {
+           {"column_height", K::quantity, Dim::length, 0.02, 1e-3, 1.0, "Settled height of the column (seed: 0.02 m)."},
+           {"column_width", K::quantity, Dim::length, 0.02, 1e-3, 1.0, "Width of the column along x, behind the gate."},
+           {"cell_depth", K::quantity, Dim::length, 4e-3, 1e-3, 1.0,
+            "Depth of the cell along y between the plexiglass faces (a thin cell keeps the run short)."},
+           {"cell_length", K::quantity, Dim::length, 0.08, 2e-3, 2.0, "Length of the cell floor along x (run-out room)."},
+           {"settle_time", K::quantity, Dim::time, 0.12, 0.0, 100.0, "Time the column settles before the gate goes."},
+           {"max_time", K::quantity, Dim::time, 1.5, 0.01, 1000.0, "Longest time after the gate is removed."},
+           {"rest_speed", K::quantity, Dim::velocity, 5e-3, 1e-6, 1.0,
+            "The pile is at rest when no grain moves faster (translation: twist is undamped, see the docs)."},
+           {"solid_fraction", K::quantity, Dim::dimensionless, 0.58, 0.3, 0.7,
+            "Settled solid fraction used to size the column's mass."},
        }},
       {"numerics", false, false, "Discretisation and solver settings.",
        {

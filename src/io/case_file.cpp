@@ -372,7 +372,81 @@ void read_schedule(const toml::table& root, Case& c, std::string_view origin) {
   }
 }
 
-Case parse_root(const toml::table& root, std::string_view origin, std::string default_name) {
+constexpr const char* kDemTables[] = {"dem", "tilt", "roll", "bounce", "repose"};
+
+void read_dem_tables(const toml::table& root, Case& c, std::string_view origin) {
+  {
+    TableReader r(table_spec("dem"), sub_table(root, "dem", origin), "dem", c, origin);
+    DemSettings& d = c.dem;
+    d.young_modulus = r.quantity("young_modulus");
+    d.poisson_ratio = r.quantity("poisson_ratio");
+    d.wall_young_modulus = r.quantity("wall_young_modulus", d.young_modulus);
+    d.wall_poisson_ratio = r.quantity("wall_poisson_ratio");
+    d.time_step_fraction = r.quantity("time_step_fraction");
+    d.rolling_model = r.choice("rolling_model");
+    d.rolling_damping = r.quantity("rolling_damping");
+    d.skin = r.quantity("skin");
+    d.threads = static_cast<int>(r.integer("threads"));
+    d.seed = r.integer("seed");
+    d.vtk = r.boolean("vtk");
+    d.output_interval = r.has("output_interval") ? r.quantity("output_interval") : 0.0;
+    d.checkpoint_interval = r.has("checkpoint_interval") ? r.quantity("checkpoint_interval") : 0.0;
+  }
+  {
+    TableReader r(table_spec("tilt"), sub_table(root, "tilt", origin), "tilt", c, origin);
+    TiltTest& t = c.tilt;
+    t.plate_mass = r.quantity("plate_mass");
+    t.start_angle = r.quantity("start_angle");
+    t.end_angle = r.quantity("end_angle");
+    if (t.end_angle <= t.start_angle)
+      r.fail("end_angle", fmt::format("{} rad must exceed start_angle {} rad", fmt_si(t.end_angle), fmt_si(t.start_angle)));
+    t.ramp_time = r.quantity("ramp_time");
+    t.slide_distance = r.quantity("slide_distance");
+  }
+  {
+    TableReader r(table_spec("roll"), sub_table(root, "roll", origin), "roll", c, origin);
+    c.roll.plate_mass = r.quantity("plate_mass");
+    c.roll.plate_speed = r.quantity("plate_speed");
+    c.roll.duration = r.quantity("duration");
+  }
+  {
+    TableReader r(table_spec("bounce"), sub_table(root, "bounce", origin), "bounce", c, origin);
+    BounceTest& b = c.bounce;
+    b.drop_height = r.quantity("drop_height");
+    b.plate_angle = r.quantity("plate_angle");
+    b.depth1 = r.quantity("depth1");
+    b.depth2 = r.quantity("depth2");
+    if (b.depth2 <= b.depth1)
+      r.fail("depth2", fmt::format("{} m must exceed depth1 = {} m (two distinct landing planes)", fmt_si(b.depth2),
+                                   fmt_si(b.depth1)));
+  }
+  {
+    TableReader r(table_spec("repose"), sub_table(root, "repose", origin), "repose", c, origin);
+    ReposeTest& p = c.repose;
+    p.column_height = r.quantity("column_height");
+    p.column_width = r.quantity("column_width");
+    p.cell_depth = r.quantity("cell_depth");
+    p.cell_length = r.quantity("cell_length");
+    p.settle_time = r.quantity("settle_time");
+    p.max_time = r.quantity("max_time");
+    p.rest_speed = r.quantity("rest_speed");
+    p.solid_fraction = r.quantity("solid_fraction");
+    double dmax = 0;
+    for (double x : c.proppant.sizes.upper.empty() ? c.proppant.sizes.diameter : c.proppant.sizes.upper)
+      dmax = std::max(dmax, x);
+    if (p.cell_depth < 2 * dmax)
+      r.fail("cell_depth", fmt::format("{} m must hold at least two of the largest grains ({} m)", fmt_si(p.cell_depth),
+                                       fmt_si(2 * dmax)));
+    if (p.column_width < 3 * dmax)
+      r.fail("column_width", fmt::format("{} m must be at least three of the largest grains ({} m)",
+                                         fmt_si(p.column_width), fmt_si(3 * dmax)));
+    if (p.cell_length < 2 * p.column_width)
+      r.fail("cell_length", fmt::format("{} m leaves no run-out room: allowed from 2 x column_width = {} m",
+                                        fmt_si(p.cell_length), fmt_si(2 * p.column_width)));
+  }
+}
+
+Case parse_root(const toml::table& root, std::string_view origin, std::string default_name, CaseUse use) {
   Case c;
   c.source_file = std::string(origin);
   // Unknown top-level tables.
@@ -389,9 +463,10 @@ Case parse_root(const toml::table& root, std::string_view origin, std::string de
     c.name = r.text("name", default_name);
     c.description = r.text("description", "");
   }
-  if (!root.get("slot")) throw InputError(fmt::format("{}: slot: missing required table [slot] "
-                                                      "(length, height, aperture, well)", origin));
-  {
+  if (!root.get("slot") && use == CaseUse::rom)
+    throw InputError(fmt::format("{}: slot: missing required table [slot] (length, height, aperture, well)", origin));
+  const bool has_slot = root.get("slot") != nullptr;
+  if (has_slot) {
     TableReader r(table_spec("slot"), sub_table(root, "slot", origin), "slot", c, origin);
     Slot& s = c.slot;
     s.length = r.quantity("length");
@@ -422,7 +497,7 @@ Case parse_root(const toml::table& root, std::string_view origin, std::string de
   if (!root.get("proppant"))
     throw InputError(fmt::format("{}: proppant: missing required table [proppant] (density and a size)", origin));
   read_proppant(root, c, origin);
-  {
+  if (has_slot) {
     const double d = c.proppant.sizes.diameter.empty() ? 0 : *std::max_element(c.proppant.sizes.diameter.begin(),
                                                                                  c.proppant.sizes.diameter.end());
     if (c.slot.aperture <= d)
@@ -435,13 +510,29 @@ Case parse_root(const toml::table& root, std::string_view origin, std::string de
   {
     TableReader r(table_spec("contacts"), sub_table(root, "contacts", origin), "contacts", c, origin);
     Contacts& k = c.contacts;
-    k.pp_restitution = r.quantity("pp_restitution");
+    k.wall_material = r.choice("wall_material");
+    k.medium = r.choice("medium");
+    const bool air = k.medium == "air";
+    // Defaults: seed Table 6 (plexiglass in slickwater), or seed Table 1 for the named wall, with
+    // e_slickwater = 0.4 e_air (seed 2.1.3) and e_pp = 0.53 in air / 0.21 in slickwater (seed 2.2).
+    struct Wall1 { double e_air, mu_s, mu_r; };
+    const Wall1 w = k.wall_material == "shale"      ? Wall1{0.36, 0.84, 0.24}
+                    : k.wall_material == "plexiglass" ? Wall1{0.6, 0.1944, 6.5e-4}
+                                                      : Wall1{0.6, 0.1944, 0.005};
+    const std::string how = fmt::format("seed {} ({}, {})", k.wall_material == "table6" ? "Table 6" : "Table 1",
+                                        k.wall_material == "table6" ? "plexiglass" : k.wall_material, k.medium);
+    k.pp_restitution = r.quantity("pp_restitution", air ? 0.53 : 0.21, fmt::format("seed 2.2 ({})", k.medium));
     k.pp_static_friction = r.quantity("pp_static_friction");
     k.pp_rolling_friction = r.quantity("pp_rolling_friction");
-    k.pw_restitution = r.quantity("pw_restitution");
-    k.pw_static_friction = r.quantity("pw_static_friction");
-    k.pw_rolling_friction = r.quantity("pw_rolling_friction");
+    k.pw_restitution = r.quantity("pw_restitution", air ? w.e_air : 0.4 * w.e_air, how);
+    k.pw_static_friction = r.quantity("pw_static_friction", w.mu_s, how);
+    k.pw_rolling_friction = r.quantity("pw_rolling_friction", w.mu_r, how);
   }
+  // DEM tables: read for a DEM use, and validated (echoed) whenever a file has them.
+  const bool dem_tables = std::any_of(std::begin(kDemTables), std::end(kDemTables),
+                                      [&](const char* t) { return root.get(t) != nullptr; });
+  if (use == CaseUse::dem || dem_tables) read_dem_tables(root, c, origin);
+  if (use == CaseUse::dem && !root.get("schedule")) return c; // an experiment case: no pump schedule
   read_schedule(root, c, origin);
   {
     TableReader r(table_spec("numerics"), sub_table(root, "numerics", origin), "numerics", c, origin);
@@ -471,7 +562,7 @@ Case parse_root(const toml::table& root, std::string_view origin, std::string de
 
 } // namespace
 
-Case read_case_string(std::string_view toml_text, std::string_view origin) {
+Case read_case_string(std::string_view toml_text, std::string_view origin, CaseUse use) {
   toml::table root;
   try {
     root = toml::parse(toml_text, origin);
@@ -480,15 +571,15 @@ Case read_case_string(std::string_view toml_text, std::string_view origin) {
                                  e.source().begin.column, e.description()));
   }
   std::string name = std::filesystem::path(origin).stem().string();
-  return parse_root(root, origin, name.empty() ? "case" : name);
+  return parse_root(root, origin, name.empty() ? "case" : name, use);
 }
 
-Case read_case(const std::filesystem::path& file) {
+Case read_case(const std::filesystem::path& file, CaseUse use) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(fmt::format("{}: cannot open the case file", file.string()));
   std::stringstream ss;
   ss << in.rdbuf();
-  return read_case_string(ss.str(), file.string());
+  return read_case_string(ss.str(), file.string(), use);
 }
 
 } // namespace propdune::io

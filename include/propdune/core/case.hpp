@@ -49,6 +49,40 @@ struct Proppant {
 struct Contacts {
   double pp_restitution, pp_static_friction, pp_rolling_friction;
   double pw_restitution, pw_static_friction, pw_rolling_friction;
+  std::string wall_material{}; // table6, plexiglass, shale: where the pw defaults came from
+  std::string medium{};        // slickwater or air
+};
+
+/// DEM engine settings (case table [dem]); the engine derives stiffness, damping and step.
+struct DemSettings {
+  double young_modulus, poisson_ratio;           // grains, Pa and -
+  double wall_young_modulus, wall_poisson_ratio; // walls
+  double time_step_fraction;                     // of the smallest grain's Rayleigh time
+  std::string rolling_model;                     // constant-torque, epsd, none
+  double rolling_damping;                        // eta_r (epsd)
+  double skin;                                   // Verlet skin / smallest diameter
+  int threads;                                   // 0: all cores
+  long seed;
+  bool vtk;
+  double output_interval;     // s simulated; 0: the experiment's duration / 50
+  double checkpoint_interval; // s simulated; 0: the experiment's duration / 10
+};
+
+/// The seed's calibration tests run as DEM experiments (tables [tilt], [roll], [bounce], [repose]).
+struct TiltTest {
+  double plate_mass, start_angle, end_angle, ramp_time, slide_distance; // kg, rad, rad, s, diameters
+};
+struct RollTest {
+  double plate_mass, plate_speed, duration; // kg, m/s, s
+};
+struct BounceTest {
+  double drop_height, plate_angle, depth1, depth2; // m, rad, m, m
+};
+struct ReposeTest {
+  double column_height, column_width, cell_depth, cell_length; // m
+  double settle_time, max_time;                                // s
+  double rest_speed;                                           // m/s
+  double solid_fraction;                                       // -
 };
 
 /// A pump-schedule stage: constant rate and concentration for a duration.
@@ -78,8 +112,13 @@ struct Case {
   Fluid fluid;
   Proppant proppant;
   Contacts contacts;
-  std::vector<Stage> schedule;
+  std::vector<Stage> schedule; // empty in a DEM experiment case
   Numerics numerics;
+  DemSettings dem;             // read for DEM uses only
+  TiltTest tilt;
+  RollTest roll;
+  BounceTest bounce;
+  ReposeTest repose;
   std::vector<ResolvedParam> resolved; // every parameter with its source, for the echo
 
   double total_duration() const {
