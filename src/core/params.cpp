@@ -138,7 +138,8 @@ const std::vector<TableSpec>& case_file_spec() {
            {"plate_mass", K::quantity, Dim::mass, 2e-4, 1e-7, 1.0, "Mass of the glass plate carrying the four grains."},
            {"start_angle", K::quantity, Dim::angle, 0.0, 0.0, 1.4, "Tilt at the start."},
            {"end_angle", K::quantity, Dim::angle, 0.7853981633974483, 0.01, 1.5, "Tilt at the end of the ramp."},
-           {"ramp_time", K::quantity, Dim::time, 4.0, 1e-3, 1e4, "Time of the ramp from start_angle to end_angle."},
+           {"ramp_time", K::quantity, Dim::time, 30.0, 1e-3, 1e4,
+            "Time of the ramp from start_angle to end_angle (default: 1.5 deg/s)."},
            {"slide_distance", K::quantity, Dim::dimensionless, 0.1, 1e-3, 10.0,
             "Sliding is declared when the block has moved this many grain diameters down the plane."},
        }},
@@ -146,7 +147,7 @@ const std::vector<TableSpec>& case_file_spec() {
        "Virtual rolling test (seed 2.1.2, Figs 2-3): three grains between two plates; the lower plate is "
        "pulled at constant speed, the upper one is held by a force sensor.",
        {
-           {"plate_mass", K::quantity, Dim::mass, 0.01, 1e-6, 10.0, "Mass of the upper plate (its weight loads the grains)."},
+           {"plate_mass", K::quantity, Dim::mass, 1e-3, 1e-6, 10.0, "Mass of the upper plate (its weight loads the grains)."},
            {"plate_speed", K::quantity, Dim::velocity, 2e-3, 1e-6, 1.0, "Speed of the pulled lower plate."},
            {"duration", K::quantity, Dim::time, 0.3, 1e-3, 1e3, "Time the lower plate is pulled."},
        }},

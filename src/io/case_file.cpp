@@ -447,7 +447,7 @@ void read_dem_tables(const toml::table& root, Case& c, std::string_view origin) 
 }
 
 Case parse_root(const toml::table& root, std::string_view origin, std::string default_name, CaseUse use) {
-  Case c;
+  Case c{}; // value-initialised: tables a use does not read stay zero
   c.source_file = std::string(origin);
   // Unknown top-level tables.
   for (auto&& [k, v] : root) {
@@ -532,7 +532,12 @@ Case parse_root(const toml::table& root, std::string_view origin, std::string de
   const bool dem_tables = std::any_of(std::begin(kDemTables), std::end(kDemTables),
                                       [&](const char* t) { return root.get(t) != nullptr; });
   if (use == CaseUse::dem || dem_tables) read_dem_tables(root, c, origin);
-  if (use == CaseUse::dem && !root.get("schedule")) return c; // an experiment case: no pump schedule
+  if (use == CaseUse::dem && !root.get("schedule")) { // an experiment case: no pump schedule
+    TableReader r(table_spec("numerics"), sub_table(root, "numerics", origin), "numerics", c, origin);
+    c.numerics = Numerics{};
+    c.numerics.gravity = r.quantity("gravity");
+    return c;
+  }
   read_schedule(root, c, origin);
   {
     TableReader r(table_spec("numerics"), sub_table(root, "numerics", origin), "numerics", c, origin);

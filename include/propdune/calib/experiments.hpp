@@ -1,0 +1,97 @@
+#pragma once
+// The seed's calibration tests (Energies 2020, 13, 2099, section 2) run as DEM experiments:
+//   tilt   (Fig. 1)  four grains glued under a plate on a slowly tilted plane -> mu_s = tan(alpha)
+//   roll   (Figs 2-3) three grains between two plates, the lower pulled       -> mu_r (Eq. 1 and the
+//                    torque balance, see calib/lab_reduction.hpp)
+//   bounce (Fig. 4)  a grain dropped on a 45 deg plate, landing points at two depths -> e (Eqs 2-4)
+//   repose (Fig. 5)  collapse of a column behind a gate                       -> alpha (Eq. 5 and a
+//                    line fit of the free surface)
+// Each measures its coefficient the way the lab does and reports it beside the one it was given.
+// Every experiment writes (when given an output folder) a CSV time series, VTK frames of the
+// grains and walls with .pvd collections for ParaView, a JSON summary with the resolved inputs
+// and the derived numerics, and checkpoints from which a killed run resumes.
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "propdune/core/case.hpp"
+#include "propdune/dem/system.hpp"
+
+namespace propdune::calib {
+
+/// What the engine derived from the case's physical inputs.
+struct DerivedNumerics {
+  double dt = 0;            // s
+  double rayleigh_time = 0; // s, of the smallest grain
+  double skin = 0;          // m
+  int threads = 1;
+  std::vector<std::string> warnings;
+};
+
+/// Materials 0 (grains) and 1 (walls), contacts pp and pw, time step and list settings of a case.
+struct EngineSetup {
+  dem::Settings settings;
+  std::vector<dem::Material> materials;
+  dem::ContactSpec pp, pw;
+  DerivedNumerics derived;
+  dem::System make_system() const;
+};
+EngineSetup engine_setup(const Case& c, double smallest_radius);
+
+struct ExperimentOptions {
+  std::filesystem::path out_dir;           // empty: no files
+  bool resume = false;                     // continue from out_dir/checkpoint.bin when present
+  std::function<void(double t, double t_end, const std::string& what)> progress{}; // may be empty
+};
+
+struct TiltResult {
+  double mu_s_given = 0;
+  double onset_angle = 0;     // rad: sliding onset, extrapolated from two displacement thresholds
+  double threshold_angle = 0; // rad: tilt when the block had slid slide_distance
+  double mu_s_measured = 0;   // tan(onset_angle)
+  bool slid = false;
+};
+TiltResult run_tilt(const Case& c, const ExperimentOptions& opt = {});
+
+struct RollResult {
+  double mu_r_given = 0;
+  double sensor_force = 0;      // N, mean over the second half of the pull
+  double plate_weight = 0;      // N
+  double mu_r_torque_balance = 0; // F_s / F_n per grain
+  double mu_r_eq1 = 0;            // seed Eq. 1 as printed, F_s / (2 F_n)
+};
+RollResult run_roll(const Case& c, const ExperimentOptions& opt = {});
+
+struct BounceResult {
+  double e_given = 0;
+  double H = 0, H1 = 0, H2 = 0, S1 = 0, S2 = 0; // m, the virtual lab's measurements
+  double V0 = 0, Vx = 0, Vy = 0;                // m/s, Eqs 2-3
+  double e_measured = 0;                        // Eq. 4
+  double e_direct = 0; // normal rebound speed / normal impact speed from the grain's velocity
+};
+BounceResult run_bounce(const Case& c, const ExperimentOptions& opt = {});
+
+struct ReposeResult {
+  double mu_s = 0, mu_r = 0;  // pp pair of the run
+  double angle_eq5 = 0;       // rad, atan(H / L)
+  double angle_fit = 0;       // rad, line fit of the free surface between 15 % and 85 % of H
+  double H = 0, L = 0;        // m, pile height at the back wall and run-out from it
+  bool at_rest = false;
+  double time = 0;            // s after the gate was removed
+  std::size_t grains = 0;
+  long steps = 0;
+  double wall_seconds = 0;
+};
+ReposeResult run_repose(const Case& c, const ExperimentOptions& opt = {});
+
+/// Free-surface profile of a pile: the top of the grains in bins of width `bin` along x from 0.
+std::vector<double> surface_profile(const dem::System& s, double length, double bin);
+/// Eq. 5 and the line fit on a surface profile (heights at bin centres, bin width `bin`).
+struct PileAngles {
+  double H = 0, L = 0, angle_eq5 = 0, angle_fit = 0;
+};
+PileAngles pile_angles(const std::vector<double>& profile, double bin, double grain_diameter);
+
+} // namespace propdune::calib
