@@ -360,8 +360,25 @@ RollResult run_roll(const Case& c, const ExperimentOptions& opt) {
   }
   const double avg_from = settle + 0.5 * t.duration;
   double next_out = s.time() + dt_out, next_ck = s.time() + dt_ck;
+  // The plate on three grains is a mass on stiff springs whose contact damping is sized for the
+  // grains' mass: it would ring for the whole test. The rig damps it: a dashpot on the plate's
+  // vertical motion, critical for the grains' stiffness at the static load (quasi-static test).
+  const auto pc = dem::pair_coefficients(e.materials[0], e.materials[1], e.pw);
+  const double k_n = 1.5 * dem::hertz_k(pc.E_star, r) * std::sqrt(std::pow(W / 3 / dem::hertz_k(pc.E_star, r), 2.0 / 3.0));
+  const double dashpot = 2.0 * std::sqrt(3.0 * k_n * t.plate_mass);
+  // A constant rolling torque turns a grain by mu_r F_n R dt / I in one step: rolling slower than
+  // that, the torque flips every step and the capped law (contact_law.hpp) reads low.
+  const double I = 0.4 * e.materials[0].density * 4.0 / 3.0 * M_PI * std::pow(r, 5);
+  const double w_step = c.contacts.pw_rolling_friction * (W / 3) * r * e.settings.dt / I;
+  const double w_roll = t.plate_speed / d;
+  if (w_roll < 2 * w_step)
+    e.derived.warnings.push_back(fmt::format(
+        "roll: the grains roll at {:.3g} rad/s, below twice the {:.3g} rad/s one step of the full rolling torque "
+        "gives: the constant-torque law under-reads; raise roll.plate_speed or use dem.rolling_model = \"epsd\"",
+        w_roll, w_step));
   while (s.time() < total) {
-    s.run(10);
+    s.mutable_walls()[1].load = W - dashpot * s.walls()[1].offset_velocity;
+    s.step();
     // The sensor holds the upper plate in x: it reads the grains' pull on the plate.
     const double sensor = std::abs(s.wall_force(1).x());
     if (s.time() >= avg_from) {
@@ -417,6 +434,21 @@ BounceResult run_bounce(const Case& c, const ExperimentOptions& opt) {
   e.settings.domain_hi = Vec3(reach, 0.05, b.drop_height + 0.05);
   e.settings.skin = std::max(e.settings.skin, 10 * d); // one grain: a wide skin means few rebuilds
   e.settings.threads = 1;
+  {
+    // The Rayleigh criterion keeps the integration stable, not one impact accurate: at V0 the
+    // Hertz contact lasts t_c = 2.94 d_max / v_n (Johnson 1985, 11.4); resolve it in >= 60 steps
+    // (at 13 steps per contact the rebound of e = 0.24 comes out 6 % low).
+    const double v_n = std::sqrt(2 * g * b.drop_height) * std::cos(b.plate_angle);
+    const auto pc = dem::pair_coefficients(e.materials[0], e.materials[1], e.pw);
+    const double m = e.materials[0].density * 4.0 / 3.0 * M_PI * r * r * r;
+    const double d_max = std::pow(15.0 * m * v_n * v_n / (16.0 * pc.E_star * std::sqrt(r)), 0.4);
+    const double t_c = 2.9432 * d_max / v_n;
+    if (t_c / 60 < e.settings.dt) {
+      e.derived.warnings.push_back(fmt::format("bounce: time step {:.3g} s lowered to {:.3g} s to resolve the {:.3g} s "
+                                               "impact in 60 steps", e.settings.dt, t_c / 60, t_c));
+      e.settings.dt = e.derived.dt = t_c / 60;
+    }
+  }
   dem::System s = e.make_system();
   const double th = b.plate_angle;
   dem::Wall plate;
@@ -516,19 +548,22 @@ std::vector<double> surface_profile(const dem::System& s, double length, double 
 PileAngles pile_angles(const std::vector<double>& h, double bin, double d) {
   PileAngles a;
   if (h.empty()) return a;
-  a.H = h.size() > 1 ? 0.5 * (h[0] + h[1]) : h[0];
-  // Toe: the first bin (from the back wall) whose top is below one grain diameter.
-  std::size_t toe = h.size();
-  for (std::size_t k = 0; k < h.size(); ++k)
+  a.H = h.size() > 1 ? std::max(h[0], h[1]) : h[0];
+  // The slope runs from the crest (where the top falls below 95 % of H; the column's unslumped
+  // top stays behind it when it is wide) to the toe (the first bin below one grain diameter).
+  std::size_t crest = 0, toe = h.size();
+  while (crest < h.size() && h[crest] >= 0.95 * a.H) ++crest;
+  for (std::size_t k = crest; k < h.size(); ++k)
     if (h[k] < d) {
       toe = k;
       break;
     }
-  a.L = static_cast<double>(toe) * bin;
+  a.runout = static_cast<double>(toe) * bin;
+  a.L = static_cast<double>(toe - std::min(crest, toe)) * bin;
   a.angle_eq5 = a.L > 0 ? std::atan(a.H / a.L) : 0.0;
   // Line fit of the slope between 15 % and 85 % of H (GSL ordinary least squares).
   std::vector<double> xs, zs;
-  for (std::size_t k = 0; k < toe; ++k)
+  for (std::size_t k = crest; k < toe; ++k)
     if (h[k] >= 0.15 * a.H && h[k] <= 0.85 * a.H) {
       xs.push_back((static_cast<double>(k) + 0.5) * bin);
       zs.push_back(h[k]);
@@ -539,6 +574,16 @@ PileAngles pile_angles(const std::vector<double>& h, double bin, double d) {
     a.angle_fit = std::atan(-c1);
   }
   return a;
+}
+
+double speed_percentile(const dem::System& s, double q) {
+  std::vector<double> v;
+  v.reserve(s.particles().size());
+  for (const auto& u : s.particles().v) v.push_back(u.norm());
+  if (v.empty()) return 0;
+  const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+  return v[k];
 }
 
 ReposeResult run_repose(const Case& c, const ExperimentOptions& opt) {
@@ -576,9 +621,12 @@ ReposeResult run_repose(const Case& c, const ExperimentOptions& opt) {
     throw InputError(fmt::format("repose: the column does not fit its loose packing box ({}); raise "
                                  "repose.column_width or lower repose.column_height", col.report.message));
   for (const auto& sp : col.spheres) s.add_particle(sp.x, Vec3::Zero(), 0.5 * sp.diameter, 0);
+  // Threads pay only on a large pile: below ~2000 grains their synchronisation costs more than the
+  // contacts (measured on 2 cores), so "all cores" means one thread here.
+  if (c.dem.threads == 0 && col.spheres.size() < 2000) s.mutable_settings().threads = e.derived.threads = 1;
   const double d_mean = c.proppant.sizes.mass_mean();
-  Recorder rec(opt, "repose", {"t_s", "max_speed_m_s", "mean_kinetic_J", "pile_height_m", "runout_m",
-                               "angle_eq5_deg", "angle_fit_deg"});
+  Recorder rec(opt, "repose", {"t_s", "max_speed_m_s", "p99_speed_m_s", "mean_kinetic_J", "pile_height_m",
+                               "slope_length_m", "runout_m", "angle_eq5_deg", "angle_fit_deg"});
   const double total = t.settle_time + t.max_time;
   const double dt_out = interval_or(c.dem.output_interval, total / 50);
   const double dt_ck = interval_or(c.dem.checkpoint_interval, total / 10);
@@ -589,12 +637,15 @@ ReposeResult run_repose(const Case& c, const ExperimentOptions& opt) {
   drive(
       s, rec, total, dt_out, dt_ck, "repose",
       [&](double time) {
+        // At rest: 99 % of the grains translate slower than rest_speed (a few rattlers at the
+        // surface do not keep a settled pile "moving"; spin is not counted: twist is undamped).
         const dem::RestState rs = s.rest_state();
+        const double p99 = speed_percentile(s, 0.99);
         last = pile_angles(surface_profile(s, t.cell_length, bin), bin, d_mean);
-        rec.row({time, rs.max_speed, rs.mean_kinetic, last.H, last.L, last.angle_eq5 * 180 / M_PI,
+        rec.row({time, rs.max_speed, p99, rs.mean_kinetic, last.H, last.L, last.runout, last.angle_eq5 * 180 / M_PI,
                  last.angle_fit * 180 / M_PI});
         rec.frame(s, c.dem.vtk);
-        at_rest = time > t.settle_time + 0.05 && rs.max_speed < t.rest_speed;
+        at_rest = time > t.settle_time + 0.05 && p99 < t.rest_speed;
       },
       [&] { return at_rest; }, [] { return json::object(); });
   ReposeResult res;
@@ -615,7 +666,8 @@ ReposeResult run_repose(const Case& c, const ExperimentOptions& opt) {
                  {"angle_eq5_deg", res.angle_eq5 * 180 / M_PI},
                  {"angle_fit_deg", res.angle_fit * 180 / M_PI},
                  {"pile_height_m", res.H},
-                 {"runout_m", res.L},
+                 {"slope_length_m", res.L},
+                 {"runout_m", last.runout},
                  {"at_rest", res.at_rest},
                  {"time_after_gate_s", res.time},
                  {"grains", res.grains},

@@ -148,8 +148,11 @@ const std::vector<TableSpec>& case_file_spec() {
        "pulled at constant speed, the upper one is held by a force sensor.",
        {
            {"plate_mass", K::quantity, Dim::mass, 1e-3, 1e-6, 10.0, "Mass of the upper plate (its weight loads the grains)."},
-           {"plate_speed", K::quantity, Dim::velocity, 2e-3, 1e-6, 1.0, "Speed of the pulled lower plate."},
-           {"duration", K::quantity, Dim::time, 0.3, 1e-3, 1e3, "Time the lower plate is pulled."},
+           {"plate_speed", K::quantity, Dim::velocity, 0.01, 1e-6, 1.0,
+            "Speed of the pulled lower plate. The grains must roll faster than one step of the full "
+            "constant rolling torque turns them (mu_r F_n R dt / I); the run warns otherwise."},
+           {"duration", K::quantity, Dim::time, 0.3, 1e-3, 1e3,
+            "Time the lower plate is pulled (the sensor force is averaged over its second half)."},
        }},
       {"bounce", false, false,
        "Virtual bounce test (seed 2.1.3, Fig. 4): a grain dropped from H on a plate at 45 deg; its landing "
@@ -172,7 +175,7 @@ const std::vector<TableSpec>& case_file_spec() {
            {"settle_time", K::quantity, Dim::time, 0.12, 0.0, 100.0, "Time the column settles before the gate goes."},
            {"max_time", K::quantity, Dim::time, 1.5, 0.01, 1000.0, "Longest time after the gate is removed."},
            {"rest_speed", K::quantity, Dim::velocity, 5e-3, 1e-6, 1.0,
-            "The pile is at rest when no grain moves faster (translation: twist is undamped, see the docs)."},
+            "The pile is at rest when 99 % of the grains translate slower (spin is not counted: twist is undamped)."},
            {"solid_fraction", K::quantity, Dim::dimensionless, 0.58, 0.3, 0.7,
             "Settled solid fraction used to size the column's mass."},
        }},

@@ -77,7 +77,7 @@ struct ReposeResult {
   double mu_s = 0, mu_r = 0;  // pp pair of the run
   double angle_eq5 = 0;       // rad, atan(H / L)
   double angle_fit = 0;       // rad, line fit of the free surface between 15 % and 85 % of H
-  double H = 0, L = 0;        // m, pile height at the back wall and run-out from it
+  double H = 0, L = 0;        // m, pile height at the back wall and slope length (crest to toe)
   bool at_rest = false;
   double time = 0;            // s after the gate was removed
   std::size_t grains = 0;
@@ -90,7 +90,10 @@ ReposeResult run_repose(const Case& c, const ExperimentOptions& opt = {});
 std::vector<double> surface_profile(const dem::System& s, double length, double bin);
 /// Eq. 5 and the line fit on a surface profile (heights at bin centres, bin width `bin`).
 struct PileAngles {
-  double H = 0, L = 0, angle_eq5 = 0, angle_fit = 0;
+  double H = 0;       // m, pile height at the back wall
+  double L = 0;       // m, horizontal length of the slope, crest to toe
+  double runout = 0;  // m, toe position from the back wall
+  double angle_eq5 = 0, angle_fit = 0; // rad
 };
 PileAngles pile_angles(const std::vector<double>& profile, double bin, double grain_diameter);
 
