@@ -41,3 +41,8 @@ set_tests_properties(docs_case_file_reference_up_to_date PROPERTIES LABELS cli)
 add_test(NAME validation_rom_table8
          COMMAND bash ${PROJECT_SOURCE_DIR}/validation/run_rom_validation.sh $<TARGET_FILE:propdune>)
 set_tests_properties(validation_rom_table8 PROPERTIES LABELS validation)
+# DEM validation: the virtual lab tests and a bounded Table 5 sweep (label validation; about a
+# minute; PROPDUNE_VALIDATION_FULL=1 runs the full 12-pair sweep).
+add_test(NAME validation_dem_calibration
+         COMMAND bash ${PROJECT_SOURCE_DIR}/validation/run_dem_validation.sh $<TARGET_FILE:propdune>)
+set_tests_properties(validation_dem_calibration PROPERTIES LABELS validation TIMEOUT 1200)
