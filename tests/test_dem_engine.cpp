@@ -341,3 +341,60 @@ TEST_CASE("a time step far too large stops with the likely cause", "[dem][health
   s.add_particle(Vec3(r + 1e-6, 0, 0), Vec3(-1, 0, 0), r, 0);
   CHECK_THROWS_WITH(s.run(1000), Contains("time step"));
 }
+
+TEST_CASE("a rough wall: a grain settles in the valley of a height-field profile", "[dem][walls]") {
+  // Profile h(s) = A cos(2 pi s / lambda), A = 0.3 mm, lambda = 6 mm: the valley's radius of
+  // curvature (lambda^2 / (4 pi^2 A) = 3 mm) exceeds the grain's, so it touches at one point.
+  const double r = 0.4e-3, A = 0.3e-3, lambda = 6e-3, ds = 0.05e-3;
+  Settings st = quiet_settings(0.1 * rayleigh_time(grain(), r));
+  st.gravity = Vec3(0, 0, -9.81);
+  st.rolling = RollingModel::constant_torque;
+  System s(st, {grain(), plate()});
+  s.set_contact(0, 1, {0.3, 0.5, 0.1});
+  Wall w;
+  w.material = 1;
+  w.profile_spacing = ds;
+  w.profile_start = -lambda;
+  for (double x = -lambda; x <= lambda + 1e-12; x += ds) w.profile.push_back(A * std::cos(2 * M_PI * x / lambda));
+  s.add_wall(w);
+  // Dropped on the flank, a third of the way from the valley (s = lambda / 2) to the crest.
+  const double x0 = lambda / 2 - lambda / 6;
+  s.add_particle(Vec3(x0, 0, A * std::cos(2 * M_PI * x0 / lambda) + r + 0.2e-3), Vec3::Zero(), r, 0);
+  s.run(std::lround(0.6 / st.dt));
+  const Vec3 x = s.particles().x[0];
+  // Rolling resistance holds a grain where the slope h' is below mu_r: it stops within
+  // |s - lambda/2| <= lambda / (2 pi) asin(mu_r / (2 pi A / lambda)) of the valley bottom.
+  const double reach = lambda / (2 * M_PI) * std::asin(0.1 / (2 * M_PI * A / lambda));
+  CHECK(std::abs(x.x() - lambda / 2) <= reach);
+  CHECK(std::abs(x.x() - x0) > 0.5 * std::abs(lambda / 2 - x0)); // it did roll down the flank
+  CHECK(x.z() == Approx(A * std::cos(2 * M_PI * x.x() / lambda) + r).margin(0.02 * r)); // on the surface
+  CHECK(s.particles().v[0].norm() < 1e-4);
+}
+
+TEST_CASE("walls move, tilt and vanish on their schedule", "[dem][walls]") {
+  Wall w;
+  w.point = Vec3(1, 0, 0);
+  w.normal = Vec3(0, 0, 1);
+  w.hinge_point = Vec3(0, 0, 0);
+  w.hinge_axis = Vec3(0, 1, 0);
+  w.tilt_rate = 0.1; // rad/s
+  w.tilt_start = 1;
+  w.tilt_end = 3;
+  w.velocity = Vec3(0.5, 0, 0);
+  w.move_start = 10;
+  w.move_end = 12;
+  w.remove_time = 20;
+  const WallPose p0 = wall_pose(w, 0.5), p2 = wall_pose(w, 2.0), p5 = wall_pose(w, 5.0);
+  CHECK(p0.angle == 0);
+  CHECK(p2.angle == Approx(0.1));
+  CHECK(p5.angle == Approx(0.2)); // the tilt stops at tilt_end
+  CHECK(p2.normal.x() == Approx(std::sin(0.1)));
+  CHECK(p2.point.x() == Approx(std::cos(0.1)));
+  CHECK(p2.point.z() == Approx(-std::sin(0.1)));
+  CHECK(p2.omega.y() == Approx(0.1));
+  CHECK(p5.omega.norm() == 0);
+  CHECK(wall_pose(w, 11).velocity.x() == Approx(0.5));
+  CHECK(wall_pose(w, 13).hinge.x() == Approx(1.0)); // moved 0.5 m/s x 2 s
+  CHECK(wall_pose(w, 19.9).active);
+  CHECK_FALSE(wall_pose(w, 20.0).active);
+}
