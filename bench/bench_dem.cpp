@@ -2,7 +2,22 @@
 // (0.5-0.8 mm, rho = 3223 kg/m^3, E = 5e6 Pa, nu = 0.25, mu_s = 0.6, CDT mu_r = 0.05, e = 0.53,
 // dt = 20 % of the Rayleigh time) in a 10 mm x 10 mm box. The bed is settled once (not timed);
 // each benchmark copies it and times steps. Reported: particle-steps per second ("items"), the
-// bytes per particle with contact history, contacts per particle and list pairs per particle.
+// bytes per particle with contact history, contacts per particle, list pairs per particle and
+// list rebuilds per 1000 steps.
+//
+// Settling: the grains fall from a loose lattice 34 mm high into a bed about 18 mm high. The
+// column has landed and compacted after 0.1 s; what is left is the slow decay of rattling
+// grains. That tail is cut short by quenching: 5 times, all velocities are set to zero and the
+// bed relaxes for 300 steps (2 ms), all at the real settings: 16,000 steps instead of the 29,000
+// of 0.2 s. The bed matches one settled for 0.2 s: 2.23 contacts and 3.48 list pairs per grain
+// (against 2.25 and 3.49), a mean kinetic energy of 1e-13 J per grain (0.6 mm/s; 2e-13 J after
+// 0.2 s), and in both a few grains creeping into voids at 2-5 cm/s, which set the rebuild rate
+// (5-8 per 1000 steps).
+// PROPDUNE_BENCH_DEM_BED=file keeps the settled bed in a checkpoint (written if missing, read if
+// present), so that variants of the engine can be timed on the very same bed (it is the engine's
+// state: remove it when the engine's state layout changes).
+#include <cstdlib>
+#include <filesystem>
 #include <random>
 
 #include <benchmark/benchmark.h>
@@ -12,7 +27,7 @@
 namespace {
 using namespace propdune::dem;
 
-System make_bed() {
+System empty_box() {
   const Material grain{"ceramic", 3223.0, 5e6, 0.25};
   const Material wall{"plexiglass", 1130.0, 5e6, 0.3};
   Settings st;
@@ -39,6 +54,16 @@ System make_bed() {
   add_wall(Vec3(L, 0, 0), Vec3(-1, 0, 0), Vec3(0, 1, 0));
   add_wall(Vec3(0, 0, 0), Vec3(0, 1, 0), Vec3(1, 0, 0));
   add_wall(Vec3(0, L, 0), Vec3(0, -1, 0), Vec3(1, 0, 0));
+  return s;
+}
+
+System make_bed() {
+  System s = empty_box();
+  const char* cache = std::getenv("PROPDUNE_BENCH_DEM_BED");
+  if (cache && std::filesystem::exists(cache)) {
+    s.read_checkpoint(cache);
+    return s;
+  }
   std::mt19937_64 rng(42);
   std::uniform_real_distribution<double> u(0, 1);
   const double a = 0.82e-3; // lattice spacing > largest diameter
@@ -52,7 +77,14 @@ System make_bed() {
                        Vec3::Zero(), r, 0);
       }
   s.mutable_settings().threads = 2;
-  s.run(static_cast<long>(0.2 / st.dt)); // fall and settle
+  s.run(static_cast<long>(0.1 / s.settings().dt)); // fall and compact
+  for (int quench = 0; quench < 5; ++quench) {     // and come to rest
+    auto& p = s.mutable_particles();
+    for (auto& v : p.v) v.setZero();
+    for (auto& w : p.w) w.setZero();
+    s.run(300);
+  }
+  if (cache) s.write_checkpoint(cache);
   return s;
 }
 
@@ -64,8 +96,8 @@ const System& settled_bed() {
 void BM_dem_settled_bed(benchmark::State& state) {
   System s = settled_bed();
   s.mutable_settings().threads = static_cast<int>(state.range(0));
-  s.run(50); // warm the buffers
-  const long steps0 = s.statistics().steps;
+  s.run(50); // warm the caches and the thread layout
+  const long steps0 = s.statistics().steps, rebuilds0 = s.statistics().rebuilds;
   for (auto _ : state) s.run(100);
   const double n = static_cast<double>(s.particles().size());
   state.SetItemsProcessed(static_cast<int64_t>(n * static_cast<double>(s.statistics().steps - steps0)));
@@ -73,6 +105,8 @@ void BM_dem_settled_bed(benchmark::State& state) {
   state.counters["bytes_per_particle"] = s.bytes_per_particle();
   state.counters["contacts_per_particle"] = static_cast<double>(s.statistics().contacts) / n;
   state.counters["list_pairs_per_particle"] = static_cast<double>(s.statistics().list_pairs) / n;
+  state.counters["rebuilds_per_kstep"] =
+      1000.0 * static_cast<double>(s.statistics().rebuilds - rebuilds0) / static_cast<double>(s.statistics().steps - steps0);
   state.counters["max_speed_m_s"] = s.rest_state().max_speed;
 }
 BENCHMARK(BM_dem_settled_bed)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -2,6 +2,7 @@
 #include "propdune/dem/system.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -108,10 +109,9 @@ int System::add_particle(const Vec3& x, const Vec3& v, double radius, int materi
   p_.material.push_back(material);
   p_.id.push_back(next_id_);
   p_.group.push_back(group);
-  for (std::size_t k = 0; k < walls_.size(); ++k) {
-    wall_hist_t_.push_back(Vec3::Zero());
-    wall_hist_r_.push_back(Vec3::Zero());
-  }
+  for (std::size_t k = 0; k < walls_.size(); ++k) wall_hist_t_.push_back(Vec3::Zero());
+  if (!wall_hist_r_.empty()) // else allocated (zero) when the EPSD model first needs it
+    for (std::size_t k = 0; k < walls_.size(); ++k) wall_hist_r_.push_back(Vec3::Zero());
   return next_id_++;
 }
 
@@ -214,19 +214,17 @@ void System::sort_by_cell() {
   for (auto* a : {&p_.radius, &p_.mass, &p_.inv_mass, &p_.inv_inertia}) permute(*a, order);
   for (auto* a : {&p_.material, &p_.id, &p_.group}) permute(*a, order);
   const std::size_t nw = walls_.size();
-  if (nw) {
-    std::vector<Vec3> ht(n * nw), hr(n * nw);
+  for (auto* hist : {&wall_hist_t_, &wall_hist_r_}) {
+    if (nw == 0 || hist->empty()) continue;
+    std::vector<Vec3> h(n * nw);
     for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t k = 0; k < nw; ++k) {
-        ht[i * nw + k] = wall_hist_t_[order[i] * nw + k];
-        hr[i * nw + k] = wall_hist_r_[order[i] * nw + k];
-      }
-    wall_hist_t_.swap(ht);
-    wall_hist_r_.swap(hr);
+      for (std::size_t k = 0; k < nw; ++k) h[i * nw + k] = (*hist)[order[i] * nw + k];
+    hist->swap(h);
   }
 }
 
 void System::build_list() {
+  settings_.threads = std::max(1, settings_.threads);
   stash_history();
   // Grains outside the domain are removed (outflow, or a grain that escaped).
   const Vec3 lo = settings_.domain_lo, hi = settings_.domain_hi;
@@ -241,6 +239,8 @@ void System::build_list() {
   list_j_.clear();
   x_ref_ = p_.x;
   ++stats_.rebuilds;
+  layout_valid_ = false;
+  masks_valid_ = false;
   if (n == 0) {
     hist_t_.clear();
     hist_r_.clear();
@@ -319,6 +319,7 @@ void System::build_list() {
   stash_.clear();
   stats_.list_pairs = list_j_.size();
   list_valid_ = true;
+  layout_valid_ = false;
 }
 
 std::vector<std::pair<int, int>> System::list_pairs_by_id() const {
@@ -337,19 +338,44 @@ std::vector<std::pair<int, int>> System::list_pairs_by_id() const {
 
 namespace {
 
-/// Contact of a grain with a wall face at `pose`; returns false if none. Fills the normal (from
-/// the wall to the grain), the overlap and the contact point.
-bool wall_contact(const Wall& w, const WallPose& pose, const Vec3& x, double r, Vec3& n, double& overlap, Vec3& q) {
+/// A wall at the current time, as the contact search sees it: its pose and, for a rough face,
+/// the range of its heights (a grain farther than a radius from that band cannot touch it).
+struct WallFace {
+  const Wall* wall;
+  WallPose pose;
+  bool bounded; // finite rectangle
+  double h_lo, h_hi;
+};
+
+WallFace wall_face(const Wall& w, double t) {
+  WallFace f{&w, wall_pose(w, t), std::isfinite(w.half_u) || std::isfinite(w.half_w), 0, 0};
+  if (!w.profile.empty()) {
+    const auto [lo, hi] = std::minmax_element(w.profile.begin(), w.profile.end());
+    f.h_lo = *lo;
+    f.h_hi = *hi;
+  }
+  return f;
+}
+
+/// Contact of a grain with a wall face; returns false if none. Fills the normal (from the wall
+/// to the grain), the overlap and the contact point. Most grains are far from most walls: the
+/// distance along the normal is tested first, the in-plane extent only for a finite face.
+inline bool wall_contact(const WallFace& f, const Vec3& x, double r, Vec3& n, double& overlap, Vec3& q) {
+  const Wall& w = *f.wall;
+  const WallPose& pose = f.pose;
   const Vec3 d = x - pose.point;
-  const double su = d.dot(pose.u), sw = d.dot(pose.w), sn = d.dot(pose.normal);
-  if (std::abs(su) > w.half_u || std::abs(sw) > w.half_w) return false;
+  const double sn = d.dot(pose.normal);
   if (w.profile.empty()) {
     if (sn >= r || sn <= -r) return false; // behind the face by more than a radius: not this face
+    if (f.bounded && (std::abs(d.dot(pose.u)) > w.half_u || std::abs(d.dot(pose.w)) > w.half_w)) return false;
     n = pose.normal;
     overlap = r - sn;
     q = x - sn * pose.normal;
     return true;
   }
+  if (sn >= f.h_hi + r || sn <= f.h_lo - r) return false;
+  const double su = d.dot(pose.u), sw = d.dot(pose.w);
+  if (std::abs(su) > w.half_u || std::abs(sw) > w.half_w) return false;
   // Rough face: nearest point of the piecewise-linear profile (one contact per grain and wall).
   const double ds = w.profile_spacing;
   const long m = static_cast<long>(w.profile.size());
@@ -382,153 +408,334 @@ bool wall_contact(const Wall& w, const WallPose& pose, const Vec3& x, double r, 
   return true;
 }
 
+/// Whether a grain at x (radius r) may touch the face once either has moved by up to `margin`
+/// (a superset of wall_contact: the same tests, each widened by the margin).
+bool may_touch(const WallFace& f, const Vec3& x, double r, double margin) {
+  const Vec3 d = x - f.pose.point;
+  const double sn = d.dot(f.pose.normal), reach = r + margin;
+  if (sn >= f.h_hi + reach || sn <= f.h_lo - reach) return false;
+  const Wall& w = *f.wall;
+  return !f.bounded || (std::abs(d.dot(f.pose.u)) <= w.half_u + margin && std::abs(d.dot(f.pose.w)) <= w.half_w + margin);
+}
+
+/// Largest displacement, over the box [lo, hi], of the rigid motion that takes a wall from
+/// pose a to pose b. The motion is affine, so the largest displacement is at a corner. Every
+/// coordinate of a grain in the wall's frame (and so its distance to a flat or rough face)
+/// changes by at most this much.
+double pose_shift(const WallPose& a, const WallPose& b, const Vec3& lo, const Vec3& hi) {
+  Eigen::Matrix3d fa, fb;
+  fa << a.u, a.normal, a.w;
+  fb << b.u, b.normal, b.w;
+  const Eigen::Matrix3d rot = fb * fa.transpose();
+  double worst = 0;
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 p((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(), (c & 4) ? hi.z() : lo.z());
+    worst = std::max(worst, (b.point + rot * (p - a.point) - p).norm());
+  }
+  return worst;
+}
+
+/// The next wall to test for a grain: the lowest wall left in its mask (taken out of it), else
+/// `from` or 64, whichever is larger (walls beyond the mask are all tested).
+inline std::size_t next_wall(std::uint64_t& mask, std::size_t from) {
+  if (mask == 0) return std::max<std::size_t>(from, 64);
+  const auto k = static_cast<std::size_t>(std::countr_zero(mask));
+  mask &= mask - 1;
+  return k;
+}
+
+/// Zeroes a spring unless it is zero already (most are: a write per list entry and wall per
+/// step would be most of the memory traffic of the force loop).
+inline void clear_spring(Vec3& s) {
+  if (s.x() != 0 || s.y() != 0 || s.z() != 0) s.setZero();
+}
+
 } // namespace
 
-template <RollingModel R> void System::pair_forces() {
-  const std::size_t n = p_.size(), nw = walls_.size();
-  const int nt = settings_.threads;
-  const double dt = settings_.dt;
-  const Vec3 g = settings_.gravity;
-  std::vector<WallPose> poses(nw);
-  for (std::size_t k = 0; k < nw; ++k) poses[k] = wall_pose(walls_[k], time_);
-  if (static_cast<int>(buf_f_.size()) != nt) {
-    buf_f_.assign(static_cast<std::size_t>(nt), {});
-    buf_t_.assign(static_cast<std::size_t>(nt), {});
-    buf_wall_.assign(static_cast<std::size_t>(nt), {});
+void System::update_wall_masks() {
+  const std::size_t n = p_.size(), nw = walls_.size(), nm = std::min<std::size_t>(nw, 64);
+  const double margin = settings_.skin;
+  std::vector<WallFace> faces;
+  for (std::size_t k = 0; k < nm; ++k) faces.push_back(wall_face(walls_[k], time_));
+  auto shape = [](const WallFace& f) { return std::array<double, 4>{f.wall->half_u, f.wall->half_w, f.h_lo, f.h_hi}; };
+  bool valid = masks_valid_ && wall_mask_.size() == n && mask_pose_.size() == nm && mask_margin_ == margin;
+  // Grains are at most skin/2 from x_ref_ (or the list is rebuilt); a wall at most 0.4 skin from
+  // its pose at the last update: together less than the margin.
+  const Vec3 lo = settings_.domain_lo - Vec3::Constant(margin), hi = settings_.domain_hi + Vec3::Constant(margin);
+  for (std::size_t k = 0; k < nm && valid; ++k)
+    valid = shape(faces[k]) == mask_shape_[k] && pose_shift(mask_pose_[k], faces[k].pose, lo, hi) <= 0.4 * margin;
+  if (valid) return;
+  wall_mask_.assign(n, 0);
+  const bool has_r = !wall_hist_r_.empty();
+#pragma omp parallel for num_threads(settings_.threads) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint64_t m = 0;
+    for (std::size_t k = 0; k < nm; ++k) {
+      if (may_touch(faces[k], x_ref_[i], p_.radius[i], margin)) {
+        m |= std::uint64_t{1} << k;
+      } else { // not touching now (so the force loop would zero its springs): zero them here
+        clear_spring(wall_hist_t_[i * nw + k]);
+        if (has_r) clear_spring(wall_hist_r_[i * nw + k]);
+      }
+    }
+    wall_mask_[i] = m;
   }
+  mask_pose_.clear();
+  mask_shape_.clear();
+  for (const auto& f : faces) {
+    mask_pose_.push_back(f.pose);
+    mask_shape_.push_back(shape(f));
+  }
+  mask_margin_ = margin;
+  masks_valid_ = true;
+}
+
+void System::update_thread_layout() {
+  const int nt = settings_.threads;
+  const std::size_t n = p_.size();
+  if (layout_valid_ && layout_threads_ == nt && block_.size() == static_cast<std::size_t>(nt) + 1 && block_.back() == n)
+    return;
+  const auto nb = static_cast<std::size_t>(nt);
+  // Cut where the work (list entries, plus the walls and integration of each grain, worth about
+  // two entries) is split evenly; the work is monotone in the index, so a binary search finds it.
+  block_.assign(nb + 1, n);
+  block_[0] = 0;
+  const double total = static_cast<double>(list_start_[n]) + 2.0 * static_cast<double>(n);
+  for (std::size_t b = 1; b < nb; ++b) {
+    const double target = total * static_cast<double>(b) / static_cast<double>(nb);
+    std::size_t lo = block_[b - 1], hi = n;
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (static_cast<double>(list_start_[mid]) + 2.0 * static_cast<double>(mid) < target) lo = mid + 1;
+      else hi = mid;
+    }
+    block_[b] = lo;
+  }
+  // Cut pairs: every entry of block b whose partner lies beyond the block gets a slot, in list
+  // order (the order in which block b's loop meets them); the receiving blocks read them by grain.
+  cross_base_.assign(nb + 1, 0);
+  std::vector<std::vector<CrossShare>> in(nb);
+  int slot = 0;
+  for (std::size_t b = 0; b < nb; ++b) {
+    cross_base_[b] = static_cast<std::size_t>(slot);
+    for (std::size_t k = list_start_[block_[b]]; k < list_start_[block_[b + 1]]; ++k) {
+      const auto j = static_cast<std::size_t>(list_j_[k]);
+      if (j < block_[b + 1]) continue;
+      const auto owner = static_cast<std::size_t>(std::upper_bound(block_.begin(), block_.end(), j) - block_.begin()) - 1;
+      in[owner].push_back({list_j_[k], slot++});
+    }
+  }
+  cross_base_[nb] = static_cast<std::size_t>(slot);
+  cross_in_.clear();
+  cross_in_start_.assign(nb + 1, 0);
+  for (std::size_t b = 0; b < nb; ++b) {
+    std::sort(in[b].begin(), in[b].end(),
+              [](const CrossShare& l, const CrossShare& r) { return l.j != r.j ? l.j < r.j : l.slot < r.slot; });
+    cross_in_.insert(cross_in_.end(), in[b].begin(), in[b].end());
+    cross_in_start_[b + 1] = cross_in_.size();
+  }
+  cross_f_.assign(static_cast<std::size_t>(slot), Vec3::Zero());
+  cross_t_.assign(static_cast<std::size_t>(slot), Vec3::Zero());
+  buf_wall_.assign(nb * walls_.size(), Vec3::Zero());
+  layout_threads_ = nt;
+  layout_valid_ = true;
+}
+
+void System::predict_end_velocities() {
   // End-of-step velocity estimates for the damping (see RelativeMotion): v + a dt/2 with the
-  // forces of the previous step.
+  // forces of the previous step. The kick-drift pass computes them on the fly; this is for the
+  // first step and after a rebuild (which reorders the grains).
+  const std::size_t n = p_.size();
+  const double h = 0.5 * settings_.dt;
   v_end_.resize(n);
   w_end_.resize(n);
-  const double h = 0.5 * dt;
-#pragma omp parallel for num_threads(nt) schedule(static)
+#pragma omp parallel for num_threads(settings_.threads) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     v_end_[i] = p_.v[i] + (h * p_.inv_mass[i]) * p_.f[i];
     w_end_[i] = p_.w[i] + (h * p_.inv_inertia[i]) * p_.t[i];
   }
-  double max_ratio = 0;
+}
+
+template <RollingModel R> void System::pair_forces(bool kick) {
+  const std::size_t nw = walls_.size();
+  const int nt = settings_.threads;
+  const auto nb = static_cast<std::size_t>(nt);
+  const double dt = settings_.dt, h = 0.5 * dt;
+  const Vec3 g = settings_.gravity;
+  constexpr bool epsd = R == RollingModel::epsd;
+  if constexpr (epsd) { // the model may have been switched on after the list was built
+    if (hist_r_.size() != hist_t_.size()) hist_r_.assign(hist_t_.size(), Vec3::Zero());
+    if (wall_hist_r_.size() != wall_hist_t_.size()) wall_hist_r_.assign(wall_hist_t_.size(), Vec3::Zero());
+  }
+  std::vector<WallFace> faces;
+  faces.reserve(nw);
+  for (std::size_t k = 0; k < nw; ++k) faces.push_back(wall_face(walls_[k], time_));
+  update_wall_masks();
+  update_thread_layout();
+  // The hot loop works on raw arrays.
+  Vec3 *const f = p_.f.data(), *const t = p_.t.data(), *const v = p_.v.data(), *const w = p_.w.data();
+  const Vec3 *const x = p_.x.data(), *const v_end = v_end_.data(), *const w_end = w_end_.data();
+  const double *const radius = p_.radius.data(), *const mass = p_.mass.data(), *const inv_mass = p_.inv_mass.data(),
+               *const inv_inertia = p_.inv_inertia.data();
+  const int* const material = p_.material.data();
+  const std::size_t* const start = list_start_.data();
+  const int* const list_j = list_j_.data();
+  Vec3* const hist_t = hist_t_.data();
+  Vec3* const hist_r = epsd ? hist_r_.data() : nullptr;
+  Vec3* const whist_t = wall_hist_t_.data();
+  Vec3* const whist_r = epsd ? wall_hist_r_.data() : nullptr;
+  const std::uint64_t* const wall_mask = wall_mask_.data();
+  const PairCoefficients* const coeff = coeff_.data();
+  const int nmat = nmat_;
+  double max_ratio = 0; // largest overlap / radius
   std::size_t contacts = 0;
 #pragma omp parallel num_threads(nt) reduction(max : max_ratio) reduction(+ : contacts)
   {
-    const int tid = omp_get_thread_num();
-    const bool direct = nt == 1; // one thread: write the partner's share in place
-    auto& bf = buf_f_[static_cast<std::size_t>(tid)];
-    auto& bt = buf_t_[static_cast<std::size_t>(tid)];
-    auto& bw = buf_wall_[static_cast<std::size_t>(tid)];
-    if (!direct) {
-      bf.assign(n, Vec3::Zero());
-      bt.assign(n, Vec3::Zero());
-    }
-    bw.assign(nw, Vec3::Zero());
-    Vec3* pf = direct ? p_.f.data() : bf.data();
-    Vec3* pt = direct ? p_.t.data() : bt.data();
-    if (direct) {
-      for (std::size_t i = 0; i < n; ++i) {
-        p_.f[i] = p_.mass[i] * g;
-        p_.t[i].setZero();
+    // Blocks are dealt to the threads there are (OpenMP may give fewer than asked for): the
+    // result depends on the layout only, never on which thread ran a block.
+    const auto team = static_cast<std::size_t>(omp_get_num_threads());
+    const auto tid = static_cast<std::size_t>(omp_get_thread_num());
+    Vec3 dummy = Vec3::Zero(); // the rolling spring of the models that keep none
+    std::vector<Vec3> bw(nw);  // forces on the walls, summed here (buf_wall_ of two blocks share cache lines)
+    for (std::size_t b = tid; b < nb; b += team) {
+      const std::size_t lo = block_[b], hi = block_[b + 1];
+      std::fill(bw.begin(), bw.end(), Vec3::Zero());
+      for (std::size_t i = lo; i < hi; ++i) { // the block's grains receive shares only from the block
+        f[i] = mass[i] * g;
+        t[i].setZero();
       }
-    }
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      Vec3 fi = direct ? Vec3::Zero() : Vec3(p_.mass[i] * g);
-      Vec3 ti = Vec3::Zero();
-      const Vec3 xi_ = p_.x[i], vi = p_.v[i], wi = p_.w[i], vi_end = v_end_[i], wi_end = w_end_[i];
-      const double ri = p_.radius[i], inv_mi = p_.inv_mass[i], inv_Ii = p_.inv_inertia[i];
-      const int mi = p_.material[i];
-      for (std::size_t k = list_start_[i]; k < list_start_[i + 1]; ++k) {
-        const std::size_t j = static_cast<std::size_t>(list_j_[k]);
-        const Vec3 d = xi_ - p_.x[j];
-        const double rs = ri + p_.radius[j];
-        const double d2 = d.squaredNorm();
-        if (d2 >= rs * rs) {
-          hist_t_[k].setZero();
-          if constexpr (R == RollingModel::epsd) hist_r_[k].setZero();
-          continue;
+      for (std::size_t e = cross_base_[b]; e < cross_base_[b + 1]; ++e) { // cut pairs not touching: zero
+        cross_f_[e].setZero();
+        cross_t_[e].setZero();
+      }
+      std::size_t slot = cross_base_[b]; // of the next cut pair
+      for (std::size_t i = lo; i < hi; ++i) {
+        Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
+        const Vec3 xi_ = x[i], vi = v[i], wi = w[i], vi_end = v_end[i], wi_end = w_end[i];
+        const double ri = radius[i], inv_mi = inv_mass[i], inv_Ii = inv_inertia[i];
+        const PairCoefficients* const ci = coeff + material[i] * nmat;
+        // The grain's entries in chunks, each in two passes: first sort them into touching or
+        // not, without a branch (about a third are not, in no predictable pattern: a branch
+        // per entry costs more than the test), then the contacts.
+        constexpr std::size_t kChunk = 32;
+        for (std::size_t k0 = start[i]; k0 < start[i + 1]; k0 += kChunk) {
+          const std::size_t k1 = std::min(k0 + kChunk, start[i + 1]);
+          std::size_t touching[kChunk], touching_slot[kChunk], apart[kChunk];
+          std::size_t n_touching = 0, n_apart = 0;
+          for (std::size_t k = k0; k < k1; ++k) {
+            const auto j = static_cast<std::size_t>(list_j[k]);
+            const double rs = ri + radius[j];
+            const bool touch = (xi_ - x[j]).squaredNorm() < rs * rs;
+            touching[n_touching] = k;
+            touching_slot[n_touching] = slot;
+            apart[n_apart] = k;
+            n_touching += touch;
+            n_apart += !touch;
+            slot += j >= hi;
+          }
+          for (std::size_t e = 0; e < n_apart; ++e) {
+            clear_spring(hist_t[apart[e]]);
+            if constexpr (epsd) clear_spring(hist_r[apart[e]]);
+          }
+          for (std::size_t e = 0; e < n_touching; ++e) {
+            const std::size_t k = touching[e];
+            const auto j = static_cast<std::size_t>(list_j[k]);
+            const Vec3 d = xi_ - x[j];
+            const double rj = radius[j], rs = ri + rj;
+            const double dist = std::sqrt(d.squaredNorm());
+            const double inv_mj = inv_mass[j], inv_Ij = inv_inertia[j];
+            ContactGeometry geo;
+            geo.n = d / dist;
+            geo.overlap = rs - dist;
+            geo.R_eff = ri * rj / rs;
+            geo.m_eff = 1.0 / (inv_mi + inv_mj);
+            geo.arm1 = ri - 0.5 * geo.overlap;
+            geo.arm2 = rj - 0.5 * geo.overlap;
+            geo.R_roll = 2.0 * geo.R_eff;
+            geo.inv_I = inv_Ii + inv_Ij;
+            if constexpr (epsd)
+              geo.I_roll = 1.0 / (1.0 / (1.0 / inv_Ii + ri * ri / inv_mi) + 1.0 / (1.0 / inv_Ij + rj * rj / inv_mj));
+            else
+              geo.I_roll = 0;
+            const Vec3 wj = w[j], wj_end = w_end[j];
+            const RelativeMotion rel{vi - v[j] - (geo.arm1 * wi + geo.arm2 * wj).cross(geo.n), wi - wj,
+                                     vi_end - v_end[j] - (geo.arm1 * wi_end + geo.arm2 * wj_end).cross(geo.n),
+                                     wi_end - wj_end};
+            const ContactResult c =
+                hertz_mindlin<R>(ci[material[j]], geo, rel, dt, hist_t[k], epsd ? hist_r[k] : dummy);
+            fi += c.force;
+            ti += c.torque1;
+            if (j < hi) {
+              f[j] -= c.force;
+              t[j] += c.torque2;
+            } else {
+              cross_f_[touching_slot[e]] = -c.force;
+              cross_t_[touching_slot[e]] = c.torque2;
+            }
+            const double r_min = std::min(ri, rj);
+            if (geo.overlap > max_ratio * r_min) max_ratio = geo.overlap / r_min;
+            ++contacts;
+          }
         }
-        const double dist = std::sqrt(d2);
-        ContactGeometry geo;
-        geo.n = d / dist;
-        geo.overlap = rs - dist;
-        const double rj = p_.radius[j];
-        geo.R_eff = ri * rj / rs;
-        geo.m_eff = 1.0 / (inv_mi + p_.inv_mass[j]);
-        geo.arm1 = ri - 0.5 * geo.overlap;
-        geo.arm2 = rj - 0.5 * geo.overlap;
-        geo.R_roll = 2.0 * geo.R_eff;
-        geo.inv_I = inv_Ii + p_.inv_inertia[j];
-        if constexpr (R == RollingModel::epsd)
-          geo.I_roll = 1.0 / (1.0 / (1.0 / inv_Ii + ri * ri / inv_mi) +
-                              1.0 / (1.0 / p_.inv_inertia[j] + rj * rj / p_.inv_mass[j]));
-        else
-          geo.I_roll = 0;
-        const Vec3 wj = p_.w[j], wj_end = w_end_[j];
-        const RelativeMotion rel{vi - p_.v[j] - (geo.arm1 * wi + geo.arm2 * wj).cross(geo.n), wi - wj,
-                                 vi_end - v_end_[j] - (geo.arm1 * wi_end + geo.arm2 * wj_end).cross(geo.n),
-                                 wi_end - wj_end};
-        Vec3 dummy = Vec3::Zero();
-        Vec3& mk = (R == RollingModel::epsd) ? hist_r_[k] : dummy;
-        const ContactResult c = hertz_mindlin<R>(coeff_[mi * nmat_ + p_.material[j]], geo, rel, dt, hist_t_[k], mk);
-        fi += c.force;
-        ti += c.torque1;
-        pf[j] -= c.force;
-        pt[j] += c.torque2;
-        max_ratio = std::max(max_ratio, geo.overlap / std::min(ri, rj));
-        ++contacts;
-      }
-      // Walls.
-      for (std::size_t k = 0; k < nw; ++k) {
-        const Wall& wl = walls_[k];
-        const WallPose& pose = poses[k];
-        Vec3& xi_w = wall_hist_t_[i * nw + k];
-        Vec3& mk_w = wall_hist_r_[i * nw + k];
-        Vec3 nrm, q;
-        double overlap = 0;
-        if (!pose.active || !wall_contact(wl, pose, xi_, ri, nrm, overlap, q)) {
-          xi_w.setZero();
-          mk_w.setZero();
-          continue;
+        // Walls: those of the grain's mask in increasing order, then any beyond the 64th.
+        std::uint64_t mask = wall_mask[i];
+        for (std::size_t k = next_wall(mask, 0); k < nw; k = next_wall(mask, k + 1)) {
+          const WallFace& face = faces[k];
+          Vec3& xi_w = whist_t[i * nw + k];
+          Vec3& mk_w = epsd ? whist_r[i * nw + k] : dummy;
+          Vec3 nrm, q;
+          double overlap = 0;
+          if (!face.pose.active || !wall_contact(face, xi_, ri, nrm, overlap, q)) {
+            clear_spring(xi_w);
+            if constexpr (epsd) clear_spring(mk_w);
+            continue;
+          }
+          ContactGeometry geo;
+          geo.n = nrm;
+          geo.overlap = overlap;
+          geo.R_eff = ri;
+          geo.m_eff = 1.0 / inv_mi;
+          geo.arm1 = ri - 0.5 * overlap;
+          geo.arm2 = 0;
+          geo.R_roll = ri;
+          geo.inv_I = inv_Ii;
+          geo.I_roll = 1.0 / inv_Ii + ri * ri / inv_mi;
+          const WallPose& pose = face.pose;
+          const Vec3 v_wall = pose.velocity + pose.omega.cross(q - pose.hinge);
+          const RelativeMotion rel{vi - (geo.arm1 * wi).cross(nrm) - v_wall, wi - pose.omega,
+                                   vi_end - (geo.arm1 * wi_end).cross(nrm) - v_wall, wi_end - pose.omega};
+          const ContactResult c = hertz_mindlin<R>(ci[face.wall->material], geo, rel, dt, xi_w, mk_w);
+          fi += c.force;
+          ti += c.torque1;
+          bw[k] -= c.force;
+          if (overlap > max_ratio * ri) max_ratio = overlap / ri;
+          ++contacts;
         }
-        ContactGeometry geo;
-        geo.n = nrm;
-        geo.overlap = overlap;
-        geo.R_eff = ri;
-        geo.m_eff = 1.0 / inv_mi;
-        geo.arm1 = ri - 0.5 * overlap;
-        geo.arm2 = 0;
-        geo.R_roll = ri;
-        geo.inv_I = inv_Ii;
-        geo.I_roll = 1.0 / inv_Ii + ri * ri / inv_mi;
-        const Vec3 v_wall = pose.velocity + pose.omega.cross(q - pose.hinge);
-        const RelativeMotion rel{vi - (geo.arm1 * wi).cross(nrm) - v_wall, wi - pose.omega,
-                                 vi_end - (geo.arm1 * wi_end).cross(nrm) - v_wall, wi_end - pose.omega};
-        const ContactResult c = hertz_mindlin<R>(coeff_[mi * nmat_ + wl.material], geo, rel, dt, xi_w, mk_w);
-        fi += c.force;
-        ti += c.torque1;
-        bw[k] -= c.force;
-        max_ratio = std::max(max_ratio, overlap / ri);
-        ++contacts;
+        f[i] += fi;
+        t[i] += ti;
       }
-      if (direct) {
-        p_.f[i] += fi;
-        p_.t[i] += ti;
-      } else {
-        p_.f[i] = fi;
-        p_.t[i] = ti;
+      std::copy(bw.begin(), bw.end(), buf_wall_.begin() + static_cast<std::ptrdiff_t>(b * nw));
+    }
+    if (nb > 1) {
+#pragma omp barrier
+      for (std::size_t b = tid; b < nb; b += team) {
+        for (std::size_t e = cross_in_start_[b]; e < cross_in_start_[b + 1]; ++e) { // shares of the cut pairs
+          const CrossShare& s = cross_in_[e];
+          f[s.j] += cross_f_[static_cast<std::size_t>(s.slot)];
+          t[s.j] += cross_t_[static_cast<std::size_t>(s.slot)];
+        }
       }
     }
-    // (implicit barrier) Sum the partner shares of all threads, each thread over its own slots.
-    if (!direct) {
-#pragma omp for schedule(static)
-      for (std::size_t i = 0; i < n; ++i)
-        for (int th = 0; th < nt; ++th) {
-          p_.f[i] += buf_f_[static_cast<std::size_t>(th)][i];
-          p_.t[i] += buf_t_[static_cast<std::size_t>(th)][i];
+    if (kick) // second half kick of the block's grains, now that their forces are complete
+      for (std::size_t b = tid; b < nb; b += team)
+        for (std::size_t i = block_[b]; i < block_[b + 1]; ++i) {
+          v[i] += (h * inv_mass[i]) * f[i];
+          w[i] += (h * inv_inertia[i]) * t[i];
         }
-    }
   }
   for (std::size_t k = 0; k < nw; ++k) {
     wall_force_[k].setZero();
-    for (int th = 0; th < nt; ++th) wall_force_[k] += buf_wall_[static_cast<std::size_t>(th)][k];
+    for (std::size_t b = 0; b < nb; ++b) wall_force_[k] += buf_wall_[b * nw + k];
   }
   stats_.contacts = contacts;
   if (max_ratio > settings_.max_overlap_ratio) {
@@ -563,13 +770,29 @@ void System::apply_groups() {
     }
 }
 
-void System::compute_forces() {
+void System::compute_forces(bool kick) {
+  // With groups the forces are complete only after apply_groups: kick afterwards.
+  const bool kick_in_loop = kick && groups_.empty();
+  if (p_.size() == 0) {
+    for (auto& wf : wall_force_) wf.setZero();
+    stats_.contacts = 0;
+    return;
+  }
   switch (settings_.rolling) {
-  case RollingModel::none: pair_forces<RollingModel::none>(); break;
-  case RollingModel::constant_torque: pair_forces<RollingModel::constant_torque>(); break;
-  case RollingModel::epsd: pair_forces<RollingModel::epsd>(); break;
+  case RollingModel::none: pair_forces<RollingModel::none>(kick_in_loop); break;
+  case RollingModel::constant_torque: pair_forces<RollingModel::constant_torque>(kick_in_loop); break;
+  case RollingModel::epsd: pair_forces<RollingModel::epsd>(kick_in_loop); break;
   }
   apply_groups();
+  if (kick && !kick_in_loop) {
+    const double h = 0.5 * settings_.dt;
+    const std::size_t n = p_.size();
+#pragma omp parallel for num_threads(settings_.threads) schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
+      p_.w[i] += (h * p_.inv_inertia[i]) * p_.t[i];
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -577,17 +800,32 @@ void System::compute_forces() {
 
 void System::step() {
   const double dt = settings_.dt, h = 0.5 * dt;
-  const std::size_t n = p_.size();
+  settings_.threads = std::max(1, settings_.threads); // (mutable_settings may have set 0)
   if (stats_.steps == 0 || !list_valid_) {
     if (list_needs_rebuild()) build_list();
-    if (stats_.steps == 0) compute_forces(); // forces at t = 0 for the first half kick
+    if (stats_.steps == 0) { // forces at t = 0 for the first half kick
+      predict_end_velocities();
+      compute_forces(false);
+    }
   }
-  const int nt = settings_.threads;
-#pragma omp parallel for num_threads(nt) schedule(static)
+  // Kick and drift; on the way, the end-of-step velocity estimates for the damping (v + a dt/2
+  // with the forces of the previous step, as predict_end_velocities) and the rebuild check.
+  const std::size_t n = p_.size();
+  v_end_.resize(n);
+  w_end_.resize(n);
+  const bool check = list_valid_ && x_ref_.size() == n;
+  const double lim2 = 0.25 * settings_.skin * settings_.skin;
+  bool moved = false;
+#pragma omp parallel for num_threads(settings_.threads) schedule(static) reduction(|| : moved)
   for (std::size_t i = 0; i < n; ++i) {
-    p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
-    p_.w[i] += (h * p_.inv_inertia[i]) * p_.t[i];
-    p_.x[i] += dt * p_.v[i];
+    const double a = h * p_.inv_mass[i], b = h * p_.inv_inertia[i];
+    const Vec3 vh = p_.v[i] + a * p_.f[i], wh = p_.w[i] + b * p_.t[i];
+    p_.v[i] = vh;
+    p_.w[i] = wh;
+    v_end_[i] = vh + a * p_.f[i];
+    w_end_[i] = wh + b * p_.t[i];
+    p_.x[i] += dt * vh;
+    if (check && (p_.x[i] - x_ref_[i]).squaredNorm() > lim2) moved = true;
   }
   for (std::size_t k = 0; k < walls_.size(); ++k) { // load-controlled walls: same kick-drift
     Wall& w = walls_[k];
@@ -597,14 +835,11 @@ void System::step() {
     w.offset += dt * w.offset_velocity;
   }
   time_ += dt;
-  if (list_needs_rebuild()) build_list();
-  compute_forces();
-  const std::size_t m = p_.size();
-#pragma omp parallel for num_threads(nt) schedule(static)
-  for (std::size_t i = 0; i < m; ++i) {
-    p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
-    p_.w[i] += (h * p_.inv_inertia[i]) * p_.t[i];
+  if (!check || moved) { // (the list is valid here unless grains were added or removed by hand)
+    build_list();
+    predict_end_velocities(); // the grains were reordered (and maybe some removed)
   }
+  compute_forces(true);
   for (std::size_t k = 0; k < walls_.size(); ++k) {
     Wall& w = walls_[k];
     if (w.mass <= 0) continue;
@@ -666,12 +901,12 @@ double System::elastic_energy() const {
                     hist_t_[k]);
     }
   for (std::size_t k = 0; k < walls_.size(); ++k) {
-    const WallPose pose = wall_pose(walls_[k], time_);
-    if (!pose.active) continue;
+    const WallFace face = wall_face(walls_[k], time_);
+    if (!face.pose.active) continue;
     for (std::size_t i = 0; i < p_.size(); ++i) {
       Vec3 n, q;
       double d;
-      if (wall_contact(walls_[k], pose, p_.x[i], p_.radius[i], n, d, q))
+      if (wall_contact(face, p_.x[i], p_.radius[i], n, d, q))
         e += spring(coefficients(p_.material[i], walls_[k].material), p_.radius[i], d,
                     wall_hist_t_[i * walls_.size() + k]);
     }
@@ -695,14 +930,14 @@ RestState System::rest_state() const {
 
 double System::bytes_per_particle() const {
   const double n = std::max<double>(1.0, static_cast<double>(p_.size()));
+  auto bytes = [](const auto& v) { return static_cast<double>(v.size() * sizeof(v[0])); };
   const double per = 6 * sizeof(Vec3) /*x v w f t x_ref*/ + 4 * sizeof(double) + 3 * sizeof(int);
-  const double list = static_cast<double>(list_j_.size()) * (sizeof(int) + sizeof(Vec3)) +
-                      static_cast<double>(hist_r_.size()) * sizeof(Vec3) +
-                      static_cast<double>(list_start_.size()) * sizeof(std::size_t);
-  const double walls = static_cast<double>(wall_hist_t_.size() + wall_hist_r_.size()) * sizeof(Vec3);
-  double buffers = 0;
-  for (const auto& b : buf_f_) buffers += static_cast<double>(b.size()) * sizeof(Vec3) * 2;
-  return per + (list + walls + buffers) / n;
+  const double list = bytes(list_j_) + bytes(hist_t_) + bytes(hist_r_) + bytes(list_start_);
+  const double walls = bytes(wall_hist_t_) + bytes(wall_hist_r_);
+  const double scratch = bytes(v_end_) + bytes(w_end_) + bytes(wall_mask_) + bytes(block_) + bytes(cross_base_) +
+                         bytes(cross_in_start_) + bytes(cross_in_) + bytes(cross_f_) + bytes(cross_t_) +
+                         bytes(buf_wall_);
+  return per + (list + walls + scratch) / n;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -829,6 +1064,12 @@ std::string System::read_checkpoint(const std::filesystem::path& file) {
   for (const auto* a : {&p_.v, &p_.w, &p_.f, &p_.t})
     if (a->size() != np) r.fail("inconsistent particle arrays");
   if (wall_hist_t_.size() != np * walls_.size()) r.fail("inconsistent wall history");
+  if (!wall_hist_r_.empty() && wall_hist_r_.size() != np * walls_.size()) r.fail("inconsistent wall history");
+  if (list_valid_ && (list_start_.size() != np + 1 || list_start_.back() != list_j_.size() ||
+                      hist_t_.size() != list_j_.size()))
+    r.fail("inconsistent neighbour list");
+  layout_valid_ = false;
+  masks_valid_ = false;
   return r.buf.substr(r.pos, n);
 }
 

@@ -83,22 +83,35 @@ inline double restitution_beta(double e) {
 
 /// Relative motion at a contact: of body 1's contact point with respect to body 2's, and
 /// w1 - w2. Two estimates: `mid` from the half-step velocities of velocity Verlet (exactly the
-/// displacement over the step / dt: it increments the springs) and `end` predicted at the end
-/// of the step (v_half + a dt/2: it feeds the damping, which otherwise lags half a step; with
-/// the lag a binary impact at e = 0.1 resolved in 100 steps rebounds 2.5 % too slowly).
+/// displacement over the step / dt: it increments the springs and feeds the tangential damping)
+/// and `end` predicted at the end of the step (v_half + a dt/2: it feeds the normal damping,
+/// which otherwise lags half a step, so that a binary impact at e = 0.1 resolved in 100 steps
+/// rebounds 2.5 % too slowly; and it gives the rolling law its direction).
 struct RelativeMotion {
   Vec3 v_mid, w_mid, v_end, w_end;
 };
 
+// The kernel is called from the engine's innermost loop at two sites (grain pairs, grain-wall);
+// left to itself GCC keeps it out of line, and the call with its argument structs passed in
+// memory costs 6-7 % of a whole step of the settled-bed benchmark.
+#if defined(__GNUC__)
+#define PROPDUNE_DEM_INLINE [[gnu::always_inline]] inline
+#else
+#define PROPDUNE_DEM_INLINE inline
+#endif
+
 /// One contact: updates the tangential spring `xi` and the rolling spring `mk` (EPSD only),
 /// both kept from body 1's side, and returns forces and torques.
 template <RollingModel Rolling>
-inline ContactResult hertz_mindlin(const PairCoefficients& c, const ContactGeometry& g, const RelativeMotion& rel,
+PROPDUNE_DEM_INLINE ContactResult hertz_mindlin(const PairCoefficients& c, const ContactGeometry& g, const RelativeMotion& rel,
                                    double dt, Vec3& xi, Vec3& mk) {
   const Vec3& n = g.n;
   const double vn = rel.v_end.dot(n);
-  const Vec3 vt = rel.v_end - vn * n;
+  // Tangential: springs and damping from the half-step velocity. The end-of-step estimate, which
+  // makes the normal restitution exact, destabilises the tangential-rotational mode of a small
+  // grain (its effective inertia is 2/7 m): a grain rolling between two plates then chatters.
   const Vec3 vt_mid = rel.v_mid - rel.v_mid.dot(n) * n;
+  const Vec3& vt = vt_mid;
   const double sqrt_Rd = std::sqrt(g.R_eff * g.overlap);
   const double S_n = 2.0 * c.E_star * sqrt_Rd;
   const double S_t = 8.0 * c.G_star * sqrt_Rd;

@@ -9,16 +9,27 @@
 // keeps its `id` for life. The neighbour list is a half list (pair stored once, at the lower
 // index) with skin; it is rebuilt when a particle has moved more than half the skin. The
 // tangential (and EPSD rolling) spring of each pair lives beside the list entry and is carried
-// over at rebuilds by particle id.
+// over at rebuilds by particle id. Walls: at each rebuild a grain notes the walls within the
+// skin of it, and only those are tested until the next rebuild (or until a wall has moved by
+// nearly half the skin).
 //
 // Integration (velocity Verlet, kick-drift-kick): v += a dt/2, x += v dt, forces at the new
 // positions with the half-step velocities, v += a dt/2; the same for the angular velocity of
 // the spheres. Second order for conservative forces (tests/test_dem_integrator.cpp asserts the
 // observed order).
 //
-// Threads: the force loop runs over particles with OpenMP; the partner's share of each pair
-// force goes to a per-thread buffer summed after the loop, so there is no data race and a run
-// with a given thread count is reproducible bit for bit.
+// Threads: the sorted particles are cut into one contiguous block per thread (balanced on list
+// entries). A thread computes the pairs of its own grains and adds the partner's share in place
+// when the partner is in its block too; for the few pairs whose partner lies in a later block
+// (near the cuts) it stores the share in a slot of that pair, which the partner's thread adds
+// after a barrier, in a fixed order. No data race, no per-thread copy of the force arrays, and
+// a run with a given thread count is reproducible bit for bit (1 and N threads differ only in
+// the order of a few sums: the cut pairs' shares, the forces on the walls).
+//
+// One step touches the particle arrays in two passes: the kick-drift (which also predicts the
+// end-of-step velocities for the damping and checks the displacements against the list) and
+// the force loop (which ends with the second kick of each thread's own grains).
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <limits>
@@ -192,9 +203,11 @@ public:
   void invalidate_list() { list_valid_ = false; }
 
 private:
-  void compute_forces();
-  template <RollingModel R> void pair_forces();
-  template <RollingModel R> void wall_forces();
+  void compute_forces(bool kick);
+  template <RollingModel R> void pair_forces(bool kick);
+  void predict_end_velocities();
+  void update_thread_layout();
+  void update_wall_masks();
   void apply_groups();
   void build_list();
   bool list_needs_rebuild() const;
@@ -220,7 +233,19 @@ private:
   std::vector<std::size_t> list_start_; // size n + 1
   std::vector<int> list_j_;
   std::vector<Vec3> hist_t_, hist_r_;  // tangential spring xi (m); rolling spring torque (N m)
-  std::vector<Vec3> wall_hist_t_, wall_hist_r_; // [i * walls + k]
+  // Grain-wall springs, [i * walls + k]; the rolling ones only while the EPSD model needs them
+  // (empty otherwise: 24 bytes per grain and wall saved).
+  std::vector<Vec3> wall_hist_t_, wall_hist_r_;
+  // Walls each grain may touch before the next rebuild: bit k of wall_mask_[i] for wall k < 64
+  // (walls beyond are always tested). Built from x_ref_ with the skin as margin at the wall
+  // poses mask_pose_; rebuilt with the list and whenever a wall has moved by 0.4 skin (or
+  // changed shape) since: with the grains' half skin, less than the margin. Derived, not saved: a superset of the touching walls gives the same
+  // forces bit for bit, so a restart may rebuild it at any time.
+  bool masks_valid_ = false;
+  double mask_margin_ = 0;
+  std::vector<std::uint64_t> wall_mask_;
+  std::vector<WallPose> mask_pose_;
+  std::vector<std::array<double, 4>> mask_shape_; // half_u, half_w, lowest, highest profile height
   // Pair springs keyed by id while the list is rebuilt or grains are added or removed.
   struct StashedSpring {
     int a, b; // ids, a < b; springs seen from a
@@ -228,8 +253,19 @@ private:
   };
   std::vector<StashedSpring> stash_;
   std::vector<Vec3> v_end_, w_end_; // end-of-step velocity estimates for the damping
-  // Per-thread buffers of the partner forces.
-  std::vector<std::vector<Vec3>> buf_f_, buf_t_, buf_wall_;
+  // Thread layout of the force loop (derived from the list and the thread count, not saved).
+  struct CrossShare {
+    int j;    // the partner grain, in the receiving thread's block
+    int slot; // where the computing thread left the partner's share
+  };
+  bool layout_valid_ = false;
+  int layout_threads_ = 0;
+  std::vector<std::size_t> block_;      // thread b owns grains [block_[b], block_[b + 1])
+  std::vector<std::size_t> cross_base_; // first slot of each block's cut pairs
+  std::vector<std::size_t> cross_in_start_;
+  std::vector<CrossShare> cross_in_;    // per receiving block, by grain
+  std::vector<Vec3> cross_f_, cross_t_; // partner shares of the cut pairs
+  std::vector<Vec3> buf_wall_;          // [block * walls + k]: forces on the walls
 };
 
 template <class Pred> std::size_t System::remove_if(Pred pred) {
@@ -246,10 +282,9 @@ template <class Pred> std::size_t System::remove_if(Pred pred) {
       p_.radius[k] = p_.radius[i]; p_.mass[k] = p_.mass[i]; p_.inv_mass[k] = p_.inv_mass[i];
       p_.inv_inertia[k] = p_.inv_inertia[i]; p_.material[k] = p_.material[i]; p_.id[k] = p_.id[i];
       p_.group[k] = p_.group[i];
-      for (std::size_t w = 0; w < nw; ++w) {
-        wall_hist_t_[k * nw + w] = wall_hist_t_[i * nw + w];
-        wall_hist_r_[k * nw + w] = wall_hist_r_[i * nw + w];
-      }
+      for (std::size_t w = 0; w < nw; ++w) wall_hist_t_[k * nw + w] = wall_hist_t_[i * nw + w];
+      if (!wall_hist_r_.empty())
+        for (std::size_t w = 0; w < nw; ++w) wall_hist_r_[k * nw + w] = wall_hist_r_[i * nw + w];
     }
     ++k;
   }
@@ -259,7 +294,7 @@ template <class Pred> std::size_t System::remove_if(Pred pred) {
     for (auto* a : {&p_.radius, &p_.mass, &p_.inv_mass, &p_.inv_inertia}) a->resize(k);
     for (auto* a : {&p_.material, &p_.id, &p_.group}) a->resize(k);
     wall_hist_t_.resize(k * nw);
-    wall_hist_r_.resize(k * nw);
+    if (!wall_hist_r_.empty()) wall_hist_r_.resize(k * nw);
   }
   return removed;
 }
