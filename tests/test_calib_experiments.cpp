@@ -45,7 +45,7 @@ TEST_CASE("tilt: a block of four grains slides at atan(mu_s)", "[calib][tilt]") 
   }
 }
 
-TEST_CASE("roll: the plate test returns mu_r; seed Eq. 1 reads half of it", "[calib][roll]") {
+TEST_CASE("roll: the plate test returns mu_r, and seed Eq. 1 reads half of it", "[calib][roll]") {
   for (const char* model : {"constant-torque", "epsd"})
     for (double mu_r : {0.005, 0.05})
       for (const char* medium : {"air", "slickwater"}) {

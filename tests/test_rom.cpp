@@ -124,7 +124,7 @@ TEST_CASE("the paper closure set (Eq. 27 as printed, creep alone) plugs the pape
   CHECK(e_def.bedload_flux > 10 * e_def.suspended_flux);
 }
 
-TEST_CASE("seed trends: case 3 above case 1; restitution alone changes nothing", "[rom][trends]") {
+TEST_CASE("seed trends: case 3 above case 1, and restitution alone changes nothing", "[rom][trends]") {
   auto estimate = [](const Case& c) {
     const auto set = closures::load_closure_set(c.numerics.closure_set);
     return rom::estimate_equilibrium(rom::SlotModel(c, set), c);

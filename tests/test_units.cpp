@@ -182,7 +182,7 @@ TEST_CASE("unknown units throw naming the key, the unit and the accepted units",
   CHECK_THROWS_AS(propdune::units::to_si_factor("furlong", Dim::length), InputError);
 }
 
-TEST_CASE("every accepted spelling converts; SI spelling first with factor 1", "[units]") {
+TEST_CASE("every accepted spelling converts, the SI spelling first with factor 1", "[units]") {
   using namespace propdune::units;
   for (Dim dim : {Dim::dimensionless, Dim::length, Dim::time, Dim::velocity, Dim::flow_rate,
                   Dim::viscosity, Dim::density, Dim::pressure, Dim::angle, Dim::mass}) {
