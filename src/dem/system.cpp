@@ -951,7 +951,7 @@ public:
   template <class T> void pod(const T& v) { buf.append(reinterpret_cast<const char*>(&v), sizeof(T)); }
   template <class T> void vec(const std::vector<T>& v) {
     pod(static_cast<std::uint64_t>(v.size()));
-    buf.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+    if (!v.empty()) buf.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
   }
   std::string buf;
 };
@@ -971,7 +971,7 @@ public:
     if (n > (buf.size() - pos) / std::max<std::size_t>(1, sizeof(T))) fail("array length beyond the file");
     v.resize(n);
     need(n * sizeof(T));
-    std::memcpy(static_cast<void*>(v.data()), buf.data() + pos, n * sizeof(T));
+    if (n) std::memcpy(static_cast<void*>(v.data()), buf.data() + pos, n * sizeof(T)); // data() may be null
     pos += n * sizeof(T);
   }
   [[noreturn]] void fail(const std::string& why) const {
