@@ -10,6 +10,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "test_helpers.hpp"
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -75,19 +77,8 @@ std::vector<BadCase> bad_cases() {
   return out;
 }
 
-/// The message of the InputError that `f` throws; fails the test when it throws nothing or
-/// another type.
 template <class F> std::string input_error_message(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    FAIL_CHECK("threw a " << typeid(e).name() << " instead of propdune::InputError: " << e.what());
-    return {};
-  }
-  FAIL_CHECK("no exception: the defect was not detected");
-  return {};
+  return propdune::testing::error_message<InputError>(std::forward<F>(f));
 }
 
 } // namespace

@@ -302,9 +302,6 @@ TEST_CASE("a restart continues exactly as the uninterrupted run", "[dem][checkpo
       System s = random_bed(2, 11, 600);
       s.mutable_settings().rolling = model;
       s.mutable_settings().max_overlap_ratio = 10;
-      Wall floor;
-      floor.point = Vec3(0, 0, 0);
-      (void)floor;
       return s;
     };
     System straight = make();

@@ -3,6 +3,8 @@
 // interpolation, and the input checks.
 #include <catch2/catch.hpp>
 
+#include "test_helpers.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -49,18 +51,7 @@ double fitted_hurst(const RoughProfile& p, std::size_t kmin, std::size_t kmax) {
   return (-slope - 1) / 2;
 }
 
-template <class E, class F> std::string error_message(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    FAIL_CHECK("threw a " << typeid(e).name() << " instead: " << e.what());
-    return {};
-  }
-  FAIL_CHECK("no exception");
-  return {};
-}
+using propdune::testing::error_message;
 
 } // namespace
 

@@ -2,6 +2,8 @@
 // every value must round-trip bit for bit; bad data (NaN) is refused and leaves no file.
 #include <catch2/catch.hpp>
 
+#include "test_helpers.hpp"
+
 #include <unistd.h>
 
 #include <array>
@@ -120,18 +122,7 @@ std::vector<double> flatten(const std::vector<Eigen::Vector3d>& p) {
   return v;
 }
 
-template <class E, class F> std::string error_message(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    FAIL_CHECK("threw a " << typeid(e).name() << " instead: " << e.what());
-    return {};
-  }
-  FAIL_CHECK("no exception");
-  return {};
-}
+using propdune::testing::error_message;
 
 // Values that a decimal round trip would change.
 const double third = 1.0 / 3.0, tiny = 2.5e-300, pi = std::numbers::pi;

@@ -36,6 +36,7 @@ EngineSetup engine_setup(const Case& c, double smallest_radius) {
   const Contacts& k = c.contacts;
   e.pp = {k.pp_restitution, k.pp_static_friction, k.pp_rolling_friction};
   e.pw = {k.pw_restitution, k.pw_static_friction, k.pw_rolling_friction};
+  e.rolling_damping = d.rolling_damping;
   e.derived.rayleigh_time = dem::rayleigh_time(e.materials[0], smallest_radius);
   e.derived.dt = d.time_step_fraction * e.derived.rayleigh_time;
   e.derived.skin = d.skin * 2 * smallest_radius;
@@ -57,8 +58,8 @@ EngineSetup engine_setup(const Case& c, double smallest_radius) {
 
 dem::System EngineSetup::make_system() const {
   dem::System s(settings, materials);
-  s.set_contact(0, 0, pp, 0.3);
-  s.set_contact(0, 1, pw, 0.3);
+  s.set_contact(0, 0, pp, rolling_damping);
+  s.set_contact(0, 1, pw, rolling_damping);
   return s;
 }
 

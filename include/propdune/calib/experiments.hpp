@@ -35,6 +35,7 @@ struct EngineSetup {
   dem::Settings settings;
   std::vector<dem::Material> materials;
   dem::ContactSpec pp, pw;
+  double rolling_damping = 0.3; // eta_r of the EPSD rolling model (dem.rolling_damping)
   DerivedNumerics derived;
   dem::System make_system() const;
 };
