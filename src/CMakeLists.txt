@@ -1,10 +1,11 @@
-# The library: one folder per module (core, closures, rom, dem, calib, io); the CLI is a thin
+# The library: one folder per module (core, closures, rom, dem, cfd, calib, io); the CLI is a thin
 # layer on top, one file per command group.
 file(GLOB PROPDUNE_LIB_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/closures/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/rom/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/dem/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/cfd/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/calib/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
 add_library(propdune_lib STATIC ${PROPDUNE_LIB_SOURCES})

@@ -102,6 +102,7 @@ int System::add_particle(const Vec3& x, const Vec3& v, double radius, int materi
   p_.w.push_back(Vec3::Zero());
   p_.f.push_back(Vec3::Zero());
   p_.t.push_back(Vec3::Zero());
+  p_.f_ext.push_back(Vec3::Zero());
   p_.radius.push_back(radius);
   p_.mass.push_back(m);
   p_.inv_mass.push_back(1.0 / m);
@@ -210,7 +211,7 @@ void System::sort_by_cell() {
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cell[a] < cell[b]; });
-  for (auto* a : {&p_.x, &p_.v, &p_.w, &p_.f, &p_.t}) permute(*a, order);
+  for (auto* a : {&p_.x, &p_.v, &p_.w, &p_.f, &p_.t, &p_.f_ext}) permute(*a, order);
   for (auto* a : {&p_.radius, &p_.mass, &p_.inv_mass, &p_.inv_inertia}) permute(*a, order);
   for (auto* a : {&p_.material, &p_.id, &p_.group}) permute(*a, order);
   const std::size_t nw = walls_.size();
@@ -575,6 +576,7 @@ template <RollingModel R> void System::pair_forces(bool kick) {
   // The hot loop works on raw arrays.
   Vec3 *const f = p_.f.data(), *const t = p_.t.data(), *const v = p_.v.data(), *const w = p_.w.data();
   const Vec3 *const x = p_.x.data(), *const v_end = v_end_.data(), *const w_end = w_end_.data();
+  const Vec3* const f_ext = p_.f_ext.data();
   const double *const radius = p_.radius.data(), *const mass = p_.mass.data(), *const inv_mass = p_.inv_mass.data(),
                *const inv_inertia = p_.inv_inertia.data();
   const int* const material = p_.material.data();
@@ -601,7 +603,7 @@ template <RollingModel R> void System::pair_forces(bool kick) {
       const std::size_t lo = block_[b], hi = block_[b + 1];
       std::fill(bw.begin(), bw.end(), Vec3::Zero());
       for (std::size_t i = lo; i < hi; ++i) { // the block's grains receive shares only from the block
-        f[i] = mass[i] * g;
+        f[i] = mass[i] * g + f_ext[i];
         t[i].setZero();
       }
       for (std::size_t e = cross_base_[b]; e < cross_base_[b + 1]; ++e) { // cut pairs not touching: zero
@@ -944,7 +946,7 @@ double System::bytes_per_particle() const {
 // Checkpoint
 
 namespace {
-constexpr char kMagic[8] = {'P', 'D', 'D', 'E', 'M', 'C', 'K', '1'};
+constexpr char kMagic[8] = {'P', 'D', 'D', 'E', 'M', 'C', 'K', '2'};
 
 class Writer {
 public:
@@ -998,7 +1000,7 @@ void System::write_checkpoint(const std::filesystem::path& file, const std::stri
   w.pod(time_);
   w.pod(next_id_);
   w.pod(stats_);
-  for (const auto* a : {&p_.x, &p_.v, &p_.w, &p_.f, &p_.t}) w.vec(*a);
+  for (const auto* a : {&p_.x, &p_.v, &p_.w, &p_.f, &p_.t, &p_.f_ext}) w.vec(*a);
   for (const auto* a : {&p_.radius, &p_.mass, &p_.inv_mass, &p_.inv_inertia}) w.vec(*a);
   for (const auto* a : {&p_.material, &p_.id, &p_.group}) w.vec(*a);
   for (const auto& wl : walls_) {
@@ -1041,7 +1043,7 @@ std::string System::read_checkpoint(const std::filesystem::path& file) {
   time_ = r.pod<double>();
   next_id_ = r.pod<int>();
   stats_ = r.pod<Statistics>();
-  for (auto* a : {&p_.x, &p_.v, &p_.w, &p_.f, &p_.t}) r.vec(*a);
+  for (auto* a : {&p_.x, &p_.v, &p_.w, &p_.f, &p_.t, &p_.f_ext}) r.vec(*a);
   for (auto* a : {&p_.radius, &p_.mass, &p_.inv_mass, &p_.inv_inertia}) r.vec(*a);
   for (auto* a : {&p_.material, &p_.id, &p_.group}) r.vec(*a);
   for (auto& wl : walls_) {
@@ -1061,7 +1063,7 @@ std::string System::read_checkpoint(const std::filesystem::path& file) {
   const auto n = r.pod<std::uint64_t>();
   if (n > r.buf.size() - r.pos) r.fail("truncated user data");
   const std::size_t np = p_.x.size();
-  for (const auto* a : {&p_.v, &p_.w, &p_.f, &p_.t})
+  for (const auto* a : {&p_.v, &p_.w, &p_.f, &p_.t, &p_.f_ext})
     if (a->size() != np) r.fail("inconsistent particle arrays");
   if (wall_hist_t_.size() != np * walls_.size()) r.fail("inconsistent wall history");
   if (!wall_hist_r_.empty() && wall_hist_r_.size() != np * walls_.size()) r.fail("inconsistent wall history");

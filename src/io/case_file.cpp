@@ -539,6 +539,29 @@ Case parse_root(const toml::table& root, std::string_view origin, std::string de
     return c;
   }
   read_schedule(root, c, origin);
+  if (use == CaseUse::dem || root.get("cfd")) {
+    TableReader r(table_spec("cfd"), sub_table(root, "cfd", origin), "cfd", c, origin);
+    CfdSettings& f = c.cfd;
+    f.cell_size = r.quantity("cell_size");
+    f.time_step = r.quantity("time_step");
+    f.dem_time_step = r.has("dem_time_step") ? r.quantity("dem_time_step") : 0.0;
+    f.turbulence = r.choice("turbulence");
+    f.drag = r.choice("drag");
+    f.smoothing_passes = static_cast<int>(r.integer("smoothing_passes"));
+    f.max_solid_fraction = r.quantity("max_solid_fraction");
+    f.wall_jrc = r.quantity("wall_jrc");
+    f.wall_rolloff_length = r.quantity("wall_rolloff_length");
+    f.profile_bin = r.has("profile_bin") ? r.quantity("profile_bin") : 0.0;
+    f.end_time = r.has("end_time") ? r.quantity("end_time") : 0.0;
+    f.max_particles = r.integer("max_particles");
+    if (f.dem_time_step > f.time_step)
+      r.fail("dem_time_step", fmt::format("{} s exceeds cfd.time_step = {} s: allowed up to the CFD step",
+                                          fmt_si(f.dem_time_step), fmt_si(f.time_step)));
+    if (f.cell_size > std::min(c.slot.length, c.slot.height) / 3)
+      r.fail("cell_size", fmt::format("{} m leaves fewer than 3 cells over the slot height {} m: allowed up to {} m",
+                                      fmt_si(f.cell_size), fmt_si(c.slot.height),
+                                      fmt_si(std::min(c.slot.length, c.slot.height) / 3)));
+  }
   {
     TableReader r(table_spec("numerics"), sub_table(root, "numerics", origin), "numerics", c, origin);
     Numerics& n = c.numerics;

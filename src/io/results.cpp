@@ -195,22 +195,24 @@ WrittenFiles write_simulation(const fs::path& dir, const Case& c, const closures
                     "title sprintf('%g', T[k+1])\n",
                     r.snapshots.size() - 1);
   write_file_atomic(dir / "dune.gp", gp);
-  if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) {
-    w.plot_message = "gnuplot not found: the plot was not made (install gnuplot-nox; then run "
-                     "'gnuplot dune.gp' in the output folder). The data files are written.";
-    return w;
-  }
+  w.plot_message = render_gnuplot(dir, "dune.gp");
+  if (w.plot_message.empty()) w.plot = dir / "dune.svg";
+  return w;
+}
+
+std::string render_gnuplot(const std::filesystem::path& dir, const std::string& script) {
+  if (std::system("command -v gnuplot > /dev/null 2>&1") != 0)
+    return fmt::format("gnuplot not found: the plot was not made (install gnuplot-nox; then run 'gnuplot {}' in the "
+                       "output folder). The data files are written.",
+                       script);
   // Shell-quote the folder ('...' with each ' written as '\'').
   std::string quoted = "'";
   for (char ch : dir.string()) quoted += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
   quoted += "'";
-  const std::string cmd = fmt::format("cd {} && gnuplot dune.gp > /dev/null 2>&1", quoted);
-  if (std::system(cmd.c_str()) != 0) {
-    w.plot_message = "gnuplot failed on dune.gp: the plot was not made; the data files are written.";
-    return w;
-  }
-  w.plot = dir / "dune.svg";
-  return w;
+  const std::string cmd = fmt::format("cd {} && gnuplot {} > /dev/null 2>&1", quoted, script);
+  if (std::system(cmd.c_str()) != 0)
+    return fmt::format("gnuplot failed on {}: the plot was not made; the data files are written.", script);
+  return {};
 }
 
 } // namespace propdune::io

@@ -69,6 +69,22 @@ struct DemSettings {
 };
 
 /// The seed's calibration tests run as DEM experiments (tables [tilt], [roll], [bounce], [repose]).
+/// Coupled CFD-DEM slot run settings (case table [cfd]).
+struct CfdSettings {
+  double cell_size;          // m, fluid cells in x and z
+  double time_step;          // s, CFD step = coupling interval
+  double dem_time_step;      // s, 0: from dem.time_step_fraction
+  std::string turbulence;    // k-epsilon, laminar
+  std::string drag;          // gidaspow, gidaspow-blended
+  int smoothing_passes;
+  double max_solid_fraction;
+  double wall_jrc;           // 0: smooth faces
+  double wall_rolloff_length; // m
+  double profile_bin;        // m, 0: 2 x mass-mean diameter
+  double end_time;           // s, 0: schedule total
+  long max_particles;
+};
+
 struct TiltTest {
   double plate_mass, start_angle, end_angle, ramp_time, slide_distance; // kg, rad, rad, s, diameters
 };
@@ -115,6 +131,7 @@ struct Case {
   std::vector<Stage> schedule; // empty in a DEM experiment case
   Numerics numerics;
   DemSettings dem;             // read for DEM uses only
+  CfdSettings cfd;             // read for DEM uses with a schedule (slot runs)
   TiltTest tilt;
   RollTest roll;
   BounceTest bounce;

@@ -109,6 +109,9 @@ WallPose wall_pose(const Wall& w, double t);
 /// Particles as arrays; index i is the current storage slot (changes at rebuilds), id is fixed.
 struct Particles {
   std::vector<Vec3> x, v, w, f, t;
+  // External force (N) added to gravity at every step, held by the caller between updates: the
+  // fluid's drag and pressure-gradient force in CFD-DEM (cfd/coupling.hpp). Zero for a new grain.
+  std::vector<Vec3> f_ext;
   std::vector<double> radius, mass, inv_mass, inv_inertia;
   std::vector<int> material, id, group;
   std::size_t size() const { return x.size(); }
@@ -279,6 +282,7 @@ template <class Pred> std::size_t System::remove_if(Pred pred) {
     if (pred(i)) continue;
     if (k != i) {
       p_.x[k] = p_.x[i]; p_.v[k] = p_.v[i]; p_.w[k] = p_.w[i]; p_.f[k] = p_.f[i]; p_.t[k] = p_.t[i];
+      p_.f_ext[k] = p_.f_ext[i];
       p_.radius[k] = p_.radius[i]; p_.mass[k] = p_.mass[i]; p_.inv_mass[k] = p_.inv_mass[i];
       p_.inv_inertia[k] = p_.inv_inertia[i]; p_.material[k] = p_.material[i]; p_.id[k] = p_.id[i];
       p_.group[k] = p_.group[i];
@@ -290,7 +294,7 @@ template <class Pred> std::size_t System::remove_if(Pred pred) {
   }
   const std::size_t removed = n - k;
   if (removed) {
-    for (auto* a : {&p_.x, &p_.v, &p_.w, &p_.f, &p_.t}) a->resize(k);
+    for (auto* a : {&p_.x, &p_.v, &p_.w, &p_.f, &p_.t, &p_.f_ext}) a->resize(k);
     for (auto* a : {&p_.radius, &p_.mass, &p_.inv_mass, &p_.inv_inertia}) a->resize(k);
     for (auto* a : {&p_.material, &p_.id, &p_.group}) a->resize(k);
     wall_hist_t_.resize(k * nw);

@@ -29,6 +29,9 @@ struct WrittenFiles {
   std::string plot_message;                               // why there is no plot
 };
 /// profiles.csv (t, x, h, c per cell and output time), summary.json, dune.svg (gnuplot).
+/// Runs gnuplot on `script` (a file in `dir`, run from there); "" on success, else why not.
+std::string render_gnuplot(const std::filesystem::path& dir, const std::string& script);
+
 WrittenFiles write_simulation(const std::filesystem::path& dir, const Case& c, const closures::ClosureSet& s,
                               const rom::SlotModel& m, const rom::EquilibriumEstimate& e,
                               const rom::SimulationResult& r);

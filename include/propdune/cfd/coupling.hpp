@@ -1,0 +1,66 @@
+#pragma once
+// Two-way coupling of the DEM grains and the aperture-averaged fluid (seed Eqs 8-9, 24-26).
+//
+// Fluid fraction. Each grain's volume is spread over the four nearest cell centres with bilinear
+// (cloud-in-cell) weights in x-z (the fluid is averaged across the aperture, so a grain counts in
+// the whole aperture), then smoothed `smoothing_passes` times with the conservative filter
+// eps_s += (1/8) (sum of the 4 neighbours - 4 eps_s) (reflecting at the boundaries), and capped
+// at max_solid_fraction (cloud-in-cell can overshoot the packing locally).
+//
+// Force on a grain of volume V and diameter d (seed Eq. 9 with Eqs 24-26):
+//   F = V (beta / eps_s) (v_f - v_p)   drag, toward the fluid velocity (Eq. 24 as printed has the
+//                                      opposite sign: it would accelerate the slip)
+//     - V grad p' - V rho_f g          pressure gradient, with buoyancy from the hydrostatic part.
+// The fluid's averaged velocity has no y component, so the drag also damps the grains' motion
+// across the aperture; that y reaction goes to the slot faces, not to the 2-D fluid.
+// Gidaspow (1994) as the seed's Eq. 25, with Re_s = rho_f d |v_f - v_p| / mu:
+//   eps_f <= 0.8: beta = 150 eps_s^2 mu / (eps_f d^2) + 1.75 rho_f eps_s |dv| / d   (Ergun)
+//   eps_f >  0.8: beta = (3/4) C_D rho_f eps_s |dv| / d  eps_f^-1.65                (Wen & Yu)
+//   C_D = 24 / (eps_f Re_s) [1 + 0.15 (eps_f Re_s)^0.687] below eps_f Re_s = 1000, else 0.44
+// (Eq. 26 switches at Re_s = 1000; the switch is taken on eps_f Re_s, where the two branches meet,
+// so C_D is continuous). The blended form replaces the jump at eps_f = 0.8 by the weight of
+// Huilin & Gidaspow (2003): phi = 1/2 + atan(262.5 (eps_s - 0.2)) / pi,
+//   beta = (1 - phi) beta_WenYu + phi beta_Ergun.
+// Both are evaluated as beta / eps_s, finite as eps_s -> 0 (a lone grain).
+//
+// Reaction. The drag of each grain is sent, with the opposite sign, to the fluid faces with the
+// bilinear weights of the same stencil from which the grain's fluid velocity was interpolated
+// (x to u faces, z to w faces), so the sum over the fluid equals minus the sum over the grains
+// (to round-off) and the exchange is conservative. The pressure-gradient force is not sent
+// (Eq. 8 carries it as -eps_f grad p). The forces are held during the coupling interval (the
+// grains' drag relaxation time, > 1e-2 s for 1.4 mm grains even in a packed bed, is much longer
+// than the seed's 5e-4 s interval).
+#include <vector>
+
+#include "propdune/cfd/slot_flow.hpp"
+#include "propdune/dem/system.hpp"
+
+namespace propdune::cfd {
+
+enum class DragForm { gidaspow, gidaspow_blended };
+
+/// beta / eps_s (kg/(m^3 s)) of Gidaspow's law, so that F = V (beta / eps_s) (v_f - v_p).
+/// eps_f in (0, 1], slip = |v_f - v_p| >= 0 (m/s), d > 0 (m), rho_f, mu > 0.
+double drag_beta_over_solid(double eps_f, double slip, double d, double rho_f, double mu, DragForm form);
+
+struct CouplingSettings {
+  DragForm drag = DragForm::gidaspow;
+  int smoothing_passes = 1;
+  double max_solid_fraction = 0.7;
+  bool two_way = true; // false: the fluid does not feel the grains (tests)
+};
+
+/// Fluid fraction per cell of `flow`'s grid from the grains (see the file header).
+std::vector<double> fluid_fraction_field(const dem::Particles& p, const SlotFlow& flow, const CouplingSettings& s);
+
+struct ExchangeTotals {
+  dem::Vec3 drag_on_grains{0, 0, 0}; // N, sum over the grains
+  dem::Vec3 drag_on_fluid{0, 0, 0};  // N, sum of the fluid sources times the cell volume (x, z)
+  double max_slip = 0;               // m/s
+};
+
+/// Sets p.f_ext of every grain (drag, pressure gradient, buoyancy) from the current fluid and
+/// the fluid's source terms (the reaction, when two-way). `gravity` as in the DEM (m/s^2).
+ExchangeTotals exchange(dem::Particles& p, SlotFlow& flow, const CouplingSettings& s, const dem::Vec3& gravity);
+
+} // namespace propdune::cfd

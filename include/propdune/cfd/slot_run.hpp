@@ -1,0 +1,85 @@
+#pragma once
+// The seed's slot experiment (Energies 2020, 13, 2099, section 3.1.3, Figs 9-17) as a coupled
+// CFD-DEM run: slurry enters a 0.25 m x 6 mm x 0.05 m slot, the grains settle into a dune, and
+// the bed profile h(x, t) taken from the grains gives the same dune metrics as the ROM
+// (rom::dune_metrics).
+//
+// Geometry (x along the slot from the inlet, y across the aperture, z up): DEM plane walls at the
+// floor z = 0, the roof z = H, the inlet plane x = 0 and the two fracture faces y = 0 and y = W
+// (height-field walls with a mated Barton JRC profile when cfd.wall_jrc > 0); the outlet x = L
+// is open: a grain whose centre passes it is removed and counted as flowed out. The fluid is a
+// cfd::SlotFlow on the x-z grid (inlet over the full height for a vertical well, over the rows of
+// the perforation for a horizontal well).
+//
+// Insertion (seed 3.1.3: "particle factory at the inlet ... at a fixed rate ... same horizontal
+// speed as the injected fluid"): each coupling interval the solid volume c Q dt is added to a
+// debt, and grains are placed at random free positions of a box at the inlet (3 largest
+// diameters long; the full height, or the perforation's height band) until the debt is paid to
+// the nearest grain (dem::random_fill, sizes by mass from the distribution). A crowded box defers
+// the rest to the next interval (counted; a lasting debt is reported as a screen-out warning).
+// The fluid inlet carries the fluid part, (1 - c) Q, so the slurry's volume rate is Q.
+//
+// Coupling sequence per CFD step dt_c (the seed's three steps, 3.1.3): fluid fraction from the
+// grains -> forces on the grains from the fluid (held for the dt_c / dt_DEM DEM steps) -> DEM ->
+// outflow, insertion -> new fluid fraction -> one fluid step with the grains' reaction.
+//
+// Bed profile (bed_profile()): the grains' volume by centre in x bins of width `bin` and z layers
+// one mass-mean diameter high gives a solid fraction per layer; the bed surface is the top of
+// the highest layer at or above half the packing fraction, and h = sum over the layers up to it
+// of min(phi / phi_b, 1) x layer height, so suspended grains above the bed do not count.
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "propdune/cfd/coupling.hpp"
+#include "propdune/core/case.hpp"
+#include "propdune/rom/metrics.hpp"
+
+namespace propdune::cfd {
+
+struct SlotRunOptions {
+  std::filesystem::path out_dir; // empty: no files
+  bool resume = false;           // continue from out_dir/checkpoint.bin when present
+  std::function<void(double t, double t_end, const std::string& what)> progress{};
+  double checkpoint_interval = 0; // s simulated; 0: dem.checkpoint_interval, else end / 10
+};
+
+/// One output time.
+struct SlotSample {
+  double t = 0;                  // s
+  rom::DuneMetrics metrics{};    // of the bed profile
+  long grains_in_slot = 0, inserted = 0, flowed_out = 0, leaked = 0;
+  double slot_mass = 0, inserted_mass = 0, out_mass = 0; // kg
+  double inlet_flux = 0, outlet_flux = 0;                // m^3/s of fluid
+};
+
+struct SlotTimings {
+  double dem = 0, cfd = 0, coupling = 0, other = 0; // s of wall time
+};
+
+struct SlotRunResult {
+  std::vector<double> x;                   // bin centres of the profiles, m
+  std::vector<double> profile_times;       // s
+  std::vector<std::vector<double>> profiles; // h per bin at each profile time, m
+  std::vector<SlotSample> samples;         // at the same times
+  SlotTimings timing;
+  double wall_seconds = 0;
+  double dem_dt = 0, cfd_dt = 0, rayleigh_time = 0;
+  int dem_substeps = 0, nx = 0, nz = 0, threads = 1;
+  long dem_steps = 0, cfd_steps = 0, fluid_substeps = 0, deferred_insertions = 0;
+  double particle_steps = 0;               // sum over DEM steps of the grains in the slot
+  double max_continuity_residual = 0;
+  ExchangeTotals last_exchange{};
+  std::vector<std::string> warnings;
+};
+
+/// Runs the case's schedule (or to cfd.end_time). Throws InputError for a case the run cannot
+/// take and SolverError when the DEM or the fluid fails.
+SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt = {});
+
+/// Bed height (m) per x bin [k bin, (k+1) bin) over [0, length) from the grains (file header).
+std::vector<double> bed_profile(const dem::Particles& p, double length, double height, double aperture, double bin,
+                                double layer, double packing);
+
+} // namespace propdune::cfd
