@@ -1,0 +1,328 @@
+// The coarse CFD-DEM module (cfd/): the fluid against analytic flows, the coupling against the
+// drag law and Ergun, the conservation of the exchange, and short slot runs.
+#include "propdune/cfd/coupling.hpp"
+#include "propdune/cfd/slot_flow.hpp"
+#include "propdune/cfd/slot_run.hpp"
+#include "propdune/closures/laws.hpp"
+#include "propdune/core/error.hpp"
+#include "propdune/io/case_file.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <string>
+
+#include <fmt/format.h>
+
+using namespace propdune;
+using propdune::dem::Vec3;
+
+namespace {
+
+cfd::FlowSettings box(double L, double H, double W, int nx, int nz, cfd::Turbulence t = cfd::Turbulence::laminar) {
+  cfd::FlowSettings s;
+  s.length = L;
+  s.height = H;
+  s.aperture = W;
+  s.nx = nx;
+  s.nz = nz;
+  s.turbulence = t;
+  return s;
+}
+
+/// A DEM system of one grain material (proppant), no walls.
+dem::System grains(double dt, double young = 5e6) {
+  dem::Settings st;
+  st.dt = dt;
+  st.skin = 2e-4;
+  st.domain_lo = Vec3(-10, -10, -10);
+  st.domain_hi = Vec3(10, 10, 10);
+  dem::System s(st, {{"proppant", 3223.0, young, 0.25}});
+  s.set_contact(0, 0, {0.5, 0.5, 0.0});
+  return s;
+}
+
+/// Mean dp/dx (Pa/m) over rows, between columns i0 and i1.
+double pressure_gradient(const cfd::SlotFlow& f, int i0, int i1) {
+  double g = 0;
+  for (int j = 0; j < f.nz(); ++j) g += (f.pressure(i1, j) - f.pressure(i0, j)) / ((i1 - i0) * f.dx());
+  return g / f.nz();
+}
+
+Case slot_case(const std::string& extra) {
+  return io::read_case_string(R"(
+[slot]
+length = "0.1 m"
+height = "0.03 m"
+aperture = "6 mm"
+well = "vertical"
+[fluid]
+density = "1000 kg/m3"
+viscosity = "1 mPa.s"
+[proppant]
+density = "3223 kg/m3"
+diameter = "1.4 mm"
+packing_fraction = 0.6
+[contacts]
+pp_restitution = 0.21
+pp_static_friction = 0.6
+pp_rolling_friction = 0.05
+pw_restitution = 0.24
+pw_static_friction = 0.19
+pw_rolling_friction = 0.005
+[[schedule]]
+name = "slurry"
+duration = "0.6 s"
+inlet_velocity = "0.3 m/s"
+concentration = "20 % sand ratio"
+[numerics]
+output_interval = "0.1 s"
+[dem]
+young_modulus = "5e6 Pa"
+threads = 1
+vtk = false
+)" + extra,
+                              "slot-test.toml", io::CaseUse::dem);
+}
+
+} // namespace
+
+TEST_CASE("cfd: Gidaspow drag pulls the grain toward the fluid and is continuous in the blended form",
+          "[cfd][drag]") {
+  using cfd::DragForm;
+  // beta / eps_s > 0 for any slip: F = V (beta/eps_s)(v_f - v_p) points from the grain to the fluid velocity.
+  for (double e : {0.4, 0.79, 0.81, 0.999})
+    for (double slip : {0.0, 1e-3, 0.1, 2.0})
+      CHECK(cfd::drag_beta_over_solid(e, slip, 1.4e-3, 1000, 1e-3, DragForm::gidaspow) > 0);
+  // The seed's form jumps at eps_f = 0.8; the blended one does not.
+  auto b = [](double e, DragForm f) { return cfd::drag_beta_over_solid(e, 0.05, 1.4e-3, 1000, 1e-3, f); };
+  const double jump = b(0.8 + 1e-9, DragForm::gidaspow) / b(0.8, DragForm::gidaspow);
+  CHECK(std::abs(jump - 1) > 0.05);
+  CHECK(b(0.8 + 1e-9, DragForm::gidaspow_blended) == Approx(b(0.8, DragForm::gidaspow_blended)).epsilon(1e-6));
+  // Lone grain: V beta/eps_s |dv| = C_D (pi d^2 / 8) rho |dv|^2 with Schiller-Naumann (Eq. 26).
+  const double d = 1.4e-3, slip = 0.1, Re = 1000 * d * slip / 1e-3;
+  const double cd = 24 / Re * (1 + 0.15 * std::pow(Re, 0.687));
+  const double f = M_PI / 6 * d * d * d * cfd::drag_beta_over_solid(1.0, slip, d, 1000, 1e-3, DragForm::gidaspow) * slip;
+  CHECK(f == Approx(cd * M_PI * d * d / 8 * 1000 * slip * slip).epsilon(1e-12));
+}
+
+TEST_CASE("cfd: one grain settling in still fluid reaches the drag law's terminal velocity within 3 %",
+          "[cfd][settling]") {
+  const double d = 1.4e-3, rho_s = 3223, rho_f = 1000, mu = 1e-3, g = 9.81;
+  const double vt = closures::terminal_velocity(d, rho_s, rho_f, mu, g, closures::DragCurve::schiller_naumann);
+  for (auto form : {cfd::DragForm::gidaspow, cfd::DragForm::gidaspow_blended}) {
+    // Fluid at rest in large cells (eps_f = 1 - 1e-6): one-way, the fluid is not stepped.
+    cfd::SlotFlow flow(box(3.0, 3.0, 0.1, 3, 3));
+    flow.set_fluid_fraction(std::vector<double>(9, 1.0));
+    cfd::CouplingSettings cs;
+    cs.drag = form;
+    cs.two_way = false;
+    dem::System s = grains(1e-5);
+    s.add_particle(Vec3(1.5, 0.05, 2.5), Vec3::Zero(), 0.5 * d, 0);
+    flow.set_fluid_fraction(cfd::fluid_fraction_field(s.particles(), flow, cs));
+    for (int k = 0; k < 2000; ++k) { // 1 s: about 20 relaxation times
+      cfd::exchange(s.mutable_particles(), flow, cs, s.settings().gravity);
+      s.run(50);
+    }
+    const double v = -s.particles().v[0].z();
+    INFO("terminal velocity: drag law " << vt << " m/s, DEM grain " << v << " m/s");
+    CHECK(v == Approx(vt).epsilon(0.03));
+    CHECK(std::abs(s.particles().v[0].x()) < 1e-9);
+  }
+}
+
+TEST_CASE("cfd: the empty slot matches the laminar Hele-Shaw-Brinkman profile and the friction laws",
+          "[cfd][friction]") {
+  SECTION("laminar: u(z) = A (1 - cosh(k (z - H/2)) / cosh(k H / 2)), k = sqrt(12) / W") {
+    const double L = 0.1, H = 0.02, W = 6e-3, U = 0.01;
+    cfd::SlotFlow f(box(L, H, W, 25, 40));
+    f.set_inlet(std::vector<double>(40, U));
+    for (int n = 0; n < 3000; ++n) f.step(5e-3); // 15 s: five friction times W^2 / (12 nu)
+    const double kap = std::sqrt(12.0) / W, m = kap * H / 2;
+    const double A = U / (1 - std::tanh(m) / m);
+    const int i = 20; // x = 0.08 m, developed
+    double err = 0;
+    for (int j = 0; j < f.nz(); ++j) {
+      const double z = (j + 0.5) * f.dz();
+      const double ua = A * (1 - std::cosh(kap * (z - H / 2)) / std::cosh(m));
+      err = std::max(err, std::abs(f.u(i, j) - ua) / A);
+    }
+    INFO("largest deviation from the analytic profile: " << 100 * err << " % of the centre velocity");
+    CHECK(err < 0.02);
+    // dp/dx = -rho 12 nu A / W^2 (the core is a Hele-Shaw flow)
+    CHECK(pressure_gradient(f, 12, 22) == Approx(-1000 * 12 * 1e-6 * A / (W * W)).epsilon(0.02));
+  }
+  SECTION("turbulent, free slip in-plane: dp/dx = -f rho U^2 / (2 D_h) with Churchill's f") {
+    const double L = 0.1, H = 0.02, W = 6e-3, U = 0.3;
+    auto s = box(L, H, W, 25, 8, cfd::Turbulence::k_epsilon);
+    s.no_slip_top_bottom = false;
+    cfd::SlotFlow f(s);
+    f.set_inlet(std::vector<double>(8, U));
+    for (int n = 0; n < 1000; ++n) f.step(5e-4);
+    const double Re = U * 2 * W / 1e-6;
+    const double fd = closures::darcy_friction_slot(Re, 0.0);
+    CHECK(pressure_gradient(f, 8, 20) == Approx(-fd * 1000 * U * U / (2 * 2 * W)).epsilon(0.01));
+    CHECK(f.outlet_flux() == Approx(U * H * W).epsilon(1e-9));
+  }
+}
+
+TEST_CASE("cfd: the projection makes div(eps v) = -d(eps)/dt to round-off, with moving grains", "[cfd][projection]") {
+  cfd::SlotFlow f(box(0.1, 0.03, 6e-3, 20, 6, cfd::Turbulence::k_epsilon));
+  f.set_inlet(std::vector<double>(6, 0.2));
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> U(0.4, 1.0), S(-2e4, 2e4);
+  for (int n = 0; n < 50; ++n) {
+    std::vector<double> eps(120);
+    for (auto& e : eps) e = U(rng);
+    f.set_fluid_fraction(eps);
+    for (auto& v : f.source_u()) v = S(rng);
+    for (auto& v : f.source_w()) v = S(rng);
+    f.step(5e-4);
+    CHECK(f.continuity_residual() < 1e-10);
+  }
+  // Steady fraction: the outflow equals the inflow.
+  f.set_fluid_fraction(std::vector<double>(120, 0.7));
+  f.step(5e-4);
+  f.step(5e-4);
+  CHECK(f.outlet_flux() == Approx(f.inlet_flux()).epsilon(1e-9));
+}
+
+TEST_CASE("cfd: the pressure drop through a fixed packed bed matches Ergun within 5 %", "[cfd][ergun]") {
+  const double L = 0.1, H = 0.02, W = 6e-3, d = 1e-3, U = 0.02;
+  auto s = box(L, H, W, 40, 8);
+  s.face_friction = false;     // the bed alone resists
+  s.no_slip_top_bottom = false; // plug flow
+  cfd::SlotFlow f(s);
+  // A simple cubic lattice of touching grains over x in [0.03, 0.07] m, the whole height and
+  // aperture: eps_s = pi / 6.
+  dem::System g = grains(1e-5);
+  for (double x = 0.03 + d / 2; x < 0.07; x += d)
+    for (double y = d / 2; y < W; y += d)
+      for (double z = d / 2; z < H; z += d) g.add_particle(Vec3(x, y, z), Vec3::Zero(), d / 2, 0);
+  cfd::CouplingSettings cs;
+  cs.smoothing_passes = 2;
+  f.set_inlet(std::vector<double>(8, U));
+  const auto eps = cfd::fluid_fraction_field(g.particles(), f, cs);
+  f.set_fluid_fraction(eps);
+  for (int n = 0; n < 400; ++n) {
+    cfd::exchange(g.mutable_particles(), f, cs, Vec3::Zero());
+    f.step(5e-4);
+  }
+  // Interior of the bed: columns 16..24 (x = 0.04 .. 0.0625 m).
+  double ef = 0;
+  for (int i = 16; i <= 24; ++i)
+    for (int j = 0; j < 8; ++j) ef += f.fluid_fraction(i, j) / (9 * 8);
+  const double es = 1 - ef, mu = 1e-3, rho = 1000;
+  const double ergun = 150 * mu * U * es * es / (ef * ef * ef * d * d) + 1.75 * rho * U * U * es / (ef * ef * ef * d);
+  INFO("bed fluid fraction " << ef << " (lattice " << 1 - M_PI / 6 << "), Ergun " << ergun << " Pa/m");
+  CHECK(ef == Approx(1 - M_PI / 6).epsilon(0.02));
+  CHECK(-pressure_gradient(f, 16, 24) == Approx(ergun).epsilon(0.05));
+}
+
+TEST_CASE("cfd: the drag on the grains is minus the drag on the fluid", "[cfd][exchange]") {
+  cfd::SlotFlow f(box(0.1, 0.03, 6e-3, 20, 6, cfd::Turbulence::k_epsilon));
+  f.set_inlet(std::vector<double>(6, 0.3));
+  for (int n = 0; n < 20; ++n) f.step(5e-4); // a developing, non-uniform flow
+  dem::System g = grains(1e-5);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> X(-0.005, 0.105), Z(-0.002, 0.032), V(-0.5, 0.5);
+  for (int k = 0; k < 3000; ++k) // also outside the grid: the stencils clamp, the balance holds
+    g.add_particle(Vec3(X(rng), 0.003, Z(rng)), Vec3(V(rng), V(rng), V(rng)), 0.7e-3, 0);
+  cfd::CouplingSettings cs;
+  for (auto form : {cfd::DragForm::gidaspow, cfd::DragForm::gidaspow_blended}) {
+    cs.drag = form;
+    f.set_fluid_fraction(cfd::fluid_fraction_field(g.particles(), f, cs));
+    const auto tot = cfd::exchange(g.mutable_particles(), f, cs, Vec3(0, 0, -9.81));
+    double sx = 0, sz = 0;
+    for (double v : f.source_u()) sx += v * f.cell_volume();
+    for (double v : f.source_w()) sz += v * f.cell_volume();
+    const double scale = std::abs(tot.drag_on_grains.x()) + std::abs(tot.drag_on_grains.z());
+    REQUIRE(scale > 0);
+    CHECK(std::abs(sx + tot.drag_on_grains.x()) < 1e-12 * scale);
+    CHECK(std::abs(sz + tot.drag_on_grains.z()) < 1e-12 * scale);
+  }
+  // Each grain's force (less pressure and buoyancy) points toward the fluid's velocity.
+  const auto& p = g.particles();
+  int wrong = 0;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    double dpdx, dpdz;
+    f.pressure_gradient(p.x[k].x(), p.x[k].z(), dpdx, dpdz);
+    const double vol = 4.0 / 3 * M_PI * std::pow(p.radius[k], 3);
+    const Vec3 drag = p.f_ext[k] + vol * Vec3(dpdx, 0, dpdz) + vol * 1000 * Vec3(0, 0, -9.81);
+    const Vec3 slip(f.velocity_x(p.x[k].x(), p.x[k].z()) - p.v[k].x(), -p.v[k].y(),
+                    f.velocity_z(p.x[k].x(), p.x[k].z()) - p.v[k].z());
+    if (drag.dot(slip) <= 0 || drag.cross(slip).norm() > 1e-9 * drag.norm() * slip.norm()) ++wrong;
+  }
+  CHECK(wrong == 0);
+}
+
+TEST_CASE("cfd: a short slot run builds a growing bank, closes the mass balance and leaks nothing",
+          "[cfd][slot]") {
+  const Case c = slot_case("");
+  const auto r = cfd::run_slot(c);
+  REQUIRE(r.samples.size() == 7); // t = 0, 0.1, ..., 0.6 s
+  const auto& last = r.samples.back();
+  INFO("grains inserted " << last.inserted << ", in slot " << last.grains_in_slot << ", out " << last.flowed_out);
+  CHECK(last.inserted > 1500); // a few thousand grains
+  // Mass balance: exact in counts, to round-off in mass.
+  CHECK(last.inserted == last.grains_in_slot + last.flowed_out);
+  CHECK(last.leaked == 0);
+  CHECK(std::abs(last.inserted_mass - last.slot_mass - last.out_mass) < 1e-12 * last.inserted_mass);
+  // The injected mass follows the rate the concentration implies (to a grain per interval).
+  const auto& st = c.schedule.front();
+  const double expected = st.concentration * st.rate * 0.6 * c.proppant.density;
+  CHECK(last.inserted_mass == Approx(expected).epsilon(0.01));
+  // The bank grows and stays below the roof; its downstream end is inside the slot.
+  const double h2 = r.samples[2].metrics.crest_height, h4 = r.samples[4].metrics.crest_height;
+  CHECK(h2 > 0);
+  CHECK(h4 > h2);
+  CHECK(last.metrics.crest_height > h4);
+  CHECK(last.metrics.crest_height < c.slot.height);
+  // The grains in the slot lie between the walls (nothing passed the floor, roof or faces).
+  CHECK(r.max_continuity_residual < 1e-10);
+  // Placed mass from the profile is the bed only: at most what is in the slot.
+  CHECK(last.metrics.placed_mass < last.slot_mass);
+  CHECK(last.metrics.placed_mass > 0.5 * last.slot_mass);
+}
+
+TEST_CASE("cfd: a killed slot run resumes from its checkpoint and ends as the uninterrupted run", "[cfd][slot]") {
+  const Case c = slot_case("[cfd]\nend_time = \"0.3 s\"\n");
+  const auto dir = std::filesystem::temp_directory_path() / "propdune-test-slot-resume";
+  std::filesystem::remove_all(dir);
+  cfd::SlotRunOptions a;
+  a.out_dir = dir / "a";
+  const auto ra = cfd::run_slot(c, a);
+  cfd::SlotRunOptions b;
+  b.out_dir = dir / "b";
+  b.checkpoint_interval = 0.1;
+  b.progress = [](double t, double, const std::string&) {
+    if (t > 0.15) throw std::runtime_error("killed");
+  };
+  CHECK_THROWS_WITH(cfd::run_slot(c, b), "killed");
+  REQUIRE(std::filesystem::exists(dir / "b" / "checkpoint.bin"));
+  b.progress = {};
+  b.resume = true;
+  const auto rb = cfd::run_slot(c, b);
+  REQUIRE(rb.samples.size() == ra.samples.size());
+  CHECK(rb.samples.back().inserted == ra.samples.back().inserted);
+  CHECK(rb.samples.back().flowed_out == ra.samples.back().flowed_out);
+  CHECK(rb.profiles.back() == ra.profiles.back()); // bit for bit
+  CHECK(rb.samples.back().slot_mass == ra.samples.back().slot_mass);
+  CHECK_FALSE(std::filesystem::exists(dir / "b" / "checkpoint.bin")); // finished: nothing to resume
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cfd: bad slot-run input names the key, the value and the allowed range", "[cfd][input]") {
+  const std::string m = [] {
+    try {
+      slot_case("[cfd]\ncell_size = \"0.02 m\"\n");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  }();
+  CHECK(m.find("cell_size") != std::string::npos);
+  CHECK(m.find("0.01") != std::string::npos); // the largest allowed: H / 3
+}
