@@ -119,12 +119,12 @@ TEST_CASE("cfd: one grain settling in still fluid reaches the drag law's termina
     cfd::CouplingSettings cs;
     cs.drag = form;
     cs.two_way = false;
-    dem::System s = grains(1e-5);
+    dem::System s = grains(1e-4); // no contacts: the step only has to resolve the drag relaxation (~0.05 s)
     s.add_particle(Vec3(1.5, 0.05, 2.5), Vec3::Zero(), 0.5 * d, 0);
     flow.set_fluid_fraction(cfd::fluid_fraction_field(s.particles(), flow, cs));
     for (int k = 0; k < 2000; ++k) { // 1 s: about 20 relaxation times
       cfd::exchange(s.mutable_particles(), flow, cs, s.settings().gravity);
-      s.run(50);
+      s.run(5);
     }
     const double v = -s.particles().v[0].z();
     INFO("terminal velocity: drag law " << vt << " m/s, DEM grain " << v << " m/s");
