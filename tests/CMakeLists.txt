@@ -46,3 +46,9 @@ set_tests_properties(validation_rom_table8 PROPERTIES LABELS validation)
 add_test(NAME validation_dem_calibration
          COMMAND bash ${PROJECT_SOURCE_DIR}/validation/run_dem_validation.sh $<TARGET_FILE:propdune>)
 set_tests_properties(validation_dem_calibration PROPERTIES LABELS validation TIMEOUT 1200)
+# CFD-DEM validation: Table 8 cases 1-3, rough faces, polydisperse (label validation; bounded to
+# 0.5 s of injection, about 3 minutes; PROPDUNE_VALIDATION_FULL=1 runs the seed's 2 s and checks
+# the seed's trends).
+add_test(NAME validation_cfd_dem_slot
+         COMMAND bash ${PROJECT_SOURCE_DIR}/validation/run_cfd_dem_validation.sh $<TARGET_FILE:propdune>)
+set_tests_properties(validation_cfd_dem_slot PROPERTIES LABELS validation TIMEOUT 1800)

@@ -39,7 +39,7 @@ print("CFD-DEM slot runs, vertical well (seed Table 8, Figs 15-17): metrics of t
 print(f"  {'case':<20} {'t (s)':>6} {'crest (mm)':>10} {'h/H':>6} {'build':>7} {'drawdown':>8} {'out (g)':>8} {'grains':>7} {'wall (s)':>8}")
 for c in cases:
     f, g = S[c]["final"], S[c]["grains"]
-    print(f"  {c:<20} {f['t_s']:>6.3g} {1e3*f['crest_height_m']:>10.2f} {f['crest_fraction']:>6.3f} "
+    print(f"  {c:<20} {f['t_s']:>6.3g} {1e3*f['crest_height_m']:>10.2f} {f['crest_fraction_of_H']:>6.3f} "
           f"{fmt(f['build_angle_deg'], '7.1f')} {fmt(f['drawdown_angle_deg'], '8.1f')} "
           f"{1e3*S[c]['mass_balance_kg']['flowed_out']:>8.3f} {g['in_slot']:>7} {S[c]['performance']['wall_seconds']:>8.1f}")
 checks = []

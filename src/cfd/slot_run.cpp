@@ -114,21 +114,6 @@ void counters_from(const json& j, Counters& k) {
   k.frames = j.at("frames");
 }
 
-json metrics_json(const rom::DuneMetrics& m) {
-  auto opt = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
-  return {{"crest_height_m", m.crest_height},
-          {"crest_fraction", m.crest_fraction},
-          {"crest_x_up_m", m.crest_x_up},
-          {"crest_x_down_m", m.crest_x_down},
-          {"build_angle_deg", opt(m.build_angle_deg)},
-          {"drawdown_angle_deg", opt(m.drawdown_angle_deg)},
-          {"unfilled_area_m2", m.unfilled_area},
-          {"unfilled_fraction", m.unfilled_fraction},
-          {"dune_length_m", m.dune_length},
-          {"placed_volume_m3", m.placed_volume},
-          {"placed_mass_kg", m.placed_mass}};
-}
-
 std::string fmt_opt(const std::optional<double>& v) { return v ? fmt::format("{:.6g}", *v) : ""; }
 
 } // namespace
@@ -530,7 +515,7 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
     write_tables();
     json samples = json::array();
     for (const auto& q : res.samples) {
-      json j = metrics_json(q.metrics);
+      json j = io::metrics_json(q.metrics);
       j["t_s"] = q.t;
       j["grains_in_slot"] = q.grains_in_slot;
       j["inserted"] = q.inserted;
