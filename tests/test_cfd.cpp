@@ -120,6 +120,7 @@ TEST_CASE("cfd: one grain settling in still fluid reaches the drag law's termina
     cs.drag = form;
     cs.two_way = false;
     dem::System s = grains(1e-4); // no contacts: the step only has to resolve the drag relaxation (~0.05 s)
+    s.mutable_settings().skin = 0.05; // one grain: no list to keep fresh
     s.add_particle(Vec3(1.5, 0.05, 2.5), Vec3::Zero(), 0.5 * d, 0);
     flow.set_fluid_fraction(cfd::fluid_fraction_field(s.particles(), flow, cs));
     for (int k = 0; k < 2000; ++k) { // 1 s: about 20 relaxation times
@@ -243,19 +244,89 @@ TEST_CASE("cfd: the drag on the grains is minus the drag on the fluid", "[cfd][e
     CHECK(std::abs(sx + tot.drag_on_grains.x()) < 1e-12 * scale);
     CHECK(std::abs(sz + tot.drag_on_grains.z()) < 1e-12 * scale);
   }
-  // Each grain's force (less pressure and buoyancy) points toward the fluid's velocity.
-  const auto& p = g.particles();
-  int wrong = 0;
-  for (std::size_t k = 0; k < p.size(); ++k) {
-    double dpdx, dpdz;
-    f.pressure_gradient(p.x[k].x(), p.x[k].z(), dpdx, dpdz);
-    const double vol = 4.0 / 3 * M_PI * std::pow(p.radius[k], 3);
-    const Vec3 drag = p.f_ext[k] + vol * Vec3(dpdx, 0, dpdz) + vol * 1000 * Vec3(0, 0, -9.81);
-    const Vec3 slip(f.velocity_x(p.x[k].x(), p.x[k].z()) - p.v[k].x(), -p.v[k].y(),
-                    f.velocity_z(p.x[k].x(), p.x[k].z()) - p.v[k].z());
-    if (drag.dot(slip) <= 0 || drag.cross(slip).norm() > 1e-9 * drag.norm() * slip.norm()) ++wrong;
-  }
-  CHECK(wrong == 0);
+}
+
+TEST_CASE("cfd: a grain at rest in a uniform stream feels Eq. 24 with the corrected sign", "[cfd][exchange]") {
+  // Uniform plug flow U along x through empty cells; the grain's force is the drag toward +x
+  // (seed Eq. 24 as printed would push it upstream) plus buoyancy, nothing else.
+  auto st = box(0.1, 0.03, 6e-3, 20, 6);
+  st.face_friction = false;
+  st.no_slip_top_bottom = false;
+  cfd::SlotFlow f(st);
+  const double U = 0.2, d = 1.4e-3, mu = 1e-3, rho = 1000;
+  f.set_inlet(std::vector<double>(6, U));
+  for (int n = 0; n < 10; ++n) f.step(5e-4); // past the start-up pressure pulse of the first step
+  dem::System g = grains(1e-5);
+  g.add_particle(Vec3(0.05, 0.003, 0.015), Vec3::Zero(), d / 2, 0);
+  cfd::CouplingSettings cs;
+  f.set_fluid_fraction(cfd::fluid_fraction_field(g.particles(), f, cs));
+  const double eps = f.fluid_fraction_at(0.05, 0.015);
+  REQUIRE(eps > 0.99);
+  cfd::exchange(g.mutable_particles(), f, cs, Vec3(0, 0, -9.81));
+  const Vec3 F = g.particles().f_ext[0];
+  // Wen & Yu at eps_f: F = V (3/4) C_D rho U^2 / d eps^-1.65, C_D = 24/(eps Re)(1 + 0.15 (eps Re)^0.687)
+  const double V = M_PI / 6 * d * d * d, Re = rho * d * U / mu;
+  const double cd = 24 / (eps * Re) * (1 + 0.15 * std::pow(eps * Re, 0.687));
+  CHECK(F.x() == Approx(V * 0.75 * cd * rho * U * U / d * std::pow(eps, -1.65)).epsilon(1e-9));
+  CHECK(F.z() == Approx(V * rho * 9.81).epsilon(1e-9)); // buoyancy; the plug flow has no pressure gradient in z
+  CHECK(F.y() == 0.0);
+}
+
+TEST_CASE("cfd: k-epsilon stays finite in still fluid, and the inlet seeds it once", "[cfd][turbulence]") {
+  cfd::SlotFlow f(box(0.1, 0.03, 6e-3, 20, 6, cfd::Turbulence::k_epsilon));
+  for (int n = 0; n < 20; ++n) f.step(5e-4); // no inflow at all: zero speed everywhere
+  for (int j = 0; j < 6; ++j)
+    for (int i = 0; i < 20; ++i) {
+      CHECK(std::isfinite(f.tke(i, j)));
+      CHECK(std::isfinite(f.eddy_viscosity(i, j)));
+      CHECK(f.u(i, j) == 0.0);
+    }
+  f.set_inlet(std::vector<double>(6, 0.3));
+  for (int n = 0; n < 200; ++n) f.step(5e-4);
+  const double k_before = f.tke(10, 3);
+  f.set_inlet(std::vector<double>(6, 0.3)); // a later call (every coupling step) must not reset k
+  CHECK(f.tke(10, 3) == k_before);
+  // Turbulent slot flow (Re_Dh = 3600): the faces produce k; nu_t is positive and bounded.
+  CHECK(f.eddy_viscosity(10, 3) > 0);
+  CHECK(f.eddy_viscosity(10, 3) <= 1e3 * 1e-6);
+}
+
+TEST_CASE("cfd: a horizontal-well slot takes its flow through the perforation rows only", "[cfd][slot]") {
+  const Case c = io::read_case_string(R"(
+[slot]
+length = "0.1 m"
+height = "0.03 m"
+aperture = "6 mm"
+well = "horizontal"
+perforation_size = "6 mm"
+perforation_height = "15 mm"
+[fluid]
+density = "1000 kg/m3"
+viscosity = "1 mPa.s"
+[proppant]
+density = "3223 kg/m3"
+diameter = "1.4 mm"
+[[schedule]]
+name = "slurry"
+duration = "0.2 s"
+inlet_velocity = "0.3 m/s"
+concentration = "20 % sand ratio"
+[numerics]
+output_interval = "0.1 s"
+[dem]
+young_modulus = "5e6 Pa"
+threads = 1
+vtk = false
+)",
+                                      "horizontal.toml", io::CaseUse::dem);
+  const auto r = cfd::run_slot(c);
+  const auto& last = r.samples.back();
+  const auto& st = c.schedule.front();
+  // fluid through the inlet: (1 - c) Q, Q = 0.3 m/s x 6 mm x 6 mm
+  CHECK(last.inlet_flux == Approx((1 - st.concentration) * 0.3 * 36e-6).epsilon(1e-9));
+  CHECK(last.inserted == last.grains_in_slot + last.flowed_out);
+  CHECK(last.leaked == 0);
+  CHECK(last.inserted_mass == Approx(st.concentration * st.rate * 0.2 * c.proppant.density).epsilon(0.03));
 }
 
 TEST_CASE("cfd: a short slot run builds a growing bank, closes the mass balance and leaks nothing",
@@ -280,7 +351,7 @@ TEST_CASE("cfd: a short slot run builds a growing bank, closes the mass balance 
   CHECK(h4 > h2);
   CHECK(last.metrics.crest_height > h4);
   CHECK(last.metrics.crest_height < c.slot.height);
-  // The grains in the slot lie between the walls (nothing passed the floor, roof or faces).
+  // Nothing passed the floor, roof or faces (leaked == 0 above); the fluid kept its continuity.
   CHECK(r.max_continuity_residual < 1e-10);
   // Placed mass from the profile is the bed only: at most what is in the slot.
   CHECK(last.metrics.placed_mass < last.slot_mass);

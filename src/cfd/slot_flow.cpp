@@ -50,7 +50,8 @@ void SlotFlow::set_inlet(const std::vector<double>& superficial) {
   // Inlet turbulence: k = 1.5 (I U)^2, epsilon from a mixing length 0.07 D_h; the initial field.
   double umax = 0;
   for (double v : inlet_) umax = std::max(umax, std::abs(v));
-  if (s_.turbulence == Turbulence::k_epsilon && umax > 0) {
+  if (s_.turbulence == Turbulence::k_epsilon && umax > 0 && !seeded_) {
+    seeded_ = true;
     const double kin = 1.5 * std::pow(s_.inlet_turbulence_intensity * umax, 2);
     const double ein = std::pow(kCmu, 0.75) * std::pow(kin, 1.5) / (0.07 * 2 * s_.aperture);
     for (std::size_t c = 0; c < k_.size(); ++c)
@@ -91,9 +92,20 @@ double SlotFlow::face_friction_rate(double speed) const {
 int SlotFlow::step(double dt) {
   if (!(dt > 0)) throw std::invalid_argument("SlotFlow::step: dt must be positive");
   double umax = 0, numax = nu_;
-  for (double v : u_) umax = std::max(umax, std::abs(v));
-  for (double v : w_) umax = std::max(umax, std::abs(v));
-  for (double v : nut_) numax = std::max(numax, nu_ + v);
+  bool finite = true; // (std::max drops a NaN: test explicitly)
+  for (double v : u_) {
+    umax = std::max(umax, std::abs(v));
+    finite = finite && std::isfinite(v);
+  }
+  for (double v : w_) {
+    umax = std::max(umax, std::abs(v));
+    finite = finite && std::isfinite(v);
+  }
+  for (double v : nut_) {
+    numax = std::max(numax, nu_ + v);
+    finite = finite && std::isfinite(v);
+  }
+  if (!finite) throw SolverError("cfd: the fluid velocity or eddy viscosity is not finite: the fluid blew up");
   const double cfl = umax * dt * (1 / dx_ + 1 / dz_);
   const double dif = 2 * numax * dt * (1 / (dx_ * dx_) + 1 / (dz_ * dz_));
   const int n = std::max(1, static_cast<int>(std::ceil(std::max(cfl / 0.5, dif / 0.4))));
@@ -131,12 +143,16 @@ void SlotFlow::substep(double dt, const std::vector<double>& eps_old, const std:
     for (int i = 1; i < nx; ++i) {
       const double uc = u(i, j);
       // advection (donor cell)
-      const double me = E(i, j) * 0.5 * (uc + u(i + 1, j)), mw = E(i - 1, j) * 0.5 * (u(i - 1, j) + uc);
+      // mass fluxes eps v from the face values, as in the continuity equation
+      const double qc = eps_u_face(i, j) * uc;
+      const double me = 0.5 * (qc + eps_u_face(i + 1, j) * u(i + 1, j));
+      const double mw = 0.5 * (eps_u_face(i - 1, j) * u(i - 1, j) + qc);
       double adv = (upwind(me, uc, u(i + 1, j)) - upwind(mw, u(i - 1, j), uc)) / dx_;
       double fn = 0, fs = 0, dn, ds;
       if (j < nz - 1) {
         const double ec = 0.25 * (E(i - 1, j) + E(i, j) + E(i - 1, j + 1) + E(i, j + 1));
-        fn = upwind(ec * 0.5 * (w(i - 1, j + 1) + w(i, j + 1)), uc, u(i, j + 1));
+        fn = upwind(0.5 * (eps_w_face(i - 1, j + 1) * w(i - 1, j + 1) + eps_w_face(i, j + 1) * w(i, j + 1)), uc,
+                    u(i, j + 1));
         dn = ec * 0.25 * (nueff(i - 1, j) + nueff(i, j) + nueff(i - 1, j + 1) + nueff(i, j + 1)) *
              (u(i, j + 1) - uc) / dz_;
       } else {
@@ -144,7 +160,7 @@ void SlotFlow::substep(double dt, const std::vector<double>& eps_old, const std:
       }
       if (j > 0) {
         const double ec = 0.25 * (E(i - 1, j) + E(i, j) + E(i - 1, j - 1) + E(i, j - 1));
-        fs = upwind(ec * 0.5 * (w(i - 1, j) + w(i, j)), u(i, j - 1), uc);
+        fs = upwind(0.5 * (eps_w_face(i - 1, j) * w(i - 1, j) + eps_w_face(i, j) * w(i, j)), u(i, j - 1), uc);
         ds = ec * 0.25 * (nueff(i - 1, j) + nueff(i, j) + nueff(i - 1, j - 1) + nueff(i, j - 1)) *
              (uc - u(i, j - 1)) / dz_;
       } else {
@@ -164,23 +180,28 @@ void SlotFlow::substep(double dt, const std::vector<double>& eps_old, const std:
   for (int j = 1; j < nz; ++j)
     for (int i = 0; i < nx; ++i) {
       const double wc = w(i, j);
-      const double mn = E(i, j) * 0.5 * (wc + w(i, j + 1)), ms = E(i, j - 1) * 0.5 * (w(i, j - 1) + wc);
+      const double qc = eps_w_face(i, j) * wc;
+      const double mn = 0.5 * (qc + eps_w_face(i, j + 1) * w(i, j + 1));
+      const double ms = 0.5 * (eps_w_face(i, j - 1) * w(i, j - 1) + qc);
       double adv = (upwind(mn, wc, w(i, j + 1)) - upwind(ms, w(i, j - 1), wc)) / dz_;
       double fe, fw, de, dw;
       const double ece = 0.25 * (E(i, j - 1) + E(i, j) + E(i + 1, j - 1) + E(i + 1, j));
       const double ecw = 0.25 * (E(i, j - 1) + E(i, j) + E(i - 1, j - 1) + E(i - 1, j));
       if (i < nx - 1) {
-        fe = upwind(ece * 0.5 * (u(i + 1, j - 1) + u(i + 1, j)), wc, w(i + 1, j));
-        de = ece * 0.5 * (nueff(i, j) + nueff(i + 1, j)) * (w(i + 1, j) - wc) / dx_;
+        fe = upwind(0.5 * (eps_u_face(i + 1, j - 1) * u(i + 1, j - 1) + eps_u_face(i + 1, j) * u(i + 1, j)), wc,
+                    w(i + 1, j));
+        de = ece * 0.25 * (nueff(i, j - 1) + nueff(i, j) + nueff(i + 1, j - 1) + nueff(i + 1, j)) * (w(i + 1, j) - wc) /
+             dx_;
       } else { // outlet: zero gradient
-        fe = upwind(ece * 0.5 * (u(nx, j - 1) + u(nx, j)), wc, wc);
+        fe = upwind(0.5 * (eps_u_face(nx, j - 1) * u(nx, j - 1) + eps_u_face(nx, j) * u(nx, j)), wc, wc);
         de = 0;
       }
       if (i > 0) {
-        fw = upwind(ecw * 0.5 * (u(i, j - 1) + u(i, j)), w(i - 1, j), wc);
-        dw = ecw * 0.5 * (nueff(i - 1, j) + nueff(i, j)) * (wc - w(i - 1, j)) / dx_;
+        fw = upwind(0.5 * (eps_u_face(i, j - 1) * u(i, j - 1) + eps_u_face(i, j) * u(i, j)), w(i - 1, j), wc);
+        dw = ecw * 0.25 * (nueff(i - 1, j - 1) + nueff(i - 1, j) + nueff(i, j - 1) + nueff(i, j)) *
+             (wc - w(i - 1, j)) / dx_;
       } else { // inlet or wall: no tangential velocity
-        fw = upwind(ecw * 0.5 * (u(0, j - 1) + u(0, j)), -wc, wc);
+        fw = upwind(0.5 * (eps_u_face(0, j - 1) * u(0, j - 1) + eps_u_face(0, j) * u(0, j)), 0.0, wc); // inflow: w = 0
         dw = ecw * nu_ * 2 * wc / dx_;
       }
       adv += (fe - fw) / dx_;
@@ -317,10 +338,16 @@ void SlotFlow::turbulence_step(double dt, const std::vector<double>& eps_old) {
       const double wx = (wc(i + 1, j) - wc(i - 1, j)) / ((i > 0 && i < nx - 1 ? 2 : 1) * dx_);
       const double pk = nut_[c] * (2 * ux * ux + 2 * wz * wz + (uz + wx) * (uz + wx));
       const double speed = std::hypot(uc(i, j), wc(i, j));
+      // Slot-face production (Rastogi & Rodi) from turbulent faces only: none below Re_Dh = 2000,
+      // full above 3000, linear between (laminar face shear is viscous dissipation, not k).
       const double Re = speed * 2 * W / nu_;
-      const double cf = Re > 1 ? closures::darcy_friction_slot(Re, s_.face_roughness / (2 * W)) / 8 : 12.0 / Re;
-      const double pkv = s_.face_friction ? cf * speed * speed * speed / h : 0.0;
-      const double pev = s_.face_friction ? 3.6 * kC2 * std::sqrt(kCmu) * std::pow(cf, 1.25) * std::pow(speed, 4) / (h * h) : 0.0;
+      const double gamma = s_.face_friction ? std::clamp((Re - 2000.0) / 1000.0, 0.0, 1.0) : 0.0;
+      double pkv = 0, pev = 0;
+      if (gamma > 0) {
+        const double cf = closures::darcy_friction_slot(Re, s_.face_roughness / (2 * W)) / 8;
+        pkv = gamma * cf * speed * speed * speed / h;
+        pev = gamma * 3.6 * kC2 * std::sqrt(kCmu) * std::pow(cf, 1.25) * std::pow(speed, 4) / (h * h);
+      }
       const double kc = std::max(k_[c], kFloorK), ec = std::max(e_[c], kFloorE), en_c = eps_[c];
       kn[c] = (eps_old[c] * kc + dt * (transport(k_, kin, kSigmaK) + en_c * (pk + pkv))) / (en_c * (1 + dt * ec / kc));
       en[c] = (eps_old[c] * ec + dt * (transport(e_, ein, kSigmaE) + en_c * (kC1 * pk * ec / kc + pev))) /
@@ -335,7 +362,13 @@ void SlotFlow::turbulence_step(double dt, const std::vector<double>& eps_old) {
 
 // ---- interpolation
 
+void SlotFlow::check_point(double x, double z) const {
+  if (!std::isfinite(x) || !std::isfinite(z))
+    throw SolverError(fmt::format("cfd: a grain at a non-finite position (x = {}, z = {}): the coupled run blew up", x, z));
+}
+
 SlotFlow::Stencil SlotFlow::u_stencil(double x, double z) const {
+  check_point(x, z);
   // u at (i dx, (j + 1/2) dz), interior faces i = 1 .. nx-1
   const double fi = std::clamp(x / dx_, 1.0, static_cast<double>(nx_ - 1));
   const double fj = std::clamp(z / dz_ - 0.5, 0.0, static_cast<double>(nz_ - 1));
@@ -346,6 +379,7 @@ SlotFlow::Stencil SlotFlow::u_stencil(double x, double z) const {
 }
 
 SlotFlow::Stencil SlotFlow::w_stencil(double x, double z) const {
+  check_point(x, z);
   // w at ((i + 1/2) dx, j dz), interior faces j = 1 .. nz-1
   const double fi = std::clamp(x / dx_ - 0.5, 0.0, static_cast<double>(nx_ - 1));
   const double fj = std::clamp(z / dz_, 1.0, static_cast<double>(nz_ - 1));
@@ -356,6 +390,7 @@ SlotFlow::Stencil SlotFlow::w_stencil(double x, double z) const {
 }
 
 SlotFlow::Stencil SlotFlow::cell_stencil(double x, double z) const {
+  check_point(x, z);
   const double fi = std::clamp(x / dx_ - 0.5, 0.0, static_cast<double>(nx_ - 1));
   const double fj = std::clamp(z / dz_ - 0.5, 0.0, static_cast<double>(nz_ - 1));
   const int i0 = std::min(static_cast<int>(fi), nx_ - 2), j0 = std::min(static_cast<int>(fj), nz_ - 2);
@@ -436,6 +471,7 @@ void SlotFlow::restore(const std::vector<std::vector<double>>& st) {
   e_ = st[5];
   nut_ = st[6];
   inlet_ = st[7];
+  seeded_ = true; // the turbulence of a restored run is its own
 }
 
 } // namespace propdune::cfd

@@ -270,6 +270,7 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
     frame_times = st.at("frame_times").get<std::vector<double>>();
     next_out = st.at("next_out");
     next_ck = st.at("next_ck");
+    res.max_continuity_residual = st.at("max_continuity_residual");
     const json& jt = st.at("timing");
     tm = {jt.at("dem"), jt.at("cfd"), jt.at("coupling"), jt.at("other")};
     for (const auto& js : st.at("samples")) {
@@ -394,6 +395,7 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
                      {"frame_times", frame_times},
                      {"next_out", next_out},
                      {"next_ck", next_ck},
+                     {"max_continuity_residual", res.max_continuity_residual},
                      {"timing", {{"dem", tm.dem}, {"cfd", tm.cfd}, {"coupling", tm.coupling}, {"other", tm.other}}}};
     s.write_checkpoint(ck_file, st.dump());
   };

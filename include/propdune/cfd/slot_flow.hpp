@@ -35,7 +35,9 @@
 // sigma_k 1.0, sigma_e 1.3) on the aperture-averaged flow, with the production of the slot faces
 // added as in depth-averaged models (Rastogi & Rodi 1978, J. Hydraul. Div. 104, 397): with
 // c_f = f/8 and the half aperture h = W/2 as the "depth",
-//   P_kv = c_f |v|^3 / h,   P_ev = 3.6 C2 sqrt(C_mu) c_f^{5/4} |v|^4 / h^2.
+//   P_kv = gamma c_f |v|^3 / h,   P_ev = gamma 3.6 C2 sqrt(C_mu) c_f^{5/4} |v|^4 / h^2,
+// gamma = 0 below Re_Dh = 2000 (laminar faces), 1 above 3000, linear between. Momentum advection
+// uses the face fluxes eps v of the continuity equation.
 // In-plane walls: zero-flux for k and epsilon (their shear is small against the faces'); inlet
 // k = 1.5 (I U)^2, epsilon = C_mu^{3/4} k^{3/2} / (0.07 D_h). nu_t = C_mu k^2 / epsilon, capped at
 // 1e3 nu. The laminar option sets nu_t = 0.
@@ -110,7 +112,8 @@ public:
   double velocity_x(double x, double z) const;
   double velocity_z(double x, double z) const;
   double fluid_fraction_at(double x, double z) const;
-  /// grad p' (Pa/m) at a point, interpolated from the face gradients (zero on wall faces).
+  /// grad p' (Pa/m) at a point, interpolated from the gradients on the interior faces (the
+  /// stencil is clamped as for the velocity: next to a wall the first interior gradient).
   void pressure_gradient(double x, double z, double& dpdx, double& dpdz) const;
 
   /// max over cells of |div(eps v) + (eps - eps_old)/dt| dt (dimensionless; 0 = exact).
@@ -133,6 +136,7 @@ private:
   void turbulence_step(double dt, const std::vector<double>& eps_old);
   void project(double dt, const std::vector<double>& eps_old);
   void assemble_pattern();
+  void check_point(double x, double z) const; // SolverError for a non-finite point
 
   FlowSettings s_;
   int nx_, nz_;
@@ -143,6 +147,7 @@ private:
   Eigen::SparseMatrix<double> A_;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;
   bool analysed_ = false;
+  bool seeded_ = false; // the inlet turbulence has seeded k and epsilon
 };
 
 } // namespace propdune::cfd
