@@ -36,12 +36,19 @@ import json, sys
 out, full, cases = sys.argv[1], sys.argv[2] == "1", sys.argv[3:]
 S = {c: json.load(open(f"{out}/{c}/slot_summary.json")) for c in cases}
 fmt = lambda v, f: "n/a" if v is None else format(v, f)
+def late_mean(c, key):  # mean over the samples of the last 20 % of the run (the crest of one profile is noisy)
+    smp = S[c]["samples"]
+    t_end = smp[-1]["t_s"]
+    v = [s[key] for s in smp if s["t_s"] >= 0.8 * t_end - 1e-9 and s[key] is not None]
+    return sum(v) / len(v) if v else None
 print("CFD-DEM slot runs, vertical well (seed Table 8, Figs 15-17): metrics of the bed profile at the end")
-print(f"  {'case':<20} {'t (s)':>6} {'crest (mm)':>10} {'h/H':>6} {'build':>7} {'drawdown':>8} {'out (g)':>8} {'grains':>7} {'wall (s)':>8}")
+print("  (crest, build and drawdown: at the end / mean over the last 20 % of the run)")
+print(f"  {'case':<20} {'t (s)':>6} {'crest (mm)':>13} {'h/H':>6} {'build (deg)':>11} {'drawdown':>11} {'out (g)':>8} {'grains':>7} {'wall (s)':>8}")
 for c in cases:
     f, g = S[c]["final"], S[c]["grains"]
-    print(f"  {c:<20} {f['t_s']:>6.3g} {1e3*f['crest_height_m']:>10.2f} {f['crest_fraction_of_H']:>6.3f} "
-          f"{fmt(f['build_angle_deg'], '7.1f')} {fmt(f['drawdown_angle_deg'], '8.1f')} "
+    print(f"  {c:<20} {f['t_s']:>6.3g} {1e3*f['crest_height_m']:>6.2f}/{1e3*late_mean(c, 'crest_height_m'):<6.2f} "
+          f"{f['crest_fraction_of_H']:>6.3f} {fmt(f['build_angle_deg'], '5.1f')}/{fmt(late_mean(c, 'build_angle_deg'), '<5.1f')} "
+          f"{fmt(f['drawdown_angle_deg'], '5.1f')}/{fmt(late_mean(c, 'drawdown_angle_deg'), '<5.1f')} "
           f"{1e3*S[c]['mass_balance_kg']['flowed_out']:>8.3f} {g['in_slot']:>7} {S[c]['performance']['wall_seconds']:>8.1f}")
 checks = []
 for c in cases:
@@ -57,7 +64,7 @@ for c in cases:
 if full:
     # The seed's trends (sections 3.3 and 5) are reported beside the runs, not asserted: the
     # coarse model reproduces some and not others (README, "CFD-DEM results").
-    h = {c: S[c]["final"]["crest_height_m"] for c in cases}
+    h = {c: late_mean(c, "crest_height_m") for c in cases}
     out_g = {c: S[c]["mass_balance_kg"]["flowed_out"] for c in cases}
     trends = [
         ("case 3 (higher friction) has a higher equilibrium height than case 1", h["case3"] > h["case1"]),
@@ -66,7 +73,7 @@ if full:
         ("polydisperse at or slightly above single size (> -1 %)", h["case1-polydisperse"] > 0.99 * h["case1"]),
         ("case 1 (lower friction) carries more proppant out of the slot than case 3", out_g["case1"] > out_g["case3"]),
     ]
-    print("  seed trends at t = %.3g s (crest relative to case 1):" % S["case1"]["final"]["t_s"])
+    print("  seed trends (crest, mean over the last 20 %% of %.3g s, relative to case 1):" % S["case1"]["final"]["t_s"])
     for c in cases[1:]:
         print(f"    {c:<20} {100 * (h[c] / h['case1'] - 1):+6.2f} %")
     for n, ok in trends: print(f"  [{'agrees' if ok else 'differs'}] {n}")

@@ -114,8 +114,8 @@ int cmd_compare(const SlotOptions& o) {
   // Metrics side by side at every common time
   std::string csv = "t_s,metric,rom,cfd_dem,abs_diff,rel_diff\n";
   json rows = json::array();
-  std::string dat;
   std::vector<double> common;
+  std::vector<std::size_t> common_sample; // index into dr.samples
   fmt::print("\n{:>7} {:<22} {:>12} {:>12} {:>12} {:>9}\n", "t (s)", "metric", "ROM", "CFD-DEM", "ROM - DEM",
              "rel");
   for (std::size_t q = 0; q < dr.samples.size(); ++q) {
@@ -123,6 +123,7 @@ int cmd_compare(const SlotOptions& o) {
     const rom::Snapshot* rs = rom_at(rr, ds.t);
     if (!rs || ds.t <= 0) continue;
     common.push_back(ds.t);
+    common_sample.push_back(q);
     const auto& a = rs->metrics;
     const auto& b = ds.metrics;
     const std::vector<std::pair<std::string, std::pair<std::optional<double>, std::optional<double>>>> m = {
@@ -149,14 +150,24 @@ int cmd_compare(const SlotOptions& o) {
         fmt::print("{:>7.4g} {:<22} {:>12} {:>12} {:>12} {:>9}\n", ds.t, name, s(x), s(y), s(d),
                    rel ? fmt::format("{:+.1f} %", 100 * *rel) : "");
     }
-    dat += fmt::format("# t = {:.6g} s: x_m h_rom_m (ROM cells)\n", ds.t);
+  }
+  if (common.empty()) throw SolverError("compare: the ROM and the CFD-DEM run have no output time in common");
+  // The plot: at most five common times, evenly spaced, ending with the last.
+  const std::size_t every = (common.size() + 4) / 5;
+  std::vector<double> shown;
+  std::string dat;
+  for (std::size_t k = 0; k < common.size(); ++k) {
+    if ((common.size() - 1 - k) % every != 0) continue;
+    const std::size_t q = common_sample[k];
+    const rom::Snapshot* rs = rom_at(rr, common[k]);
+    shown.push_back(common[k]);
+    dat += fmt::format("# t = {:.6g} s: x_m h_rom_m (ROM cells)\n", common[k]);
     for (std::size_t i = 0; i < rr.x.size(); ++i) dat += fmt::format("{:.6g} {:.6g}\n", rr.x[i], rs->h[i]);
     dat += "\n\n";
-    dat += fmt::format("# t = {:.6g} s: x_m h_cfd_dem_m (bins)\n", ds.t);
+    dat += fmt::format("# t = {:.6g} s: x_m h_cfd_dem_m (bins)\n", common[k]);
     for (std::size_t i = 0; i < dr.x.size(); ++i) dat += fmt::format("{:.6g} {:.6g}\n", dr.x[i], dr.profiles[q][i]);
     dat += "\n\n";
   }
-  if (common.empty()) throw SolverError("compare: the ROM and the CFD-DEM run have no output time in common");
   io::write_file_atomic(out / "compare.csv", csv);
   io::write_file_atomic(out / "compare_profiles.dat", dat);
   std::string gp = fmt::format(
@@ -164,14 +175,14 @@ int cmd_compare(const SlotOptions& o) {
       "set terminal svg size 1000,460 dynamic font 'sans,11'\nset output 'compare.svg'\n"
       "set title \"{}: ROM (lines) vs CFD-DEM (points)\" noenhanced\n"
       "set xlabel 'x from the inlet (m)'\nset ylabel 'bank height h (m)'\n"
-      "set xrange [0:{}]\nset yrange [0:{}]\nset key outside right\nset grid\narray T[{}] = [",
-      c.name, c.slot.length, c.slot.height, common.size());
-  for (std::size_t q = 0; q < common.size(); ++q) gp += fmt::format("{}{:.4g}", q ? "," : "", common[q]);
+      "set xrange [0:{}]\nset yrange [0:{}]\nset key inside top right font ',9' maxrows 5\nset grid\narray T[{}] = [",
+      c.name, c.slot.length, c.slot.height, shown.size());
+  for (std::size_t q = 0; q < shown.size(); ++q) gp += fmt::format("{}{:.4g}", q ? "," : "", shown[q]);
   gp += fmt::format("]\nplot for [k=0:{0}] 'compare_profiles.dat' index 2*k using 1:2 with lines lw 1.5 lc k+1 "
                     "title sprintf('ROM t = %g s', T[k+1]), \\\n"
                     "     for [k=0:{0}] 'compare_profiles.dat' index 2*k+1 using 1:2 with points pt 7 ps 0.4 lc k+1 "
                     "title sprintf('CFD-DEM t = %g s', T[k+1])\n",
-                    common.size() - 1);
+                    shown.size() - 1);
   io::write_file_atomic(out / "compare.gp", gp);
   const std::string plot_msg = io::render_gnuplot(out, "compare.gp");
   const double ratio = dr.wall_seconds / std::max(rr.wall_seconds, 1e-9);
