@@ -51,13 +51,15 @@ double pressure_gradient(const cfd::SlotFlow& f, int i0, int i1) {
   return g / f.nz();
 }
 
-Case slot_case(const std::string& extra) {
+/// A small slot (0.1 m x 0.03 m x 6 mm) of the seed's slurry; `well` holds the [slot] well keys.
+Case slot_case(const std::string& extra, const std::string& well = "well = \"vertical\"\n",
+               const std::string& duration = "0.6 s") {
   return io::read_case_string(R"(
 [slot]
 length = "0.1 m"
 height = "0.03 m"
 aperture = "6 mm"
-well = "vertical"
+)" + well + R"(
 [fluid]
 density = "1000 kg/m3"
 viscosity = "1 mPa.s"
@@ -74,7 +76,7 @@ pw_static_friction = 0.19
 pw_rolling_friction = 0.005
 [[schedule]]
 name = "slurry"
-duration = "0.6 s"
+duration = ")" + duration + R"("
 inlet_velocity = "0.3 m/s"
 concentration = "20 % sand ratio"
 [numerics]
@@ -292,33 +294,8 @@ TEST_CASE("cfd: k-epsilon stays finite in still fluid, and the inlet seeds it on
 }
 
 TEST_CASE("cfd: a horizontal-well slot takes its flow through the perforation rows only", "[cfd][slot]") {
-  const Case c = io::read_case_string(R"(
-[slot]
-length = "0.1 m"
-height = "0.03 m"
-aperture = "6 mm"
-well = "horizontal"
-perforation_size = "6 mm"
-perforation_height = "15 mm"
-[fluid]
-density = "1000 kg/m3"
-viscosity = "1 mPa.s"
-[proppant]
-density = "3223 kg/m3"
-diameter = "1.4 mm"
-[[schedule]]
-name = "slurry"
-duration = "0.2 s"
-inlet_velocity = "0.3 m/s"
-concentration = "20 % sand ratio"
-[numerics]
-output_interval = "0.1 s"
-[dem]
-young_modulus = "5e6 Pa"
-threads = 1
-vtk = false
-)",
-                                      "horizontal.toml", io::CaseUse::dem);
+  const Case c = slot_case("", "well = \"horizontal\"\nperforation_size = \"6 mm\"\nperforation_height = \"15 mm\"\n",
+                           "0.2 s");
   const auto r = cfd::run_slot(c);
   const auto& last = r.samples.back();
   const auto& st = c.schedule.front();

@@ -367,36 +367,36 @@ void SlotFlow::check_point(double x, double z) const {
     throw SolverError(fmt::format("cfd: a grain at a non-finite position (x = {}, z = {}): the coupled run blew up", x, z));
 }
 
-SlotFlow::Stencil SlotFlow::u_stencil(double x, double z) const {
-  check_point(x, z);
-  // u at (i dx, (j + 1/2) dz), interior faces i = 1 .. nx-1
-  const double fi = std::clamp(x / dx_, 1.0, static_cast<double>(nx_ - 1));
-  const double fj = std::clamp(z / dz_ - 0.5, 0.0, static_cast<double>(nz_ - 1));
-  const int i0 = std::min(static_cast<int>(fi), nx_ - 2), j0 = std::min(static_cast<int>(fj), nz_ - 2);
+namespace {
+/// Bilinear weights at fractional indices (fi, fj), already clamped to [lo, hi] per axis: the
+/// lower corner (i0, j0) is kept at least one below the upper bound, so i0 + 1 <= i_hi.
+SlotFlow::Stencil bilinear(double fi, double fj, int i_hi, int j_hi) {
+  const int i0 = std::min(static_cast<int>(fi), i_hi - 1), j0 = std::min(static_cast<int>(fj), j_hi - 1);
   const double tx = fi - i0, tz = fj - j0;
   return {{i0, i0 + 1, i0, i0 + 1}, {j0, j0, j0 + 1, j0 + 1},
           {(1 - tx) * (1 - tz), tx * (1 - tz), (1 - tx) * tz, tx * tz}};
+}
+} // namespace
+
+SlotFlow::Stencil SlotFlow::u_stencil(double x, double z) const {
+  check_point(x, z);
+  // u at (i dx, (j + 1/2) dz), interior faces i = 1 .. nx-1
+  return bilinear(std::clamp(x / dx_, 1.0, static_cast<double>(nx_ - 1)),
+                  std::clamp(z / dz_ - 0.5, 0.0, static_cast<double>(nz_ - 1)), nx_ - 1, nz_ - 1);
 }
 
 SlotFlow::Stencil SlotFlow::w_stencil(double x, double z) const {
   check_point(x, z);
   // w at ((i + 1/2) dx, j dz), interior faces j = 1 .. nz-1
-  const double fi = std::clamp(x / dx_ - 0.5, 0.0, static_cast<double>(nx_ - 1));
-  const double fj = std::clamp(z / dz_, 1.0, static_cast<double>(nz_ - 1));
-  const int i0 = std::min(static_cast<int>(fi), nx_ - 2), j0 = std::min(static_cast<int>(fj), nz_ - 2);
-  const double tx = fi - i0, tz = fj - j0;
-  return {{i0, i0 + 1, i0, i0 + 1}, {j0, j0, j0 + 1, j0 + 1},
-          {(1 - tx) * (1 - tz), tx * (1 - tz), (1 - tx) * tz, tx * tz}};
+  return bilinear(std::clamp(x / dx_ - 0.5, 0.0, static_cast<double>(nx_ - 1)),
+                  std::clamp(z / dz_, 1.0, static_cast<double>(nz_ - 1)), nx_ - 1, nz_ - 1);
 }
 
 SlotFlow::Stencil SlotFlow::cell_stencil(double x, double z) const {
   check_point(x, z);
-  const double fi = std::clamp(x / dx_ - 0.5, 0.0, static_cast<double>(nx_ - 1));
-  const double fj = std::clamp(z / dz_ - 0.5, 0.0, static_cast<double>(nz_ - 1));
-  const int i0 = std::min(static_cast<int>(fi), nx_ - 2), j0 = std::min(static_cast<int>(fj), nz_ - 2);
-  const double tx = fi - i0, tz = fj - j0;
-  return {{i0, i0 + 1, i0, i0 + 1}, {j0, j0, j0 + 1, j0 + 1},
-          {(1 - tx) * (1 - tz), tx * (1 - tz), (1 - tx) * tz, tx * tz}};
+  // cell centres ((i + 1/2) dx, (j + 1/2) dz)
+  return bilinear(std::clamp(x / dx_ - 0.5, 0.0, static_cast<double>(nx_ - 1)),
+                  std::clamp(z / dz_ - 0.5, 0.0, static_cast<double>(nz_ - 1)), nx_ - 1, nz_ - 1);
 }
 
 double SlotFlow::velocity_x(double x, double z) const {
