@@ -52,6 +52,10 @@ std::vector<double> bed_profile(const dem::Particles& p, double length, double h
   return h;
 }
 
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SlotSample, t, grains_in_slot, inserted, flowed_out, leaked, slot_mass,
+                                   inserted_mass, out_mass, inlet_flux, outlet_flux)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SlotTimings, dem, cfd, coupling, other)
+
 namespace {
 
 /// Stage in force at time t (the last one after the schedule).
@@ -90,29 +94,10 @@ struct Counters {
   int frames = 0;
 };
 
-json counters_json(const Counters& k) {
-  return {{"inserted", k.inserted},   {"flowed_out", k.flowed_out},       {"leaked", k.leaked},
-          {"deferred", k.deferred},   {"inserted_mass", k.inserted_mass}, {"out_mass", k.out_mass},
-          {"leaked_mass", k.leaked_mass}, {"debt", k.debt},               {"particle_steps", k.particle_steps},
-          {"dem_steps", k.dem_steps}, {"cfd_steps", k.cfd_steps},         {"fluid_substeps", k.fluid_substeps},
-          {"frames", k.frames}};
-}
-
-void counters_from(const json& j, Counters& k) {
-  k.inserted = j.at("inserted");
-  k.flowed_out = j.at("flowed_out");
-  k.leaked = j.at("leaked");
-  k.deferred = j.at("deferred");
-  k.inserted_mass = j.at("inserted_mass");
-  k.out_mass = j.at("out_mass");
-  k.leaked_mass = j.at("leaked_mass");
-  k.debt = j.at("debt");
-  k.particle_steps = j.at("particle_steps");
-  k.dem_steps = j.at("dem_steps");
-  k.cfd_steps = j.at("cfd_steps");
-  k.fluid_substeps = j.at("fluid_substeps");
-  k.frames = j.at("frames");
-}
+// Checkpoint (de)serialisation: every counter, and a sample without its metrics (they are
+// recomputed from the saved profile).
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Counters, inserted, flowed_out, leaked, deferred, inserted_mass, out_mass,
+                                   leaked_mass, debt, particle_steps, dem_steps, cfd_steps, fluid_substeps, frames)
 
 std::string fmt_opt(const std::optional<double>& v) { return v ? fmt::format("{:.6g}", *v) : ""; }
 
@@ -264,29 +249,15 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
     flow.restore(st.at("fluid").get<std::vector<std::vector<double>>>());
     sampler.load_state(st.at("sampler").get<std::string>());
     std::istringstream(st.at("rng").get<std::string>()) >> rng;
-    counters_from(st.at("counters"), k);
+    k = st.at("counters").get<Counters>();
     res.profile_times = st.at("profile_times").get<std::vector<double>>();
     res.profiles = st.at("profiles").get<std::vector<std::vector<double>>>();
     frame_times = st.at("frame_times").get<std::vector<double>>();
     next_out = st.at("next_out");
     next_ck = st.at("next_ck");
     res.max_continuity_residual = st.at("max_continuity_residual");
-    const json& jt = st.at("timing");
-    tm = {jt.at("dem"), jt.at("cfd"), jt.at("coupling"), jt.at("other")};
-    for (const auto& js : st.at("samples")) {
-      SlotSample q;
-      q.t = js.at("t");
-      q.grains_in_slot = js.at("grains_in_slot");
-      q.inserted = js.at("inserted");
-      q.flowed_out = js.at("flowed_out");
-      q.leaked = js.at("leaked");
-      q.slot_mass = js.at("slot_mass");
-      q.inserted_mass = js.at("inserted_mass");
-      q.out_mass = js.at("out_mass");
-      q.inlet_flux = js.at("inlet_flux");
-      q.outlet_flux = js.at("outlet_flux");
-      res.samples.push_back(q);
-    }
+    tm = st.at("timing").get<SlotTimings>();
+    res.samples = st.at("samples").get<std::vector<SlotSample>>();
     for (std::size_t q = 0; q < res.samples.size(); ++q)
       res.samples[q].metrics = rom::dune_metrics(res.x, res.profiles[q], H, c.proppant.packing_fraction, W,
                                                  c.proppant.density);
@@ -377,26 +348,20 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
   };
   auto checkpoint = [&] {
     if (!files) return;
-    json samples = json::array();
-    for (const auto& q : res.samples)
-      samples.push_back({{"t", q.t}, {"grains_in_slot", q.grains_in_slot}, {"inserted", q.inserted},
-                         {"flowed_out", q.flowed_out}, {"leaked", q.leaked}, {"slot_mass", q.slot_mass},
-                         {"inserted_mass", q.inserted_mass}, {"out_mass", q.out_mass}, {"inlet_flux", q.inlet_flux},
-                         {"outlet_flux", q.outlet_flux}});
     std::ostringstream rs;
     rs << rng;
     const json st = {{"fluid", flow.state()},
                      {"sampler", sampler.save_state()},
                      {"rng", rs.str()},
-                     {"counters", counters_json(k)},
+                     {"counters", k},
                      {"profile_times", res.profile_times},
                      {"profiles", res.profiles},
-                     {"samples", samples},
+                     {"samples", res.samples},
                      {"frame_times", frame_times},
                      {"next_out", next_out},
                      {"next_ck", next_ck},
                      {"max_continuity_residual", res.max_continuity_residual},
-                     {"timing", {{"dem", tm.dem}, {"cfd", tm.cfd}, {"coupling", tm.coupling}, {"other", tm.other}}}};
+                     {"timing", tm}};
     s.write_checkpoint(ck_file, st.dump());
   };
 
@@ -415,7 +380,7 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
     const double t0 = static_cast<double>(step) * dt_c;
     // forces on the grains from the fluid at t0 (the fluid fraction is the fluid's own)
     auto tc = Clock::now();
-    res.last_exchange = exchange(s.mutable_particles(), flow, cs, g);
+    exchange(s.mutable_particles(), flow, cs, g);
     tm.coupling += seconds_since(tc);
     // DEM
     auto td = Clock::now();

@@ -2,14 +2,32 @@
 // The propdune CLI: each command group lives in its own file and registers its subcommands on
 // the app. A subcommand's callback stores the action to run; main() runs it inside the one
 // error handler (input error: exit 2, solver error: exit 3), so every command reports alike.
+#include <chrono>
+#include <cstdio>
 #include <functional>
+#include <string>
 
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 
 namespace propdune::cli {
 
 /// What a parsed subcommand does; returns the exit status.
 using Action = std::function<int()>;
+
+/// Progress of a long run on stderr, at most every `every_s` seconds of wall time, with an ETA
+/// from the elapsed time; empty (no output) when quiet. Called as (t, t_end, what).
+inline std::function<void(double, double, const std::string&)> progress_printer(bool quiet, double every_s) {
+  if (quiet) return {};
+  return [start = std::chrono::steady_clock::now(), last = -1.0, every_s](double t, double t_end,
+                                                                          const std::string& what) mutable {
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (wall - last < every_s && t < t_end) return;
+    last = wall;
+    fmt::print(stderr, "{}: t = {:.4g} / {:.4g} s ({:.0f} %), {:.1f} s elapsed, ETA {:.0f} s\n", what, t, t_end,
+               100 * t / t_end, wall, t > 0 ? wall * (t_end - t) / t : 0.0);
+  };
+}
 
 /// ROM commands: check, equilibrium, simulate, reference, closures (rom_commands.cpp).
 void register_rom_commands(CLI::App& app, Action& action);

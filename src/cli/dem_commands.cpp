@@ -32,15 +32,7 @@ calib::ExperimentOptions experiment_options(const DemOptions& o, const std::stri
   calib::ExperimentOptions e;
   e.out_dir = o.out_dir.empty() ? std::filesystem::path("propdune-out") / what : std::filesystem::path(o.out_dir);
   e.resume = o.resume;
-  if (!o.quiet)
-    e.progress = [start = std::chrono::steady_clock::now(), last = -1.0](double t, double t_end,
-                                                                         const std::string& name) mutable {
-      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      if (wall - last < 2.0 && t < t_end) return; // at most every 2 s
-      last = wall;
-      fmt::print(stderr, "{}: t = {:.4g} / {:.4g} s ({:.0f} %), {:.1f} s elapsed, ETA {:.0f} s\n", name, t, t_end,
-                 100 * t / t_end, wall, t > 0 ? wall * (t_end - t) / t : 0.0);
-    };
+  e.progress = progress_printer(o.quiet, 2.0);
   return e;
 }
 

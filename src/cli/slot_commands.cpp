@@ -28,21 +28,9 @@ struct SlotOptions {
   bool resume = false, quiet = false;
 };
 
-std::function<void(double, double, const std::string&)> progress_printer(bool quiet) {
-  if (quiet) return {};
-  return [start = std::chrono::steady_clock::now(), last = -1.0](double t, double t_end,
-                                                                 const std::string& name) mutable {
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (wall - last < 5.0 && t < t_end) return; // at most every 5 s
-    last = wall;
-    fmt::print(stderr, "{}: t = {:.4g} / {:.4g} s ({:.0f} %), {:.1f} s elapsed, ETA {:.0f} s\n", name, t, t_end,
-               100 * t / t_end, wall, t > 0 ? wall * (t_end - t) / t : 0.0);
-  };
-}
-
 std::string angle(const std::optional<double>& a) { return a ? fmt::format("{:.1f} deg", *a) : "n/a"; }
 
-void print_slot_result(const Case& c, const cfd::SlotRunResult& r) {
+void print_slot_result(const cfd::SlotRunResult& r) {
   const auto& q = r.samples.back();
   const auto& m = q.metrics;
   fmt::print("t = {:.4g} s: crest {:.4g} m ({:.1f} % of H), build angle {}, drawdown angle {}, unfilled area near the "
@@ -57,7 +45,6 @@ void print_slot_result(const Case& c, const cfd::SlotRunResult& r) {
              "DEM\n",
              r.wall_seconds, t.dem, t.cfd, t.coupling, t.other, r.dem_steps, r.dem_dt, 100 * r.dem_dt / r.rayleigh_time,
              r.cfd_steps, r.cfd_dt, r.nx, r.nz, t.dem > 0 ? r.particle_steps / t.dem : 0.0);
-  (void)c;
 }
 
 int cmd_slot(const SlotOptions& o) {
@@ -65,14 +52,14 @@ int cmd_slot(const SlotOptions& o) {
   cfd::SlotRunOptions opt;
   opt.out_dir = o.out_dir.empty() ? std::filesystem::path("propdune-out") / "slot" : std::filesystem::path(o.out_dir);
   opt.resume = o.resume;
-  opt.progress = progress_printer(o.quiet);
+  opt.progress = progress_printer(o.quiet, 5.0);
   fmt::print("propdune {} dem slot: case '{}', {} well, proppant {}, E = {:.3g} Pa, turbulence {}, drag {}\n",
              PROPDUNE_VERSION, c.name, c.slot.well == WellType::vertical ? "vertical" : "horizontal",
              c.proppant.description, c.dem.young_modulus, c.cfd.turbulence, c.cfd.drag);
   fmt::print("output: {}\n", opt.out_dir.string());
   const auto r = cfd::run_slot(c, opt);
   for (const auto& w : r.warnings) fmt::print(stderr, "warning: {}\n", w);
-  print_slot_result(c, r);
+  print_slot_result(r);
   fmt::print("wrote {}/bed_profiles.csv, slot_series.csv, slot_summary.json{}\n", opt.out_dir.string(),
              c.dem.vtk ? ", slot_grains.pvd, slot_fluid.pvd" : "");
   return 0;
@@ -107,10 +94,10 @@ int cmd_compare(const SlotOptions& o) {
   cfd::SlotRunOptions so;
   so.out_dir = out / "cfd-dem";
   so.resume = o.resume;
-  so.progress = progress_printer(o.quiet);
+  so.progress = progress_printer(o.quiet, 5.0);
   const auto dr = cfd::run_slot(c, so);
   for (const auto& w : dr.warnings) fmt::print(stderr, "warning: {}\n", w);
-  print_slot_result(c, dr);
+  print_slot_result(dr);
   // Metrics side by side at every common time
   std::string csv = "t_s,metric,rom,cfd_dem,abs_diff,rel_diff\n";
   json rows = json::array();

@@ -27,9 +27,9 @@
 // bilinear weights of the same stencil from which the grain's fluid velocity was interpolated
 // (x to u faces, z to w faces), so the sum over the fluid equals minus the sum over the grains
 // (to round-off) and the exchange is conservative. The pressure-gradient force is not sent
-// (Eq. 8 carries it as -eps_f grad p). The forces are held during the coupling interval (the
-// grains' drag relaxation time, > 1e-2 s for 1.4 mm grains even in a packed bed, is much longer
-// than the seed's 5e-4 s interval).
+// (Eq. 8 carries it as -eps_f grad p). The forces are held during the coupling interval: the
+// grains' drag relaxation time rho_s eps_s / beta, estimated from the Ergun branch for 1.4 mm
+// grains at eps_s = 0.6 (beta ~ 7e4 kg/(m^3 s)), is about 0.03 s, 50 times the seed's 5e-4 s.
 #include <vector>
 
 #include "propdune/cfd/slot_flow.hpp"

@@ -30,6 +30,8 @@
 // Boundaries. x = 0: a velocity inlet on the rows the caller opens (superficial velocity given
 // per row), a no-slip wall elsewhere; x = L: constant pressure (p' = 0) with zero-gradient
 // velocity; z = 0 and z = H: no-slip walls (or free slip, for tests).
+// Wall treatment: the no-slip walls take the viscous shear of the molecular viscosity over half a
+// cell (ghost value -v), no wall function; the slot faces are the friction body force above.
 //
 // Turbulence. Standard k-epsilon (Launder & Spalding 1974: C_mu 0.09, C1 1.44, C2 1.92,
 // sigma_k 1.0, sigma_e 1.3) on the aperture-averaged flow, with the production of the slot faces
@@ -121,8 +123,6 @@ public:
   /// Volume flux (m^3/s) of fluid through the inlet and through the outlet.
   double inlet_flux() const;
   double outlet_flux() const;
-  /// Largest drag-relaxation number dt (S / (rho eps v))-like of the last step: see coupling.
-  double last_dt() const { return last_dt_; }
 
   /// State as arrays (checkpoint): u, w, p, eps, k, epsilon, inlet.
   std::vector<std::vector<double>> state() const;

@@ -70,7 +70,6 @@ struct SlotRunResult {
   long dem_steps = 0, cfd_steps = 0, fluid_substeps = 0, deferred_insertions = 0;
   double particle_steps = 0;               // sum over DEM steps of the grains in the slot
   double max_continuity_residual = 0;
-  ExchangeTotals last_exchange{};
   std::vector<std::string> warnings;
 };
 
