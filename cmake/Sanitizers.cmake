@@ -6,3 +6,7 @@ if(PROPDUNE_SANITIZE)
                          -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(propdune_sanitizers INTERFACE -fsanitize=address,undefined)
 endif()
+# With PROPDUNE_FUZZ (clang) the library is also instrumented for coverage-guided fuzzing.
+if(PROPDUNE_FUZZ)
+  target_compile_options(propdune_sanitizers INTERFACE -fsanitize=fuzzer-no-link)
+endif()

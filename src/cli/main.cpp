@@ -1,7 +1,11 @@
 // propdune: the command-line tool, a thin layer over the library (every subcommand is a library
 // call). The command groups register themselves (commands.hpp); main() parses and runs the one
-// chosen. Errors in the input print one clear line and exit 2; solver failures exit 3.
+// chosen. Exit status: 0 success; 2 bad input or usage (a message naming the key, the value and
+// the allowed range); 3 solver failure; 4 internal error; 5 file-system failure (names the path
+// and the cause). Every message passes through printable(): a hostile name cannot drive the
+// terminal.
 #include <cstdio>
+#include <filesystem>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -26,19 +30,26 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; every usage error exits 2 like any other bad input.
+    return app.exit(e) == 0 ? 0 : 2;
   }
   if (!action) return 0;
   try {
     return action();
   } catch (const InputError& e) {
-    fmt::print(stderr, "propdune: error: {}\n", e.what());
+    fmt::print(stderr, "propdune: error: {}\n", printable(e.what()));
     return 2;
   } catch (const SolverError& e) {
-    fmt::print(stderr, "propdune: solver error: {}\n", e.what());
+    fmt::print(stderr, "propdune: solver error: {}\n", printable(e.what()));
     return 3;
+  } catch (const FileError& e) {
+    fmt::print(stderr, "propdune: file error: {}\n", printable(e.what()));
+    return 5;
+  } catch (const std::filesystem::filesystem_error& e) {
+    fmt::print(stderr, "propdune: file error: {}\n", printable(e.what()));
+    return 5;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "propdune: internal error: {}\n", e.what());
+    fmt::print(stderr, "propdune: internal error: {}\n", printable(e.what()));
     return 4;
   }
 }

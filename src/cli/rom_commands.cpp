@@ -20,8 +20,6 @@
 namespace propdune::cli {
 namespace {
 
-
-
 std::string fmt_bank(const rom::Criterion& c, double H) {
   return c.bank_height ? fmt::format("{:.4g} m ({:.1f} % of H)", *c.bank_height, 100 * *c.bank_height / H)
                        : "no bank: " + c.note;
@@ -34,12 +32,15 @@ int cmd_check(const std::string& file) {
   // the drag law's range, say) is found here, not at run time.
   const rom::SlotModel model(c, set);
   for (int k = 0; k < static_cast<int>(c.schedule.size()); ++k) (void)rom::estimate_equilibrium(model, c, k);
-  fmt::print("{}: valid case '{}'; closure set '{}' ({})\n\n", file, c.name, set.name, set.path);
+  // Names and given texts come from the file: printed through printable() (no raw control bytes).
+  fmt::print("{}: valid case '{}'; closure set '{}' ({})\n\n", printable(file), printable(c.name),
+             printable(set.name), printable(set.path));
   std::size_t w = 0;
   for (const auto& p : c.resolved) w = std::max(w, p.key.size());
   fmt::print("{:<{}}  {:>14}  {:<7}  {:<8}  {}\n", "key", w, "value (SI)", "unit", "source", "as given");
   for (const auto& p : c.resolved)
-    fmt::print("{:<{}}  {:>14}  {:<7}  {:<8}  {}\n", p.key, w, p.value, p.unit, source_name(p.source), p.as_given);
+    fmt::print("{:<{}}  {:>14}  {:<7}  {:<8}  {}\n", printable(p.key), w, printable(p.value), printable(p.unit),
+               source_name(p.source), printable(p.as_given));
   return 0;
 }
 
@@ -62,10 +63,11 @@ int cmd_equilibrium(const std::string& file, bool as_json, std::optional<int> st
   }
   const double H = c.slot.height;
   const Stage& s = c.schedule[e.stage];
-  fmt::print("propdune {} equilibrium: case '{}', closure set '{}'\n", PROPDUNE_VERSION, c.name, set.name);
+  fmt::print("propdune {} equilibrium: case '{}', closure set '{}'\n", PROPDUNE_VERSION, printable(c.name),
+             printable(set.name));
   fmt::print("stage {} '{}': rate {:.4g} m^3/s, concentration {:.4g} (volume fraction), proppant {} "
              "(d = {:.4g} mm)\n\n",
-             e.stage + 1, s.name, s.rate, s.concentration, c.proppant.description, c.proppant.diameter() * 1e3);
+             e.stage + 1, printable(s.name), s.rate, s.concentration, c.proppant.description, c.proppant.diameter() * 1e3);
   switch (e.regime) {
   case rom::EquilibriumRegime::bank: fmt::print("A bank forms and stops growing at equilibrium.\n"); break;
   case rom::EquilibriumRegime::no_bank:
@@ -106,6 +108,7 @@ int cmd_simulate(const std::string& file, const std::string& out_dir, bool quiet
   const auto set = closures::load_closure_set(c.numerics.closure_set);
   const rom::SlotModel model(c, set);
   const auto est = rom::estimate_equilibrium(model, c);
+  io::OutputDir out(out_dir); // writable and locked before any work
   rom::SimulateOptions opt;
   if (!quiet)
     opt.progress = [start = std::chrono::steady_clock::now()](double t, double t_end, long steps) {
@@ -115,13 +118,14 @@ int cmd_simulate(const std::string& file, const std::string& out_dir, bool quiet
                  t_end, 100 * t / t_end, steps, wall, eta);
     };
   const auto r = rom::simulate(model, c, opt);
-  const auto files = io::write_simulation(out_dir, c, set, model, est, r);
+  const auto files = io::write_simulation(out, c, set, model, est, r);
   const auto& m = r.snapshots.back().metrics;
-  fmt::print("propdune {} simulate: case '{}', closure set '{}', {} cells\n", PROPDUNE_VERSION, c.name, set.name,
-             model.cells());
+  fmt::print("propdune {} simulate: case '{}', closure set '{}', {} cells\n", PROPDUNE_VERSION, printable(c.name),
+             printable(set.name), model.cells());
   fmt::print("status {} at t = {:.4g} s ({:.3g} s wall, {} CVODE steps)\n", r.status, r.end_time, r.wall_seconds,
              r.stats.steps);
-  for (const auto& ev : r.events) fmt::print("  event t = {:<10.4g} {:<12} {}\n", ev.t, ev.kind, ev.detail);
+  for (const auto& ev : r.events)
+    fmt::print("  event t = {:<10.4g} {:<12} {}\n", ev.t, ev.kind, printable(ev.detail));
   fmt::print("final bank: crest {:.4g} m ({:.1f} % of H), build angle {}, drawdown angle {}, unfilled area near "
              "the inlet {:.3g} m^2, dune length {:.4g} m, placed {:.4g} kg\n",
              m.crest_height, 100 * m.crest_fraction,
@@ -132,8 +136,8 @@ int cmd_simulate(const std::string& file, const std::string& out_dir, bool quiet
              "out {:.4g} (relative error {:.2e})\n",
              est.height, r.balance.injected, r.balance.bed, r.balance.suspended, r.balance.flowed_out,
              r.balance.relative_error);
-  fmt::print("wrote {}, {}{}\n", files.profiles_csv.string(), files.summary_json.string(),
-             files.plot.empty() ? "" : ", " + files.plot.string());
+  fmt::print("wrote {}, {}{}\n", printable(files.profiles_csv.string()), printable(files.summary_json.string()),
+             files.plot.empty() ? "" : ", " + printable(files.plot.string()));
   if (!files.plot_message.empty()) fmt::print(stderr, "note: {}\n", files.plot_message);
   return 0;
 }
@@ -142,7 +146,7 @@ int cmd_simulate(const std::string& file, const std::string& out_dir, bool quiet
 int cmd_closures() {
   for (const auto& n : closures::available_closure_sets()) {
     const auto s = closures::load_closure_set(n);
-    fmt::print("{:<10} {}\n", s.name, s.description);
+    fmt::print("{:<10} {}\n", printable(s.name), printable(s.description));
   }
   return 0;
 }

@@ -13,6 +13,7 @@
 #include "propdune/closures/closure_set.hpp"
 #include "propdune/core/error.hpp"
 #include "propdune/io/case_file.hpp"
+#include "propdune/io/plot.hpp"
 #include "propdune/io/results.hpp"
 #include "propdune/rom/equilibrium.hpp"
 #include "propdune/rom/model.hpp"
@@ -53,14 +54,17 @@ int cmd_slot(const SlotOptions& o) {
   opt.out_dir = o.out_dir.empty() ? std::filesystem::path("propdune-out") / "slot" : std::filesystem::path(o.out_dir);
   opt.resume = o.resume;
   opt.progress = progress_printer(o.quiet, 5.0);
+  // The folder, locked for the run and checked writable before any work (FileError naming it);
+  // run_slot removes slot_summary.json first and writes it last (the set's commit marker).
+  const io::OutputDir out_dir(opt.out_dir, "--out");
   fmt::print("propdune {} dem slot: case '{}', {} well, proppant {}, E = {:.3g} Pa, turbulence {}, drag {}\n",
-             PROPDUNE_VERSION, c.name, c.slot.well == WellType::vertical ? "vertical" : "horizontal",
-             c.proppant.description, c.dem.young_modulus, c.cfd.turbulence, c.cfd.drag);
-  fmt::print("output: {}\n", opt.out_dir.string());
+             PROPDUNE_VERSION, printable(c.name), c.slot.well == WellType::vertical ? "vertical" : "horizontal",
+             printable(c.proppant.description), c.dem.young_modulus, c.cfd.turbulence, c.cfd.drag);
+  fmt::print("output: {}\n", printable(opt.out_dir.string()));
   const auto r = cfd::run_slot(c, opt);
-  for (const auto& w : r.warnings) fmt::print(stderr, "warning: {}\n", w);
+  for (const auto& w : r.warnings) fmt::print(stderr, "warning: {}\n", printable(w));
   print_slot_result(r);
-  fmt::print("wrote {}/bed_profiles.csv, slot_series.csv, slot_summary.json{}\n", opt.out_dir.string(),
+  fmt::print("wrote {}/bed_profiles.csv, slot_series.csv, slot_summary.json{}\n", printable(opt.out_dir.string()),
              c.dem.vtk ? ", slot_grains.pvd, slot_fluid.pvd" : "");
   return 0;
 }
@@ -74,10 +78,12 @@ const rom::Snapshot* rom_at(const rom::SimulationResult& r, double t) {
 
 int cmd_compare(const SlotOptions& o) {
   const Case c = io::read_case(o.case_file, io::CaseUse::dem);
-  const std::filesystem::path out =
-      o.out_dir.empty() ? std::filesystem::path("propdune-out") / "compare" : std::filesystem::path(o.out_dir);
-  std::filesystem::create_directories(out);
-  fmt::print("propdune {} compare: case '{}' through the ROM and through CFD-DEM\n", PROPDUNE_VERSION, c.name);
+  io::OutputDir out_dir(o.out_dir.empty() ? std::filesystem::path("propdune-out") / "compare"
+                                          : std::filesystem::path(o.out_dir));
+  const std::filesystem::path& out = out_dir.path();
+  io::OutputDir rom_dir(out / "rom"), dem_dir(out / "cfd-dem"); // each subfolder locked too
+  out_dir.begin_set("compare.json");
+  fmt::print("propdune {} compare: case '{}' through the ROM and through CFD-DEM\n", PROPDUNE_VERSION, printable(c.name));
   // ROM, with output at the CFD-DEM profile times
   const auto set = closures::load_closure_set(c.numerics.closure_set);
   const rom::SlotModel model(c, set);
@@ -88,11 +94,11 @@ int cmd_compare(const SlotOptions& o) {
     ro.extra_output_times.push_back(t);
   ro.extra_output_times.push_back(t_end);
   const auto rr = rom::simulate(model, c, ro);
-  io::write_simulation(out / "rom", c, set, model, est, rr);
+  io::write_simulation(rom_dir, c, set, model, est, rr);
   fmt::print("ROM: {:.3g} s wall ({} CVODE steps)\n", rr.wall_seconds, rr.stats.steps);
   // CFD-DEM
   cfd::SlotRunOptions so;
-  so.out_dir = out / "cfd-dem";
+  so.out_dir = dem_dir.path();
   so.resume = o.resume;
   so.progress = progress_printer(o.quiet, 5.0);
   const auto dr = cfd::run_slot(c, so);
@@ -159,11 +165,12 @@ int cmd_compare(const SlotOptions& o) {
   io::write_file_atomic(out / "compare_profiles.dat", dat);
   std::string gp = fmt::format(
       "# gnuplot script written by propdune compare: ROM (lines) and CFD-DEM (points) bank profiles\n"
-      "set terminal svg size 1000,460 dynamic font 'sans,11'\nset output 'compare.svg'\n"
-      "set title \"{}: ROM (lines) vs CFD-DEM (points)\" noenhanced\n"
+      "# Run as: gnuplot -c compare.gp OUTPUT.svg CASE_NAME\n"
+      "set terminal svg size 1000,460 dynamic font 'sans,11'\nset output ARG1\n"
+      "set title sprintf('%s: ROM (lines) vs CFD-DEM (points)', ARG2) noenhanced\n"
       "set xlabel 'x from the inlet (m)'\nset ylabel 'bank height h (m)'\n"
       "set xrange [0:{}]\nset yrange [0:{}]\nset key inside top right font ',9' maxrows 5\nset grid\narray T[{}] = [",
-      c.name, c.slot.length, c.slot.height, shown.size());
+      c.slot.length, c.slot.height, shown.size());
   for (std::size_t q = 0; q < shown.size(); ++q) gp += fmt::format("{}{:.4g}", q ? "," : "", shown[q]);
   gp += fmt::format("]\nplot for [k=0:{0}] 'compare_profiles.dat' index 2*k using 1:2 with lines lw 1.5 lc k+1 "
                     "title sprintf('ROM t = %g s', T[k+1]), \\\n"
@@ -171,10 +178,9 @@ int cmd_compare(const SlotOptions& o) {
                     "title sprintf('CFD-DEM t = %g s', T[k+1])\n",
                     shown.size() - 1);
   io::write_file_atomic(out / "compare.gp", gp);
-  const std::string plot_msg = io::render_gnuplot(out, "compare.gp");
+  const std::string plot_msg = io::render_gnuplot(out, "compare.gp", "compare.svg", {c.name});
   const double ratio = dr.wall_seconds / std::max(rr.wall_seconds, 1e-9);
-  io::write_file_atomic(out / "compare.json",
-                        json{{"propdune_version", PROPDUNE_VERSION},
+  out_dir.commit(json{{"propdune_version", PROPDUNE_VERSION},
                              {"case", c.name},
                              {"closure_set", set.name},
                              {"rom_wall_seconds", rr.wall_seconds},

@@ -1,15 +1,12 @@
 // Result files (see results.hpp).
 #include "propdune/io/results.hpp"
 
-#include <cstdio>
-#include <cstdlib>
-#include <fstream>
-#include <random>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "propdune/core/error.hpp"
+#include "propdune/io/plot.hpp"
 
 namespace propdune::io {
 
@@ -131,33 +128,10 @@ json simulation_json(const Case& c, const closures::ClosureSet& s, const rom::Sl
           {"resolved_inputs", resolved_json(c)}};
 }
 
-void write_file_atomic(const fs::path& file, const std::string& text) {
-  const fs::path tmp = file.string() + fmt::format(".tmp{}", std::random_device{}());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(fmt::format("cannot write {}", tmp.string()));
-    out << text;
-    out.flush();
-    if (!out) {
-      out.close();
-      fs::remove(tmp);
-      throw InputError(fmt::format("writing {} failed", tmp.string()));
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-  if (ec) {
-    fs::remove(tmp);
-    throw InputError(fmt::format("cannot move {} into place: {}", file.string(), ec.message()));
-  }
-}
-
-WrittenFiles write_simulation(const fs::path& dir, const Case& c, const closures::ClosureSet& s,
+WrittenFiles write_simulation(OutputDir& dir, const Case& c, const closures::ClosureSet& s,
                               const rom::SlotModel& m, const rom::EquilibriumEstimate& e,
                               const rom::SimulationResult& r) {
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw InputError(fmt::format("--out {}: cannot create the folder: {}", dir.string(), ec.message()));
+  dir.begin_set("summary.json"); // until the new summary stands, the folder reads as unfinished
   WrittenFiles w;
 
   // Profiles: one row per cell and output time.
@@ -169,50 +143,37 @@ WrittenFiles write_simulation(const fs::path& dir, const Case& c, const closures
   w.profiles_csv = dir / "profiles.csv";
   write_file_atomic(w.profiles_csv, csv);
 
-  w.summary_json = dir / "summary.json";
-  write_file_atomic(w.summary_json, simulation_json(c, s, m, e, r).dump(2) + "\n");
-
-  // Plot (like seed Fig. 13): gnuplot data blocks + script, rendered to SVG when gnuplot exists.
-  std::string dat;
-  for (const auto& sn : r.snapshots) {
+  // Plot (like seed Fig. 13): at most 12 profiles, one gnuplot data block each. The case and
+  // closure-set names go to gnuplot as arguments (ARG2, ARG3), never into the script.
+  const auto shown = plotted_profiles(r.snapshots.size());
+  std::string dat, times;
+  for (std::size_t k : shown) {
+    const auto& sn = r.snapshots[k];
     dat += fmt::format("# t = {:.6g} s\n", sn.t);
     for (std::size_t i = 0; i < r.x.size(); ++i) dat += fmt::format("{:.6g} {:.6g}\n", r.x[i], sn.h[i]);
     dat += "\n\n";
+    times += fmt::format("{}{:.4g}", times.empty() ? "" : ",", sn.t);
   }
   write_file_atomic(dir / "dune_profiles.dat", dat);
-  std::string gp = fmt::format(
-      "# gnuplot script written by propdune: bank profiles h(x) at the output times\n"
+  const std::string gp = fmt::format(
+      "# gnuplot script written by propdune: bank profiles h(x) at the output times.\n"
+      "# Run as: gnuplot -c dune.gp OUTPUT.svg CASE_NAME CLOSURE_SET_NAME\n"
       "set terminal svg size 900,420 dynamic font 'sans,11'\n"
-      "set output 'dune.svg'\n"
-      "set title \"{} - bank profiles (propdune ROM, closures '{}')\" noenhanced\n"
+      "set output ARG1\n"
+      "set title sprintf(\"%s - bank profiles (propdune ROM, closures '%s')\", ARG2, ARG3) noenhanced\n"
       "set xlabel 'x from the inlet (m)'\nset ylabel 'bank height h (m)'\n"
       "set xrange [0:{}]\nset yrange [0:{}]\nset key outside right title 't (s)'\nset grid\n"
-      "array T[{}] = [",
-      c.name, s.name, c.slot.length, c.slot.height, r.snapshots.size());
-  for (std::size_t k = 0; k < r.snapshots.size(); ++k)
-    gp += fmt::format("{}{:.4g}", k ? "," : "", r.snapshots[k].t);
-  gp += fmt::format("]\nplot for [k=0:{}] 'dune_profiles.dat' index k using 1:2 with lines lw 1.5 "
-                    "title sprintf('%g', T[k+1])\n",
-                    r.snapshots.size() - 1);
+      "array T[{}] = [{}]\n"
+      "plot for [k=0:{}] 'dune_profiles.dat' index k using 1:2 with lines lw 1.5 title sprintf('%g', T[k+1])\n",
+      c.slot.length, c.slot.height, shown.size(), times, shown.size() - 1);
   write_file_atomic(dir / "dune.gp", gp);
-  w.plot_message = render_gnuplot(dir, "dune.gp");
+  w.plot_message = render_gnuplot(dir.path(), "dune.gp", "dune.svg", {c.name, s.name});
   if (w.plot_message.empty()) w.plot = dir / "dune.svg";
-  return w;
-}
+  else remove_file(dir / "dune.svg"); // no stale plot of an earlier run beside the new data
 
-std::string render_gnuplot(const std::filesystem::path& dir, const std::string& script) {
-  if (std::system("command -v gnuplot > /dev/null 2>&1") != 0)
-    return fmt::format("gnuplot not found: the plot was not made (install gnuplot-nox; then run 'gnuplot {}' in the "
-                       "output folder). The data files are written.",
-                       script);
-  // Shell-quote the folder ('...' with each ' written as '\'').
-  std::string quoted = "'";
-  for (char ch : dir.string()) quoted += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-  quoted += "'";
-  const std::string cmd = fmt::format("cd {} && gnuplot {} > /dev/null 2>&1", quoted, script);
-  if (std::system(cmd.c_str()) != 0)
-    return fmt::format("gnuplot failed on {}: the plot was not made; the data files are written.", script);
-  return {};
+  w.summary_json = dir / "summary.json";
+  dir.commit(simulation_json(c, s, m, e, r).dump(2) + "\n");
+  return w;
 }
 
 } // namespace propdune::io

@@ -1,6 +1,6 @@
 #pragma once
-// Result files of the ROM: JSON summaries, CSV profiles and the dune plot. Files are written to
-// a temporary name and renamed into place, so a failed run never leaves a half-written result.
+// Result files of the ROM: JSON summaries, CSV profiles and the dune plot. Every file is written
+// atomically (io/files.hpp) and summary.json, written last, marks the set complete.
 #include <filesystem>
 #include <string>
 
@@ -8,6 +8,7 @@
 
 #include "propdune/closures/closure_set.hpp"
 #include "propdune/core/case.hpp"
+#include "propdune/io/files.hpp"
 #include "propdune/rom/equilibrium.hpp"
 #include "propdune/rom/simulate.hpp"
 
@@ -21,18 +22,13 @@ nlohmann::json metrics_json(const rom::DuneMetrics& m);
 nlohmann::json simulation_json(const Case& c, const closures::ClosureSet& s, const rom::SlotModel& m,
                                const rom::EquilibriumEstimate& e, const rom::SimulationResult& r);
 
-/// Write text to `file` atomically (temporary file in the same folder, then rename).
-void write_file_atomic(const std::filesystem::path& file, const std::string& text);
-
 struct WrittenFiles {
   std::filesystem::path profiles_csv, summary_json, plot; // plot empty if no plotter
   std::string plot_message;                               // why there is no plot
 };
-/// profiles.csv (t, x, h, c per cell and output time), summary.json, dune.svg (gnuplot).
-/// Runs gnuplot on `script` (a file in `dir`, run from there); "" on success, else why not.
-std::string render_gnuplot(const std::filesystem::path& dir, const std::string& script);
-
-WrittenFiles write_simulation(const std::filesystem::path& dir, const Case& c, const closures::ClosureSet& s,
+/// profiles.csv (t, x, h, c per cell and output time), dune_profiles.dat, dune.gp, dune.svg
+/// (gnuplot, at most 12 curves), then summary.json last: the commit marker of the set.
+WrittenFiles write_simulation(OutputDir& dir, const Case& c, const closures::ClosureSet& s,
                               const rom::SlotModel& m, const rom::EquilibriumEstimate& e,
                               const rom::SimulationResult& r);
 

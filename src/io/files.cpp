@@ -1,0 +1,185 @@
+// Safe file handling (see files.hpp). POSIX calls directly: the guarantees asked for (no link
+// followed, exclusive creation, fsync of file and folder, advisory lock) are not in <filesystem>.
+#include "propdune/io/files.hpp"
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <random>
+
+#include <dirent.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <fmt/format.h>
+
+#include "propdune/core/error.hpp"
+
+namespace propdune::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr std::string_view kTmpPrefix = ".propdune-tmp.";
+
+[[noreturn]] void fail(const fs::path& path, std::string_view what, int err) {
+  throw FileError(fmt::format("{}: {}: {}", printable(path.string()), what, std::strerror(err)));
+}
+
+fs::path folder_of(const fs::path& file) {
+  const fs::path parent = file.parent_path();
+  return parent.empty() ? fs::path(".") : parent;
+}
+
+void sync_folder(const fs::path& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) fail(dir, "cannot open the folder to sync it", errno);
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  // Some file systems (tmpfs on old kernels, network mounts) refuse fsync on a folder.
+  if (rc != 0 && err != EINVAL && err != ENOTSUP) fail(dir, "cannot sync the folder", err);
+}
+
+} // namespace
+
+fs::path temporary_name(const fs::path& dir, std::string_view target_name) {
+  static std::atomic<unsigned long> counter{0};
+  static const unsigned long salt = std::random_device{}();
+  return dir / fmt::format("{}{}.{}.{}.{:x}", kTmpPrefix, target_name, ::getpid(), counter.fetch_add(1), salt);
+}
+
+int create_exclusive(const fs::path& tmp) {
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0) fail(tmp, "cannot create the file", errno);
+  return fd;
+}
+
+void sync_and_close(int fd, const fs::path& path) {
+  if (::fsync(fd) != 0) {
+    const int err = errno;
+    ::close(fd);
+    fail(path, "cannot write the file to disk", err);
+  }
+  if (::close(fd) != 0) fail(path, "cannot close the file", errno);
+}
+
+void commit_temporary(const fs::path& tmp, const fs::path& file) {
+  if (::rename(tmp.c_str(), file.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    fail(file, "cannot move the new file into place", err);
+  }
+  sync_folder(folder_of(file));
+}
+
+void write_file_atomic(const fs::path& file, std::string_view bytes) {
+  const fs::path tmp = temporary_name(folder_of(file), file.filename().string());
+  const int fd = create_exclusive(tmp);
+  const char* p = bytes.data();
+  std::size_t left = bytes.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = n < 0 ? errno : EIO;
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      fail(file, "cannot write the file", err);
+    }
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  try {
+    sync_and_close(fd, file);
+  } catch (...) {
+    ::unlink(tmp.c_str());
+    throw;
+  }
+  commit_temporary(tmp, file);
+}
+
+void remove_file(const fs::path& file) {
+  if (::unlink(file.c_str()) != 0 && errno != ENOENT) fail(file, "cannot remove the file", errno);
+}
+
+std::string read_regular_file(const fs::path& file, std::size_t max_bytes, std::string_view what) {
+  const std::string name = printable(file.string());
+  // O_NONBLOCK: opening a FIFO must not wait for a writer; the type is checked right after.
+  const int fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw InputError(fmt::format("{}: cannot open the {}: {}", name, what, std::strerror(errno)));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    throw InputError(fmt::format("{}: the {} is not a regular file", name, what));
+  }
+  if (static_cast<unsigned long long>(st.st_size) > max_bytes) {
+    ::close(fd);
+    throw InputError(fmt::format("{}: the {} has {} bytes: allowed up to {}", name, what,
+                                 static_cast<long long>(st.st_size), max_bytes));
+  }
+  std::string data(static_cast<std::size_t>(st.st_size), '\0');
+  std::size_t got = 0;
+  while (got < data.size()) {
+    const ssize_t n = ::read(fd, data.data() + got, data.size() - got);
+    if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
+    if (n <= 0) break; // shrank while reading: keep what is there
+    got += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+  data.resize(got);
+  return data;
+}
+
+OutputDir::OutputDir(fs::path dir, std::string_view option) : dir_(std::move(dir)) {
+  const std::string name = printable(dir_.string());
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec) throw FileError(fmt::format("{} {}: cannot create the folder: {}", option, name, ec.message()));
+  if (!fs::is_directory(dir_, ec)) throw FileError(fmt::format("{} {}: not a folder", option, name));
+  const fs::path lock = dir_ / ".propdune.lock";
+  lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (lock_fd_ < 0)
+    throw FileError(fmt::format("{} {}: the folder is not writable (cannot create its lock file): {}", option, name,
+                                std::strerror(errno)));
+  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+    if (err == EWOULDBLOCK)
+      throw FileError(fmt::format("{} {}: another propdune run is writing to this folder: give another {} or wait "
+                                  "for it to finish",
+                                  option, name, option));
+    throw FileError(fmt::format("{} {}: cannot lock the folder: {}", option, name, std::strerror(err)));
+  }
+  // Writable for real (a lock file may exist in a folder since made read-only): make and drop a
+  // temporary. Then remove the temporaries of killed runs: the lock says none is being written.
+  const fs::path probe = temporary_name(dir_, "probe");
+  ::close(create_exclusive(probe));
+  ::unlink(probe.c_str());
+  if (DIR* d = ::opendir(dir_.c_str())) {
+    while (const dirent* e = ::readdir(d))
+      if (std::string_view(e->d_name).starts_with(kTmpPrefix)) ::unlinkat(::dirfd(d), e->d_name, 0);
+    ::closedir(d);
+  }
+}
+
+OutputDir::~OutputDir() {
+  if (lock_fd_ >= 0) ::close(lock_fd_); // closing releases the flock
+}
+
+void OutputDir::begin_set(std::string_view marker) {
+  marker_ = std::string(marker);
+  remove_file(dir_ / marker_);
+  sync_folder(dir_);
+}
+
+void OutputDir::commit(std::string_view bytes) {
+  if (marker_.empty()) throw std::logic_error("OutputDir::commit without begin_set");
+  write_file_atomic(dir_ / marker_, bytes);
+}
+
+} // namespace propdune::io
