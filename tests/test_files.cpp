@@ -1,0 +1,197 @@
+// Safe file handling (io/files.hpp, io/plot.hpp) and printable(): links are replaced, never
+// followed; temporaries are unique and never left behind; folders lock; inputs are regular files
+// of bounded size; control bytes are escaped.
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+
+#include "propdune/core/error.hpp"
+#include "propdune/io/files.hpp"
+#include "propdune/io/plot.hpp"
+#include "test_helpers.hpp"
+
+namespace fs = std::filesystem;
+using namespace propdune;
+using propdune::testing::error_message;
+
+namespace {
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    path = fs::temp_directory_path() / fmt_name();
+    fs::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  static std::string fmt_name() {
+    std::random_device rd;
+    return "propdune-test-files-" + std::to_string(::getpid()) + "-" + std::to_string(rd());
+  }
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+} // namespace
+
+TEST_CASE("write_file_atomic replaces a planted link and leaves its target alone", "[io][files]") {
+  TempDir d;
+  const fs::path victim = d.path / "victim.txt";
+  {
+    std::ofstream(victim) << "victim";
+  }
+  fs::create_directories(d.path / "out");
+  fs::create_symlink("../victim.txt", d.path / "out" / "dune.svg");
+  io::write_file_atomic(d.path / "out" / "dune.svg", "<svg/>");
+  CHECK(slurp(victim) == "victim");
+  CHECK_FALSE(fs::is_symlink(d.path / "out" / "dune.svg"));
+  CHECK(slurp(d.path / "out" / "dune.svg") == "<svg/>");
+  // No temporary is left in the folder.
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(d.path / "out")) {
+    (void)e;
+    ++entries;
+  }
+  CHECK(entries == 1);
+}
+
+TEST_CASE("temporary names are unique and exclusive creation refuses an existing name", "[io][files]") {
+  TempDir d;
+  std::set<fs::path> names;
+  for (int i = 0; i < 1000; ++i) names.insert(io::temporary_name(d.path, "checkpoint.bin"));
+  CHECK(names.size() == 1000);
+  const fs::path t = *names.begin();
+  ::close(io::create_exclusive(t));
+  CHECK_THAT(error_message<FileError>([&] { ::close(io::create_exclusive(t)); }), Catch::Contains("cannot create"));
+  // A link at the temporary's name is not opened either.
+  const fs::path l = *std::next(names.begin());
+  fs::create_symlink(t, l);
+  CHECK_THROWS_AS(::close(io::create_exclusive(l)), FileError);
+}
+
+TEST_CASE("a write into a missing folder names the path and the cause", "[io][files]") {
+  TempDir d;
+  const auto msg = error_message<FileError>([&] { io::write_file_atomic(d.path / "no" / "such" / "f.csv", "x"); });
+  CHECK_THAT(msg, Catch::Contains("no/such") && Catch::Contains("No such file or directory"));
+}
+
+TEST_CASE("an output folder is locked against a second holder and checked writable", "[io][files]") {
+  TempDir d;
+  const fs::path out = d.path / "run";
+  {
+    io::OutputDir a(out);
+    CHECK(fs::is_directory(out));
+    const auto msg = error_message<FileError>([&] { io::OutputDir b(out); });
+    CHECK_THAT(msg, Catch::Contains("another propdune run"));
+  }
+  // Released with its holder.
+  CHECK_NOTHROW(io::OutputDir(out));
+  // Under a regular file no folder can be made: refused before any work, naming the path.
+  {
+    std::ofstream(d.path / "plain") << "x";
+  }
+  CHECK_THAT(error_message<FileError>([&] { io::OutputDir c(d.path / "plain" / "sub"); }),
+             Catch::Contains("plain/sub"));
+}
+
+TEST_CASE("a result set: the marker is removed first and written last", "[io][files]") {
+  TempDir d;
+  io::OutputDir out(d.path / "set");
+  io::write_file_atomic(out / "summary.json", "{\"old\": 1}");
+  out.begin_set("summary.json");
+  CHECK_FALSE(fs::exists(out / "summary.json")); // unfinished from here on
+  io::write_file_atomic(out / "profiles.csv", "t_s\n");
+  out.commit("{\"new\": 1}");
+  CHECK(slurp(out / "summary.json") == "{\"new\": 1}");
+}
+
+TEST_CASE("stale temporaries of a killed run are removed by the next holder", "[io][files]") {
+  TempDir d;
+  const fs::path out = d.path / "killed";
+  fs::create_directories(out);
+  const fs::path stale = io::temporary_name(out, "profiles.csv");
+  ::close(io::create_exclusive(stale));
+  { std::ofstream(out / "keep.txt") << "user file"; }
+  io::OutputDir o(out);
+  CHECK_FALSE(fs::exists(stale));
+  CHECK(fs::exists(out / "keep.txt"));
+}
+
+TEST_CASE("inputs are regular files of bounded size", "[io][files]") {
+  TempDir d;
+  const fs::path f = d.path / "case.toml";
+  { std::ofstream(f) << std::string(100, 'a'); }
+  CHECK(io::read_regular_file(f, 100, "case file").size() == 100);
+  CHECK_THAT(error_message<InputError>([&] { io::read_regular_file(f, 99, "case file"); }),
+             Catch::Contains("100 bytes") && Catch::Contains("up to 99"));
+  CHECK_THAT(error_message<InputError>([&] { io::read_regular_file("/dev/zero", 1 << 20, "case file"); }),
+             Catch::Contains("not a regular file"));
+  CHECK_THAT(error_message<InputError>([&] { io::read_regular_file(d.path, 1 << 20, "case file"); }),
+             Catch::Contains("not a regular file"));
+  const fs::path fifo = d.path / "fifo";
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  CHECK_THAT(error_message<InputError>([&] { io::read_regular_file(fifo, 1 << 20, "case file"); }),
+             Catch::Contains("not a regular file")); // and it returned: no wait for a writer
+  CHECK_THAT(error_message<InputError>([&] { io::read_regular_file(d.path / "absent", 10, "closure set"); }),
+             Catch::Contains("cannot open the closure set"));
+}
+
+TEST_CASE("printable escapes control bytes and keeps valid UTF-8", "[io][printable]") {
+  CHECK(printable("plain name 1.4 mm") == "plain name 1.4 mm");
+  CHECK(printable("red\x1b[31m") == "red\\x1b[31m");
+  CHECK(printable(std::string("a\0b", 3)) == "a\\x00b");
+  CHECK(printable("line\nnext\r") == "line\\x0anext\\x0d");
+  CHECK(printable("\x7f") == "\\x7f");
+  CHECK(printable("\xc2\x9b" "2J") == "\\xc2\\x9b2J"); // C1 CSI in UTF-8
+  CHECK(printable("\xff\xfe") == "\\xff\\xfe");       // not UTF-8
+  CHECK(printable("\xc3\xbc m\xc2\xb3 \xe6\x97\xa5") == "\xc3\xbc m\xc2\xb3 \xe6\x97\xa5"); // ü m³ 日
+  CHECK(printable("\xe0\x80\xaf") == "\\xe0\\x80\\xaf"); // overlong '/'
+  CHECK(printable("\xed\xa0\x80") == "\\xed\\xa0\\x80"); // UTF-16 surrogate
+  CHECK(printable("\xe6\x97") == "\\xe6\\x97");           // truncated sequence
+}
+
+TEST_CASE("plotted profiles: bounded, ordered, first and last kept", "[io][plot]") {
+  for (std::size_t n : {0u, 1u, 2u, 11u, 12u, 13u, 100u, 20001u}) {
+    const auto k = io::plotted_profiles(n, 12);
+    CHECK(k.size() == std::min<std::size_t>(n, 12));
+    if (n == 0) continue;
+    CHECK(k.front() == 0);
+    CHECK(k.back() == n - 1);
+    for (std::size_t i = 1; i < k.size(); ++i) CHECK(k[i] > k[i - 1]);
+  }
+}
+
+TEST_CASE("gnuplot gets the labels as data: a hostile name runs nothing", "[io][plot]") {
+  TempDir d;
+  io::write_file_atomic(d.path / "t.gp", "set terminal svg\nset output ARG1\nset title ARG2 noenhanced\n"
+                                         "plot x title ARG3 noenhanced\n");
+  const std::string evil = "x`touch owned` \" ; system(\"touch owned2\") @ARG1 $0";
+  const std::string msg = io::render_gnuplot(d.path, "t.gp", "t.svg", {evil, "k`touch owned3`"});
+  CHECK_FALSE(fs::exists(d.path / "owned"));
+  CHECK_FALSE(fs::exists(d.path / "owned2"));
+  CHECK_FALSE(fs::exists(d.path / "owned3"));
+  if (msg.find("not found") != std::string::npos) return; // no gnuplot on this machine: nothing more to see
+  REQUIRE(msg.empty());
+  const std::string svg = slurp(d.path / "t.svg");
+  CHECK(svg.find("touch owned2") != std::string::npos); // the name is shown as text
+  // A failing script leaves no plot and no temporary.
+  io::write_file_atomic(d.path / "bad.gp", "set output ARG1\nthis is not gnuplot\n");
+  CHECK_FALSE(io::render_gnuplot(d.path, "bad.gp", "bad.svg", {}).empty());
+  CHECK_FALSE(fs::exists(d.path / "bad.svg"));
+  for (const auto& e : fs::directory_iterator(d.path))
+    CHECK(e.path().filename().string().rfind(".propdune-tmp.", 0) != 0);
+}
