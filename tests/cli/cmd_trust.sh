@@ -71,6 +71,22 @@ for f in profiles.csv dune_profiles.dat dune.gp; do
 done
 ls -a out-link | grep -q '^\.propdune-tmp\.' && fail "a temporary is left in the folder"
 
+# 5b. A full disk (here: a file-size limit, EFBIG) fails the run by name and leaves the old
+# files whole; the set reads as unfinished (no summary.json).
+"$bin" simulate "$base" --out out-full --quiet >/dev/null 2>err.txt || fail "simulate into out-full exited $?"
+before=$(md5sum <out-full/profiles.csv)
+(
+  trap '' XFSZ
+  ulimit -f 40 # 40 KiB: profiles.csv (about 90 KB) cannot be written
+  "$bin" simulate "$base" --out out-full --quiet >/dev/null 2>err.txt
+)
+rc=$?
+[[ $rc -eq 5 ]] || fail "a write past the file-size limit: exit $rc, expected 5: $(cat err.txt)"
+grep -q 'profiles.csv' err.txt || fail "the write error does not name profiles.csv: $(cat err.txt)"
+[[ "$(md5sum <out-full/profiles.csv)" == "$before" ]] || fail "the old profiles.csv was damaged by the failed run"
+[[ -e out-full/summary.json ]] && fail "a failed run left summary.json (the set looks complete)"
+ls -a out-full | grep -q '^\.propdune-tmp\.' && fail "the failed run left a temporary"
+
 # 6. Usage errors exit 2.
 "$bin" simulate >/dev/null 2>&1
 rc=$?
