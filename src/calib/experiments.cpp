@@ -15,6 +15,7 @@
 #include "propdune/calib/lab_reduction.hpp"
 #include "propdune/core/error.hpp"
 #include "propdune/dem/insertion.hpp"
+#include "propdune/io/files.hpp"
 #include "propdune/io/results.hpp"
 #include "propdune/io/vtk.hpp"
 
@@ -63,6 +64,33 @@ dem::System EngineSetup::make_system() const {
   return s;
 }
 
+dem::CaseRecord checkpoint_record(const Case& c, std::string_view run) {
+  // Keys a resumed run may change: its results do not depend on them (dem.threads changes only
+  // the order of a few sums, see dem/system.hpp; the next checkpoint time is in the checkpoint;
+  // the case's name and description are labels).
+  static constexpr std::string_view may_differ[] = {"dem.threads", "dem.checkpoint_interval", "case.name",
+                                                    "case.description"};
+  static constexpr std::string_view experiments[] = {"tilt", "roll", "bounce", "repose"};
+  dem::CaseRecord r;
+  for (const auto& p : c.resolved) {
+    const std::string_view key = p.key;
+    if (std::find(std::begin(may_differ), std::end(may_differ), key) != std::end(may_differ)) continue;
+    const std::string_view table = key.substr(0, key.find('.'));
+    if (table != run && std::find(std::begin(experiments), std::end(experiments), table) != std::end(experiments))
+      continue; // another experiment's table
+    r.emplace_back(p.key, p.value);
+  }
+  return r;
+}
+
+void make_folder(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw FileError(fmt::format("{}: cannot create the folder: {}", printable(dir.string()), ec.message()));
+  if (!std::filesystem::is_directory(dir, ec))
+    throw FileError(fmt::format("{}: cannot create the folder: a file of that name is in the way", printable(dir.string())));
+}
+
 namespace {
 
 double smallest_radius(const Case& c) {
@@ -80,13 +108,22 @@ json derived_json(const EngineSetup& e) {
           {"warnings", e.derived.warnings}};
 }
 
+/// The output clock of a run: the next output and checkpoint times. Kept in the checkpoint, so a
+/// resumed run writes its outputs at the very steps the uninterrupted run writes them.
+struct OutputClock {
+  double next_out = 0, next_ck = 0;
+};
+
 /// Output of one experiment: CSV time series, VTK frames with .pvd collections, checkpoints
-/// and the JSON summary. All writes are atomic; a resumed run continues the same series.
+/// and the JSON summary. All writes are atomic; a resumed run continues the same series. The
+/// summary is the result set's commit marker: removed at the start, written last.
 class Recorder {
 public:
-  Recorder(const ExperimentOptions& opt, std::string experiment, std::vector<std::string> columns)
-      : opt_(opt), name_(std::move(experiment)), columns_(std::move(columns)) {
-    if (!opt_.out_dir.empty()) std::filesystem::create_directories(opt_.out_dir);
+  Recorder(const ExperimentOptions& opt, const Case& c, std::string experiment, std::vector<std::string> columns)
+      : opt_(opt), name_(std::move(experiment)), columns_(std::move(columns)), record_(checkpoint_record(c, name_)) {
+    if (!enabled()) return;
+    make_folder(opt_.out_dir);
+    io::remove_file(summary_file()); // until the new summary stands, the folder reads as unfinished
   }
   bool enabled() const { return !opt_.out_dir.empty(); }
 
@@ -107,7 +144,7 @@ public:
     }
     const std::string stem = fmt::format("{}_{:05d}", name_, frames_);
     const auto dir = opt_.out_dir / "vtk";
-    std::filesystem::create_directories(dir);
+    make_folder(dir);
     io::write_vtu_points(dir / (stem + ".vtu"), p.x, {radius, vel, ang, id});
     // Walls as rectangles (infinite ones drawn 5 cm wide), at their pose now.
     std::vector<Vec3> verts;
@@ -142,29 +179,63 @@ public:
     io::write_file_atomic(opt_.out_dir / (name_ + "_series.csv"), csv);
   }
 
-  void checkpoint(const dem::System& s, json state) const {
+  /// Writes the checkpoint: the system, the experiment's `state`, the series and frames so far
+  /// and the output clock (its next output and checkpoint times, already advanced).
+  void checkpoint(const dem::System& s, json state, const OutputClock& clock) const {
     if (!enabled()) return;
     state["rows"] = rows_;
     state["frame_times"] = frame_times_;
-    s.write_checkpoint(opt_.out_dir / "checkpoint.bin", state.dump());
+    state["next_out"] = clock.next_out;
+    state["next_ck"] = clock.next_ck;
+    s.write_checkpoint(checkpoint_file(), state.dump(), record_);
+    if (opt_.after_checkpoint) opt_.after_checkpoint(s.time());
   }
 
-  /// Restores the system and returns the experiment's state when resuming from a checkpoint.
-  std::optional<json> resume(dem::System& s) {
+  /// Restores the system, the series, the frames and the output clock and returns the
+  /// experiment's state when resuming from a checkpoint; else sets the clock from the start.
+  std::optional<json> resume(dem::System& s, OutputClock& clock, double dt_out, double dt_ck) {
+    clock = {s.time() + dt_out, s.time() + dt_ck};
     if (!enabled() || !opt_.resume) return std::nullopt;
-    const auto file = opt_.out_dir / "checkpoint.bin";
-    if (!std::filesystem::exists(file)) return std::nullopt;
-    json state = json::parse(s.read_checkpoint(file));
-    rows_ = state.at("rows").get<std::vector<std::vector<double>>>();
-    frame_times_ = state.at("frame_times").get<std::vector<double>>();
+    const auto file = checkpoint_file();
+    std::error_code ec;
+    if (!std::filesystem::exists(file, ec)) {
+      if (ec) throw FileError(fmt::format("{}: cannot look for the checkpoint: {}", printable(file.string()), ec.message()));
+      return std::nullopt;
+    }
+    // The system is checked by read_checkpoint; the experiment's part here. It is covered by the
+    // checksum, so a failure means a file written by a different build, or crafted.
+    const std::string blob = s.read_checkpoint(file, record_);
+    auto bad = [&](const std::string& why) {
+      return InputError(fmt::format("{}: not a usable checkpoint of the {} experiment: {}; delete it or run without "
+                                    "--resume", printable(file.string()), name_, why));
+    };
+    json state;
+    try {
+      state = json::parse(blob);
+      rows_ = state.at("rows").get<std::vector<std::vector<double>>>();
+      frame_times_ = state.at("frame_times").get<std::vector<double>>();
+      clock.next_out = state.at("next_out").get<double>();
+      clock.next_ck = state.at("next_ck").get<double>();
+    } catch (const json::exception& e) {
+      throw bad(e.what());
+    }
+    for (const auto& r : rows_)
+      if (r.size() != columns_.size()) throw bad(fmt::format("a series row of {} values ({} columns)", r.size(), columns_.size()));
+    if (frame_times_.size() > 1000000) throw bad("more than a million frames");
+    for (double t : frame_times_)
+      if (!(std::isfinite(t) && t <= s.time())) throw bad("a frame time after the checkpoint's time");
+    if (!(std::isfinite(clock.next_out) && std::isfinite(clock.next_ck) && clock.next_out > s.time() - 1 &&
+          clock.next_ck > s.time() - 1))
+      throw bad("an output clock out of range");
     frames_ = static_cast<int>(frame_times_.size());
     return state;
   }
 
+  /// Writes the summary (the set's commit marker, last), then drops the checkpoint.
   void summary(json j) const {
     if (!enabled()) return;
-    io::write_file_atomic(opt_.out_dir / (name_ + "_summary.json"), j.dump(2) + "\n");
-    std::filesystem::remove(opt_.out_dir / "checkpoint.bin"); // finished: nothing to resume
+    io::write_file_atomic(summary_file(), j.dump(2) + "\n");
+    io::remove_file(checkpoint_file()); // finished: nothing to resume
   }
 
   void progress(double t, double t_end, const std::string& what) const {
@@ -183,15 +254,28 @@ private:
     walls.write();
   }
 
+  std::filesystem::path checkpoint_file() const { return opt_.out_dir / "checkpoint.bin"; }
+  std::filesystem::path summary_file() const { return opt_.out_dir / (name_ + "_summary.json"); }
+
   const ExperimentOptions& opt_;
   std::string name_;
   std::vector<std::string> columns_;
+  dem::CaseRecord record_;
   std::vector<std::vector<double>> rows_;
   std::vector<double> frame_times_;
   int frames_ = 0;
 };
 
 double interval_or(double v, double fallback) { return v > 0 ? v : fallback; }
+
+/// A number of an experiment's checkpoint state (InputError naming the checkpoint if absent).
+double state_number(const json& st, const char* key, const ExperimentOptions& opt) {
+  const auto it = st.find(key);
+  if (it == st.end() || !it->is_number() || !std::isfinite(it->get<double>()))
+    throw InputError(fmt::format("{}: not a usable checkpoint: its state has no number '{}'; delete it or run without "
+                                 "--resume", printable((opt.out_dir / "checkpoint.bin").string()), key));
+  return it->get<double>();
+}
 
 json base_summary(const Case& c, const EngineSetup& e, const std::string& experiment) {
   return {{"propdune_version", PROPDUNE_VERSION},
@@ -204,20 +288,19 @@ json base_summary(const Case& c, const EngineSetup& e, const std::string& experi
 /// Steps the system to `t_end` in chunks, calling `each(t)` at every output time and writing a
 /// checkpoint every checkpoint interval; `stop()` ends the run early.
 template <class Each, class Stop, class State>
-void drive(dem::System& s, Recorder& rec, double t_end, double dt_out, double dt_ck, const std::string& what,
-           Each&& each, Stop&& stop, State&& state) {
-  double next_out = s.time() + dt_out, next_ck = s.time() + dt_ck;
+void drive(dem::System& s, Recorder& rec, OutputClock& clock, double t_end, double dt_out, double dt_ck,
+           const std::string& what, Each&& each, Stop&& stop, State&& state) {
   while (s.time() < t_end - 0.5 * s.settings().dt) {
-    const long n = std::max(1L, std::lround((std::min(next_out, t_end) - s.time()) / s.settings().dt));
+    const long n = std::max(1L, std::lround((std::min(clock.next_out, t_end) - s.time()) / s.settings().dt));
     s.run(n);
     each(s.time());
-    next_out += dt_out;
+    clock.next_out += dt_out;
     rec.progress(s.time(), t_end, what);
     if (stop()) break;
-    if (s.time() >= next_ck) {
+    if (s.time() >= clock.next_ck) {
+      clock.next_ck += dt_ck;
       rec.flush();
-      rec.checkpoint(s, state());
-      next_ck += dt_ck;
+      rec.checkpoint(s, state(), clock);
     }
   }
   rec.flush();
@@ -257,7 +340,7 @@ TiltResult run_tilt(const Case& c, const ExperimentOptions& opt) {
     const double a = angle_at(s.time());
     s.mutable_settings().gravity = g * Vec3(std::sin(a), 0, -std::cos(a)); // down-slope is +x
   };
-  Recorder rec(opt, "tilt", {"t_s", "angle_deg", "displacement_m", "speed_m_s"});
+  Recorder rec(opt, c, "tilt", {"t_s", "angle_deg", "displacement_m", "speed_m_s"});
   const double total = settle + t.ramp_time;
   const double dt_out = interval_or(c.dem.output_interval, total / 50);
   const double dt_ck = interval_or(c.dem.checkpoint_interval, total / 10);
@@ -268,13 +351,13 @@ TiltResult run_tilt(const Case& c, const ExperimentOptions& opt) {
     for (const auto& x : s.particles().x) xc += x.x();
     return xc / 4.0;
   };
-  if (auto st = rec.resume(s)) {
-    x_ref = st->at("x_ref");
-    t_first = st->at("t_first");
+  OutputClock clock;
+  if (auto st = rec.resume(s, clock, dt_out, dt_ck)) {
+    x_ref = state_number(*st, "x_ref", opt);
+    t_first = state_number(*st, "t_first", opt);
   }
   // Watch the displacement every few steps (the gravity turns by < 1e-3 deg between updates).
   const long watch = 20;
-  double next_out = s.time() + dt_out, next_ck = s.time() + dt_ck;
   set_gravity();
   while (s.time() < total && t_slide < 0) {
     s.run(watch);
@@ -283,16 +366,16 @@ TiltResult run_tilt(const Case& c, const ExperimentOptions& opt) {
     if (s.time() <= settle) x_ref = centroid_x();
     if (t_first < 0 && disp > d_first) t_first = s.time();
     if (t_slide < 0 && disp > d_slide) t_slide = s.time();
-    if (s.time() >= next_out || t_slide >= 0) {
+    if (s.time() >= clock.next_out || t_slide >= 0) {
       rec.row({s.time(), angle_at(s.time()) * 180 / M_PI, disp, s.particles().v[0].norm()});
       rec.frame(s, c.dem.vtk);
       rec.progress(s.time(), total, "tilt");
-      next_out += dt_out;
+      clock.next_out += dt_out;
     }
-    if (s.time() >= next_ck) {
+    if (s.time() >= clock.next_ck) {
+      clock.next_ck += dt_ck;
       rec.flush();
-      rec.checkpoint(s, {{"x_ref", x_ref}, {"t_first", t_first}});
-      next_ck += dt_ck;
+      rec.checkpoint(s, {{"x_ref", x_ref}, {"t_first", t_first}}, clock);
     }
   }
   rec.flush();
@@ -349,18 +432,18 @@ RollResult run_roll(const Case& c, const ExperimentOptions& opt) {
     const double a = 2 * M_PI * k / 3;
     s.add_particle(Vec3(std::cos(a), std::sin(a), 0) * (std::sqrt(3.0) * d) + Vec3(0, 0, r), Vec3::Zero(), r, 0);
   }
-  Recorder rec(opt, "roll", {"t_s", "sensor_force_N", "normal_load_N", "mu_r_torque_balance", "mu_r_eq1"});
+  Recorder rec(opt, c, "roll", {"t_s", "sensor_force_N", "normal_load_N", "mu_r_torque_balance", "mu_r_eq1"});
   const double total = settle + t.duration;
   const double dt_out = interval_or(c.dem.output_interval, total / 50);
   const double dt_ck = interval_or(c.dem.checkpoint_interval, total / 10);
   double sum = 0;
   long samples = 0;
-  if (auto st = rec.resume(s)) {
-    sum = st->at("sum");
-    samples = st->at("samples");
+  OutputClock clock;
+  if (auto st = rec.resume(s, clock, dt_out, dt_ck)) {
+    sum = state_number(*st, "sum", opt);
+    samples = static_cast<long>(state_number(*st, "samples", opt));
   }
   const double avg_from = settle + 0.5 * t.duration;
-  double next_out = s.time() + dt_out, next_ck = s.time() + dt_ck;
   // The plate on three grains is a mass on stiff springs whose contact damping is sized for the
   // grains' mass: it would ring for the whole test. The rig damps it: a dashpot on the plate's
   // vertical motion, critical for the grains' stiffness at the static load (quasi-static test).
@@ -386,17 +469,17 @@ RollResult run_roll(const Case& c, const ExperimentOptions& opt) {
       sum += sensor;
       ++samples;
     }
-    if (s.time() >= next_out) {
+    if (s.time() >= clock.next_out) {
       const ContactForces f = plate_test_contact_forces(std::max(sensor, 1e-300), W, 3);
       rec.row({s.time(), sensor, -s.wall_force(1).z(), rolling_friction_torque_balance(f), rolling_friction_eq1(f)});
       rec.frame(s, c.dem.vtk);
       rec.progress(s.time(), total, "roll");
-      next_out += dt_out;
+      clock.next_out += dt_out;
     }
-    if (s.time() >= next_ck) {
+    if (s.time() >= clock.next_ck) {
+      clock.next_ck += dt_ck;
       rec.flush();
-      rec.checkpoint(s, {{"sum", sum}, {"samples", samples}});
-      next_ck += dt_ck;
+      rec.checkpoint(s, {{"sum", sum}, {"samples", samples}}, clock);
     }
   }
   rec.flush();
@@ -461,7 +544,7 @@ BounceResult run_bounce(const Case& c, const ExperimentOptions& opt) {
   s.add_wall(plate);
   const double z_contact = r / std::cos(th); // centre height at first touch, on the line x = 0
   s.add_particle(Vec3(0, 0, z_contact + b.drop_height), Vec3::Zero(), r, 0);
-  Recorder rec(opt, "bounce", {"t_s", "x_m", "z_m", "vx_m_s", "vz_m_s"});
+  Recorder rec(opt, c, "bounce", {"t_s", "x_m", "z_m", "vx_m_s", "vz_m_s"});
   const double fall = std::sqrt(2 * b.drop_height / g);
   const double total = fall + 4 * std::sqrt(2 * (b.depth2 + b.drop_height) / g) + 0.01;
   const double dt_out = interval_or(c.dem.output_interval, total / 50);
@@ -626,17 +709,25 @@ ReposeResult run_repose(const Case& c, const ExperimentOptions& opt) {
   // contacts (measured on 2 cores), so "all cores" means one thread here.
   if (c.dem.threads == 0 && col.spheres.size() < 2000) s.mutable_settings().threads = e.derived.threads = 1;
   const double d_mean = c.proppant.sizes.mass_mean();
-  Recorder rec(opt, "repose", {"t_s", "max_speed_m_s", "p99_speed_m_s", "mean_kinetic_J", "pile_height_m",
+  Recorder rec(opt, c, "repose", {"t_s", "max_speed_m_s", "p99_speed_m_s", "mean_kinetic_J", "pile_height_m",
                                "slope_length_m", "runout_m", "angle_eq5_deg", "angle_fit_deg"});
   const double total = t.settle_time + t.max_time;
   const double dt_out = interval_or(c.dem.output_interval, total / 50);
   const double dt_ck = interval_or(c.dem.checkpoint_interval, total / 10);
   const double bin = d_mean;
   bool at_rest = false;
-  rec.resume(s);
+  OutputClock clock;
   PileAngles last;
+  if (auto st = rec.resume(s, clock, dt_out, dt_ck)) {
+    last.H = state_number(*st, "H", opt);
+    last.L = state_number(*st, "L", opt);
+    last.runout = state_number(*st, "runout", opt);
+    last.angle_eq5 = state_number(*st, "angle_eq5", opt);
+    last.angle_fit = state_number(*st, "angle_fit", opt);
+    at_rest = state_number(*st, "at_rest", opt) != 0;
+  }
   drive(
-      s, rec, total, dt_out, dt_ck, "repose",
+      s, rec, clock, total, dt_out, dt_ck, "repose",
       [&](double time) {
         // At rest: 99 % of the grains translate slower than rest_speed (a few rattlers at the
         // surface do not keep a settled pile "moving"; spin is not counted: twist is undamped).
@@ -648,7 +739,15 @@ ReposeResult run_repose(const Case& c, const ExperimentOptions& opt) {
         rec.frame(s, c.dem.vtk);
         at_rest = time > t.settle_time + 0.05 && p99 < t.rest_speed;
       },
-      [&] { return at_rest; }, [] { return json::object(); });
+      [&] { return at_rest; },
+      [&] {
+        return json{{"H", last.H},
+                    {"L", last.L},
+                    {"runout", last.runout},
+                    {"angle_eq5", last.angle_eq5},
+                    {"angle_fit", last.angle_fit},
+                    {"at_rest", at_rest ? 1 : 0}};
+      });
   ReposeResult res;
   res.mu_s = c.contacts.pp_static_friction;
   res.mu_r = c.contacts.pp_rolling_friction;

@@ -461,6 +461,15 @@ void SlotFlow::restore(const std::vector<std::vector<double>>& st) {
       st[3].size() != eps_.size() || st[4].size() != k_.size() || st[5].size() != e_.size() ||
       st[6].size() != nut_.size() || st[7].size() != inlet_.size())
     throw InputError("cfd: the checkpoint's fluid state does not match the grid");
+  // Values: finite everywhere, a fluid fraction in (0, 1], no negative turbulence or viscosity
+  // (the solver keeps them so; a file that does not is corrupt or crafted).
+  static constexpr const char* names[] = {"u", "w", "pressure", "fluid fraction", "k", "epsilon", "eddy viscosity",
+                                          "inlet velocity"};
+  for (std::size_t a = 0; a < st.size(); ++a)
+    for (const double v : st[a]) {
+      const bool ok = std::isfinite(v) && (a != 3 || (v > 0 && v <= 1)) && ((a != 4 && a != 5 && a != 6) || v >= 0);
+      if (!ok) throw InputError(fmt::format("cfd: the checkpoint's fluid state holds {} = {}", names[a], v));
+    }
   u_ = st[0];
   w_ = st[1];
   p_ = st[2];

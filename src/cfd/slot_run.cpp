@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 #include <sstream>
+#include <string_view>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -14,6 +15,7 @@
 #include "propdune/core/error.hpp"
 #include "propdune/dem/insertion.hpp"
 #include "propdune/dem/roughness.hpp"
+#include "propdune/io/files.hpp"
 #include "propdune/io/results.hpp"
 #include "propdune/io/vtk.hpp"
 
@@ -237,31 +239,71 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
   const int nbins = static_cast<int>(std::ceil(L / bin - 1e-9));
   for (int b = 0; b < nbins; ++b) res.x.push_back(std::min((b + 0.5) * bin, 0.5 * (b * bin + L)));
   const bool files = !opt.out_dir.empty();
-  if (files) std::filesystem::create_directories(opt.out_dir);
   const auto ck_file = opt.out_dir / "checkpoint.bin";
+  const auto summary_file = opt.out_dir / "slot_summary.json";
+  if (files) {
+    calib::make_folder(opt.out_dir);
+    io::remove_file(summary_file); // the set's commit marker: until it stands again, the folder reads as unfinished
+  }
+  const dem::CaseRecord record = calib::checkpoint_record(c, "slot");
   Counters k;
   std::vector<double> frame_times;
   SlotTimings tm;
   double next_out = dt_out, next_ck = dt_ck;
   bool resumed = false;
-  if (files && opt.resume && std::filesystem::exists(ck_file)) {
-    const json st = json::parse(s.read_checkpoint(ck_file));
-    flow.restore(st.at("fluid").get<std::vector<std::vector<double>>>());
-    sampler.load_state(st.at("sampler").get<std::string>());
-    std::istringstream(st.at("rng").get<std::string>()) >> rng;
-    k = st.at("counters").get<Counters>();
-    res.profile_times = st.at("profile_times").get<std::vector<double>>();
-    res.profiles = st.at("profiles").get<std::vector<std::vector<double>>>();
-    frame_times = st.at("frame_times").get<std::vector<double>>();
-    next_out = st.at("next_out");
-    next_ck = st.at("next_ck");
-    res.max_continuity_residual = st.at("max_continuity_residual");
-    tm = st.at("timing").get<SlotTimings>();
-    res.samples = st.at("samples").get<std::vector<SlotSample>>();
+  std::error_code ck_ec;
+  if (files && opt.resume && std::filesystem::exists(ck_file, ck_ec)) {
+    // The DEM state is checked by read_checkpoint; the slot run's own part here (it is under the
+    // checksum: a failure means a file written by another build, or crafted).
+    const std::string blob = s.read_checkpoint(ck_file, record);
+    const std::string name = printable(ck_file.string());
+    auto bad = [&](const std::string& why) {
+      return InputError(fmt::format("{}: not a usable slot-run checkpoint: {}; delete it or run without --resume", name,
+                                    why));
+    };
+    try {
+      const json st = json::parse(blob);
+      flow.restore(st.at("fluid").get<std::vector<std::vector<double>>>());
+      sampler.load_state(st.at("sampler").get<std::string>());
+      std::istringstream rs(st.at("rng").get<std::string>());
+      if (!(rs >> rng)) throw bad("bad random-engine state");
+      k = st.at("counters").get<Counters>();
+      res.profile_times = st.at("profile_times").get<std::vector<double>>();
+      res.profiles = st.at("profiles").get<std::vector<std::vector<double>>>();
+      frame_times = st.at("frame_times").get<std::vector<double>>();
+      next_out = st.at("next_out").get<double>();
+      next_ck = st.at("next_ck").get<double>();
+      res.max_continuity_residual = st.at("max_continuity_residual").get<double>();
+      tm = st.at("timing").get<SlotTimings>();
+      res.samples = st.at("samples").get<std::vector<SlotSample>>();
+    } catch (const json::exception& err) {
+      throw bad(err.what());
+    } catch (const InputError& err) { // the fluid's or the sampler's own check
+      if (std::string_view(err.what()).starts_with(name)) throw;
+      throw bad(err.what());
+    }
+    if (res.profiles.size() != res.profile_times.size() || res.samples.size() != res.profiles.size())
+      throw bad(fmt::format("{} profiles, {} profile times and {} samples", res.profiles.size(),
+                            res.profile_times.size(), res.samples.size()));
+    for (const auto& h : res.profiles) {
+      if (h.size() != res.x.size()) throw bad(fmt::format("a profile of {} bins ({} here)", h.size(), res.x.size()));
+      for (double v : h)
+        if (!(std::isfinite(v) && v >= 0)) throw bad("a profile height that is not a finite number >= 0");
+    }
+    if (k.frames < 0 || static_cast<std::size_t>(k.frames) != frame_times.size())
+      throw bad(fmt::format("{} frames counted, {} frame times", k.frames, frame_times.size()));
+    if (k.inserted < 0 || k.flowed_out < 0 || k.leaked < 0 || k.deferred < 0 || k.dem_steps < 0 || k.cfd_steps < 0 ||
+        k.fluid_substeps < 0)
+      throw bad("a negative counter");
+    if (!(std::isfinite(next_out) && std::isfinite(next_ck) && std::isfinite(k.debt) &&
+          std::isfinite(res.max_continuity_residual)))
+      throw bad("a non-finite output time, debt or residual");
     for (std::size_t q = 0; q < res.samples.size(); ++q)
       res.samples[q].metrics = rom::dune_metrics(res.x, res.profiles[q], H, c.proppant.packing_fraction, W,
                                                  c.proppant.density);
     resumed = true;
+  } else if (ck_ec) {
+    throw FileError(fmt::format("{}: cannot look for the checkpoint: {}", printable(ck_file.string()), ck_ec.message()));
   }
 
   auto slot_mass = [&] {
@@ -272,7 +314,7 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
   auto write_vtk = [&](double t) {
     if (!files || !c.dem.vtk) return;
     const auto dir = opt.out_dir / "vtk";
-    std::filesystem::create_directories(dir);
+    calib::make_folder(dir);
     const auto& p = s.particles();
     io::VtkField radius{"radius", 1, {}}, vel{"velocity", 3, {}}, id{"id", 1, {}}, fext{"fluid_force", 3, {}};
     for (std::size_t i = 0; i < p.size(); ++i) {
@@ -362,7 +404,7 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
                      {"next_ck", next_ck},
                      {"max_continuity_residual", res.max_continuity_residual},
                      {"timing", tm}};
-    s.write_checkpoint(ck_file, st.dump());
+    s.write_checkpoint(ck_file, st.dump(), record);
   };
 
   auto seconds_since = [](Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); };
@@ -532,8 +574,8 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
           {"particle_steps_per_dem_second", steps_per_s}}},
         {"max_continuity_residual", res.max_continuity_residual},
         {"resolved_inputs", io::resolved_json(c)}};
-    io::write_file_atomic(opt.out_dir / "slot_summary.json", summary.dump(2) + "\n");
-    std::filesystem::remove(ck_file);
+    io::write_file_atomic(summary_file, summary.dump(2) + "\n"); // last: the set is complete
+    io::remove_file(ck_file);                                     // finished: nothing to resume
   }
   return res;
 }

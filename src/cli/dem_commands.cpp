@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
+#include <memory>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -14,6 +14,7 @@
 #include "propdune/calib/experiments.hpp"
 #include "propdune/core/error.hpp"
 #include "propdune/io/case_file.hpp"
+#include "propdune/io/files.hpp"
 #include "propdune/io/results.hpp"
 
 namespace propdune::cli {
@@ -36,17 +37,24 @@ calib::ExperimentOptions experiment_options(const DemOptions& o, const std::stri
   return e;
 }
 
+/// The --out folder of an experiment, locked for the run and checked writable before any work
+/// (FileError naming the folder: another run on it, not writable, a file in the way).
+std::unique_ptr<io::OutputDir> lock_output(const calib::ExperimentOptions& e) {
+  return std::make_unique<io::OutputDir>(e.out_dir, "--out");
+}
+
 void print_header(const Case& c, const std::string& what, const calib::ExperimentOptions& e) {
   const auto setup = calib::engine_setup(c, 0.5 * c.proppant.sizes.diameter.front());
   fmt::print("propdune {} dem {}: case '{}', proppant {}, E = {:.3g} Pa, rolling {}\n", PROPDUNE_VERSION, what,
-             c.name, c.proppant.description, c.dem.young_modulus, c.dem.rolling_model);
-  for (const auto& w : setup.derived.warnings) fmt::print(stderr, "warning: {}\n", w);
-  fmt::print("output: {}\n", e.out_dir.string());
+             printable(c.name), printable(c.proppant.description), c.dem.young_modulus, c.dem.rolling_model);
+  for (const auto& w : setup.derived.warnings) fmt::print(stderr, "warning: {}\n", printable(w));
+  fmt::print("output: {}\n", printable(e.out_dir.string()));
 }
 
 int cmd_tilt(const DemOptions& o) {
   const Case c = io::read_case(o.case_file, io::CaseUse::dem);
   const auto e = experiment_options(o, "tilt");
+  const auto out = lock_output(e);
   print_header(c, "tilt", e);
   const auto r = calib::run_tilt(c, e);
   if (!r.slid) {
@@ -65,6 +73,7 @@ int cmd_tilt(const DemOptions& o) {
 int cmd_roll(const DemOptions& o) {
   const Case c = io::read_case(o.case_file, io::CaseUse::dem);
   const auto e = experiment_options(o, "roll");
+  const auto out = lock_output(e);
   print_header(c, "roll", e);
   const auto r = calib::run_roll(c, e);
   fmt::print("sensor force {:.4g} N under a plate weight {:.4g} N on 3 grains\n", r.sensor_force, r.plate_weight);
@@ -78,6 +87,7 @@ int cmd_roll(const DemOptions& o) {
 int cmd_bounce(const DemOptions& o) {
   const Case c = io::read_case(o.case_file, io::CaseUse::dem);
   const auto e = experiment_options(o, "bounce");
+  const auto out = lock_output(e);
   print_header(c, "bounce", e);
   const auto r = calib::run_bounce(c, e);
   fmt::print("virtual lab: H = {:.4g} m, H1 = {:.4g} m, H2 = {:.4g} m -> S1 = {:.5g} m, S2 = {:.5g} m\n", r.H, r.H1,
@@ -92,6 +102,7 @@ int cmd_bounce(const DemOptions& o) {
 int cmd_repose(const DemOptions& o) {
   const Case c = io::read_case(o.case_file, io::CaseUse::dem);
   const auto e = experiment_options(o, "repose");
+  const auto out = lock_output(e);
   print_header(c, "repose", e);
   const auto r = calib::run_repose(c, e);
   fmt::print("{} grains, mu_s = {:.3g}, mu_r = {:.3g}: {} {:.3g} s after the gate ({} steps, {:.1f} s wall)\n",
@@ -112,6 +123,50 @@ constexpr Table5Row kTable5[] = {{0.6, 0.005, 17.05}, {0.5, 0.005, 16.69}, {0.4,
                                  {0.6, 0.05, 24.39},  {0.5, 0.05, 23.75},  {0.4, 0.05, 23.43},  {0.3, 0.05, 23.11}};
 constexpr double kMeasured = 24.22; // deg, seed 2.2
 
+/// A run of the sweep saved before (runs/<tag>.json), checked: every field the table reads, of
+/// the right type, for the pair it is named after. InputError naming the file otherwise.
+json saved_run(const std::filesystem::path& file, double mu_s, double mu_r) {
+  const std::string name = printable(file.string());
+  auto bad = [&](const std::string& why) {
+    return InputError(fmt::format("{}: a saved run of this sweep is unreadable ({}): delete it to rerun that pair, or "
+                                  "rerun the sweep in a fresh --out folder",
+                                  name, why));
+  };
+  json row;
+  try {
+    row = json::parse(io::read_regular_file(file, std::size_t{1} << 20, "saved sweep run"));
+    for (const char* key : {"mu_s", "mu_r", "angle_eq5_deg", "angle_fit_deg"})
+      if (!row.at(key).is_number() || !std::isfinite(row.at(key).get<double>()))
+        throw bad(fmt::format("'{}' is not a finite number", key));
+    if (!row.at("at_rest").is_boolean()) throw bad("'at_rest' is not true or false");
+  } catch (const json::exception& e) {
+    throw bad(e.what());
+  }
+  if (std::abs(row.at("mu_s").get<double>() - mu_s) > 1e-9 || std::abs(row.at("mu_r").get<double>() - mu_r) > 1e-9)
+    throw bad(fmt::format("it holds mu_s = {}, mu_r = {}, not the pair of its name", row.at("mu_s").get<double>(),
+                          row.at("mu_r").get<double>()));
+  return row;
+}
+
+/// A CLI check: every value a finite number in [lo, hi] (CLI::Range lets NaN through).
+CLI::Validator finite_range(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        double v = 0;
+        try {
+          std::size_t used = 0;
+          v = std::stod(text, &used);
+          if (used != text.size()) return fmt::format("'{}' is not a number", printable(text));
+        } catch (const std::exception&) {
+          return fmt::format("'{}' is not a number", printable(text));
+        }
+        if (!(std::isfinite(v) && v >= lo && v <= hi))
+          return fmt::format("{} is outside the allowed range [{}, {}] (a finite number)", printable(text), lo, hi);
+        return {};
+      },
+      fmt::format("FINITE in [{} - {}]", lo, hi));
+}
+
 int cmd_repose_sweep(const DemOptions& o) {
   const Case base = io::read_case(o.case_file, io::CaseUse::dem);
   std::vector<Table5Row> pairs;
@@ -128,11 +183,16 @@ int cmd_repose_sweep(const DemOptions& o) {
         pairs.push_back({s, r, paper});
       }
   }
-  const std::filesystem::path out = o.out_dir.empty() ? std::filesystem::path("propdune-out/repose-sweep")
-                                                      : std::filesystem::path(o.out_dir);
-  std::filesystem::create_directories(out / "runs");
-  fmt::print("propdune {} calibrate repose-sweep: case '{}', {} pairs, output {}\n", PROPDUNE_VERSION, base.name,
-             pairs.size(), out.string());
+  // The sweep's folder, locked for the run and checked writable before any work; sweep.json is
+  // the set's commit marker (removed now, written last). Each run keeps its own folder in runs/.
+  io::OutputDir out_dir(o.out_dir.empty() ? std::filesystem::path("propdune-out/repose-sweep")
+                                          : std::filesystem::path(o.out_dir),
+                        "--out");
+  const std::filesystem::path& out = out_dir.path();
+  out_dir.begin_set("sweep.json");
+  calib::make_folder(out / "runs");
+  fmt::print("propdune {} calibrate repose-sweep: case '{}', {} pairs, output {}\n", PROPDUNE_VERSION,
+             printable(base.name), pairs.size(), printable(out.string()));
   json results = json::array();
   double wall_done = 0;
   int ran = 0;
@@ -142,12 +202,13 @@ int cmd_repose_sweep(const DemOptions& o) {
     const std::string tag = fmt::format("mu_s_{:.4g}_mu_r_{:.4g}", pr.mu_s, pr.mu_r);
     const auto saved = out / "runs" / (tag + ".json");
     json row;
-    if (std::filesystem::exists(saved)) { // finished before: do not redo
-      std::ifstream in(saved);
-      row = json::parse(in);
+    std::error_code ec;
+    if (std::filesystem::exists(saved, ec)) { // finished before: do not redo
+      row = saved_run(saved, pr.mu_s, pr.mu_r);
       if (!o.quiet) fmt::print(stderr, "[{}/{}] {}: done before, {:.2f} deg\n", k + 1, pairs.size(), tag,
                                row.at("angle_eq5_deg").get<double>());
     } else {
+      if (ec) throw FileError(fmt::format("{}: cannot look for the saved run: {}", printable(saved.string()), ec.message()));
       Case c = base;
       c.contacts.pp_static_friction = pr.mu_s;
       c.contacts.pp_rolling_friction = pr.mu_r;
@@ -202,12 +263,11 @@ int cmd_repose_sweep(const DemOptions& o) {
              "0.05 -> 24.39 deg)\n",
              b.at("mu_s").get<double>(), b.at("mu_r").get<double>(), b.at("angle_eq5_deg").get<double>(), kMeasured);
   io::write_file_atomic(out / "sweep.csv", csv);
-  io::write_file_atomic(out / "sweep.json",
-                        json{{"case", base.name}, {"measured_angle_deg", kMeasured}, {"runs", results},
-                             {"best", b}, {"resolved_inputs", io::resolved_json(base)},
-                             {"wall_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}}
-                                .dump(2) + "\n");
-  fmt::print("wrote {}, {}\n", (out / "sweep.csv").string(), (out / "sweep.json").string());
+  out_dir.commit(json{{"case", base.name}, {"measured_angle_deg", kMeasured}, {"runs", results},
+                      {"best", b}, {"resolved_inputs", io::resolved_json(base)},
+                      {"wall_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}}
+                     .dump(2) + "\n");
+  fmt::print("wrote {}, {}\n", printable((out / "sweep.csv").string()), printable((out / "sweep.json").string()));
   return 0;
 }
 
@@ -240,8 +300,8 @@ void register_dem_commands(CLI::App& app, Action& action) {
                                                     "each finished run is saved at once and a killed sweep resumes.");
   sweep->add_option("case", o.case_file, "Case file (TOML) of the collapse test")->required()->check(CLI::ExistingFile);
   sweep->add_option("--out", o.out_dir, "Output folder (default propdune-out/repose-sweep)");
-  sweep->add_option("--mu-s", o.mu_s, "Grid of pp static friction values")->check(CLI::Range(0.0, 2.0));
-  sweep->add_option("--mu-r", o.mu_r, "Grid of pp rolling friction values")->check(CLI::Range(0.0, 1.0));
+  sweep->add_option("--mu-s", o.mu_s, "Grid of pp static friction values, each in [0, 2]")->check(finite_range(0.0, 2.0));
+  sweep->add_option("--mu-r", o.mu_r, "Grid of pp rolling friction values, each in [0, 1]")->check(finite_range(0.0, 1.0));
   sweep->add_flag("--quiet", o.quiet, "No progress on stderr");
   sweep->callback([&action] { action = [] { return cmd_repose_sweep(o); }; });
 }

@@ -19,7 +19,7 @@
 #include <fmt/format.h>
 
 #include "propdune/core/error.hpp"
-#include "propdune/io/results.hpp"
+#include "propdune/io/files.hpp"
 
 namespace propdune::io {
 

@@ -67,5 +67,67 @@ grep -q "best pair" "$tmp/s1" || fail "sweep printed no best pair"
   fail "second sweep exited $?"
 grep -q "done before" "$tmp/s2" || fail "the second sweep redid the finished run"
 
+# Issue 9: a corrupt saved run is named (exit 2, told what to do); a non-finite or out-of-range
+# --mu-s / --mu-r exits 2 naming the option and the range.
+echo '{"mu_s": 0.6, "mu_r": 0.05, "angle_eq5' > "$tmp/sweep/runs/mu_s_0.6_mu_r_0.05.json"
+"$bin" calibrate repose-sweep "$tmp/small.toml" --mu-s 0.6 --mu-r 0.05 --out "$tmp/sweep" >"$tmp/s3" 2>&1; rc=$?
+[[ $rc == 2 ]] || fail "a corrupt saved run: exit $rc, expected 2: $(tail -2 "$tmp/s3")"
+grep -q "mu_s_0.6_mu_r_0.05.json" "$tmp/s3" || fail "a corrupt saved run is not named: $(tail -2 "$tmp/s3")"
+grep -q "delete it" "$tmp/s3" || fail "a corrupt saved run: no advice: $(tail -2 "$tmp/s3")"
+for arg in "--mu-s nan" "--mu-s inf" "--mu-s -0.1" "--mu-s 2.5" "--mu-r nan" "--mu-r 1.5" "--mu-s 0.5x"; do
+  opt=${arg%% *}
+  "$bin" calibrate repose-sweep "$tmp/small.toml" $arg --out "$tmp/sweep-bad" >"$tmp/s4" 2>&1; rc=$?
+  [[ $rc == 2 ]] || fail "repose-sweep $arg: exit $rc, expected 2"
+  grep -q -- "$opt" "$tmp/s4" || fail "repose-sweep $arg: the option is not named: $(cat "$tmp/s4")"
+  [[ -e "$tmp/sweep-bad/sweep.json" ]] && fail "repose-sweep $arg wrote a result"
+done
+
+# --out is checked before any work: a file in the way, a folder another run holds.
+touch "$tmp/occupied"
+"$bin" dem bounce "$ex" --out "$tmp/occupied" --quiet >"$tmp/o1" 2>&1; rc=$?
+[[ $rc == 5 ]] || fail "--out on a file: exit $rc, expected 5 (file error): $(cat "$tmp/o1")"
+grep -q "occupied" "$tmp/o1" || fail "--out on a file: the folder is not named: $(cat "$tmp/o1")"
+mkdir -p "$tmp/held"
+(flock -x "$tmp/held/.propdune.lock" sleep 5) &
+holder=$!
+sleep 0.5
+"$bin" dem bounce "$ex" --out "$tmp/held" --quiet >"$tmp/o2" 2>&1; rc=$?
+[[ $rc == 5 ]] || fail "--out held by another run: exit $rc, expected 5: $(cat "$tmp/o2")"
+grep -q "another propdune run" "$tmp/o2" || fail "--out held: not said: $(cat "$tmp/o2")"
+kill "$holder" 2>/dev/null; wait "$holder" 2>/dev/null
+
+# A resume with a changed case is refused naming the key (and the file); dem.threads may change.
+cat > "$tmp/roll.toml" <<'T'
+[proppant]
+density = "3223 kg/m3"
+diameter = "0.72 mm"
+[dem]
+young_modulus = "5e6 Pa"
+vtk = false
+checkpoint_interval = "0.005 s"
+[roll]
+plate_speed = 0.1
+duration = "0.4 s"
+T
+"$bin" dem roll "$tmp/roll.toml" --out "$tmp/roll" --quiet >/dev/null 2>&1 &
+runner=$!
+for _ in $(seq 1 100); do [[ -e "$tmp/roll/checkpoint.bin" ]] && break; sleep 0.1; done
+kill -9 "$runner" 2>/dev/null; wait "$runner" 2>/dev/null
+if [[ -e "$tmp/roll/checkpoint.bin" && ! -e "$tmp/roll/roll_summary.json" ]]; then
+  sed 's/^plate_speed = .*/plate_speed = 0.2/' "$tmp/roll.toml" > "$tmp/roll2.toml"
+  "$bin" dem roll "$tmp/roll2.toml" --out "$tmp/roll" --resume --quiet >"$tmp/r1" 2>&1; rc=$?
+  [[ $rc == 2 ]] || fail "resume with a changed case: exit $rc, expected 2: $(cat "$tmp/r1")"
+  grep -q "resume refused: roll.plate_speed was 0.1 in the checkpoint, is 0.2 now" "$tmp/r1" ||
+    fail "resume with a changed case: the key is not named: $(cat "$tmp/r1")"
+  grep -q "checkpoint.bin" "$tmp/r1" || fail "resume refused: the file is not named: $(cat "$tmp/r1")"
+  head -c 100 "$tmp/roll/checkpoint.bin" > "$tmp/roll/cut" && mv "$tmp/roll/cut" "$tmp/roll/checkpoint.bin"
+  "$bin" dem roll "$tmp/roll.toml" --out "$tmp/roll" --resume --quiet >"$tmp/r2" 2>&1; rc=$?
+  [[ $rc == 2 ]] || fail "resume from a truncated checkpoint: exit $rc, expected 2: $(cat "$tmp/r2")"
+  grep -q "checkpoint.bin: not a usable DEM checkpoint: truncated" "$tmp/r2" ||
+    fail "a truncated checkpoint is not named: $(cat "$tmp/r2")"
+else
+  echo "note: the roll run finished or wrote no checkpoint before the kill; resume checks skipped" >&2
+fi
+
 ((fails == 0)) && echo "cmd_dem.sh: all checks passed"
 exit $((fails > 0))

@@ -14,6 +14,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "propdune/core/case.hpp"
@@ -41,10 +42,24 @@ struct EngineSetup {
 };
 EngineSetup engine_setup(const Case& c, double smallest_radius);
 
+/// The resolved case as a checkpoint records it (dem::CaseRecord: the keys and values of
+/// Case::resolved) for the run `run` ("tilt", "roll", "bounce", "repose", "slot"): a resume is
+/// refused when any of them differs. Left out: the tables of the other experiments (they do not
+/// enter this run), and the keys a resumed run may change without changing its results
+/// (dem.threads: the thread count; dem.checkpoint_interval: when the next checkpoints are written;
+/// case.name and case.description: labels).
+dem::CaseRecord checkpoint_record(const Case& c, std::string_view run);
+
+/// `dir` and its parents created if missing; FileError naming the folder and the cause.
+void make_folder(const std::filesystem::path& dir);
+
 struct ExperimentOptions {
   std::filesystem::path out_dir;           // empty: no files
   bool resume = false;                     // continue from out_dir/checkpoint.bin when present
   std::function<void(double t, double t_end, const std::string& what)> progress{}; // may be empty
+  /// Called after each checkpoint is written, with the simulated time (may be empty). A test
+  /// throws from it to stop the run there, as a kill right after the checkpoint would.
+  std::function<void(double t)> after_checkpoint{};
 };
 
 struct TiltResult {

@@ -35,6 +35,8 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "propdune/dem/contact_law.hpp"
@@ -133,6 +135,18 @@ struct Settings {
   double max_overlap_ratio = 0.2;     // stop when an overlap exceeds this fraction of the radius
 };
 
+/// The resolved inputs a checkpoint was computed with, as (key, value) text pairs (the keys and
+/// values of Case::resolved, less those a resumed run may change: calib::checkpoint_record).
+using CaseRecord = std::vector<std::pair<std::string, std::string>>;
+
+/// Checkpoint file layout: 8-byte magic, u64 payload size, u64 FNV-1a of the payload, payload.
+inline constexpr std::size_t kCheckpointHeaderBytes = 24;
+/// 64-bit FNV-1a hash of `bytes` (the checkpoint checksum).
+std::uint64_t fnv1a64(std::string_view bytes);
+/// Rewrites the size and checksum fields of a checkpoint image to match its payload (tests and
+/// the fuzzer use it to reach the validation behind the checksum). No-op on a shorter image.
+void seal_checkpoint_image(std::string& image);
+
 /// Counters of the engine, for reports and benchmarks.
 struct Statistics {
   long steps = 0;
@@ -193,12 +207,20 @@ public:
   /// Memory held per particle, bytes (arrays, list entries with history, wall history).
   double bytes_per_particle() const;
 
-  /// Binary checkpoint of the whole state (grains, walls, list with history, time); a restart
-  /// from it continues exactly as the uninterrupted run. Written atomically.
-  void write_checkpoint(const std::filesystem::path& file, const std::string& user_blob = {}) const;
-  /// Restores a checkpoint written by a system with the same materials and walls; returns the
-  /// user blob. Throws InputError on a missing, truncated or incompatible file.
-  std::string read_checkpoint(const std::filesystem::path& file);
+  /// Binary checkpoint of the whole state (grains, walls, list with history, time) and the
+  /// caller's blob; a restart from it continues exactly as the uninterrupted run. `record` is the
+  /// resolved case it was computed with (read_checkpoint refuses another). Written atomically
+  /// (io::write_file_atomic: a unique temporary, fsync, rename); FileError naming the path.
+  /// Format (see system.cpp): magic, payload size, 64-bit FNV-1a of the payload, payload.
+  void write_checkpoint(const std::filesystem::path& file, const std::string& user_blob = {},
+                        const CaseRecord& record = {}) const;
+  /// Restores a checkpoint written by a system with the same materials, walls, groups, rolling
+  /// model, time step, skin and domain; returns the user blob. The size and checksum are checked
+  /// first, then the case record (`expected`, compared key by key: "resume refused: KEY was A in
+  /// the checkpoint, is B now"), then every count and index of the state (materials, groups, ids,
+  /// neighbour-list indices, history sizes, finite values), so no file reaches the force loop with
+  /// a bad index. Throws InputError naming the file on any refusal; the system is unchanged then.
+  std::string read_checkpoint(const std::filesystem::path& file, const CaseRecord& expected = {});
 
   /// Rebuilds the neighbour list at the current positions now (sorts the grains by cell).
   void rebuild_list_now() { build_list(); }
