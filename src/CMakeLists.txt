@@ -23,3 +23,7 @@ file(GLOB PROPDUNE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli
 add_executable(propdune ${PROPDUNE_CLI_SOURCES})
 target_link_libraries(propdune PRIVATE propdune_lib CLI11::CLI11 propdune_warnings)
 install(TARGETS propdune)
+# The bundled closure sets beside the binary: closures_dir() finds <prefix>/share/propdune/closures
+# from /proc/self/exe (an uninstalled build falls back to the source tree's closures/).
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/closures/ DESTINATION share/propdune/closures
+        FILES_MATCHING PATTERN "*.toml")

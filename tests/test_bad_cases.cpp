@@ -19,6 +19,11 @@
 #include <typeinfo>
 #include <vector>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <iterator>
+
 namespace fs = std::filesystem;
 using propdune::InputError;
 
@@ -110,6 +115,142 @@ TEST_CASE("bad case files: read_case throws InputError naming key, value and ran
         REQUIRE_FALSE(msg.empty());
         CHECK_THAT(msg, Catch::Contains(bc.path.string())); // names the file
         for (const auto& f : bc.fragments) CHECK_THAT(msg, Catch::Contains(f));
+      }
+    }
+  }
+}
+
+// ---- item 11: case files are regular files of at most 1 MiB -------------------------------------
+
+namespace {
+fs::path temp_path(const std::string& name) {
+  return fs::temp_directory_path() / ("propdune-test-" + std::to_string(::getpid()) + "-" + name);
+}
+std::string valid_case_text() {
+  return R"([slot]
+length = "0.5 m"
+height = "0.05 m"
+aperture = "6 mm"
+well = "vertical"
+
+[proppant]
+density = "3223 kg/m3"
+diameter = "1.4 mm"
+
+[[schedule]]
+duration = "2 s"
+inlet_velocity = "0.3 m/s"
+concentration = "20 % sand ratio"
+)";
+}
+} // namespace
+
+TEST_CASE("bad case files: a device, a FIFO, a folder or a huge file is refused", "[bad_cases][io]") {
+  CHECK_THAT(input_error_message([] { (void)propdune::io::read_case("/dev/zero"); }),
+             Catch::Contains("/dev/zero") && Catch::Contains("not a regular file"));
+  CHECK_THAT(input_error_message([] { (void)propdune::io::read_case(PROPDUNE_TEST_DATA); }),
+             Catch::Contains("case file"));
+  const fs::path fifo = temp_path("fifo.toml");
+  fs::remove(fifo);
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  CHECK_THAT(input_error_message([&] { (void)propdune::io::read_case(fifo); }),
+             Catch::Contains("not a regular file")); // returns at once: no writer is waited for
+  fs::remove(fifo);
+  const fs::path big = temp_path("big.toml");
+  {
+    std::ofstream out(big);
+    out << valid_case_text();
+    out << "# " << std::string(std::size_t{1} << 20, 'x') << "\n";
+  }
+  CHECK_THAT(input_error_message([&] { (void)propdune::io::read_case(big); }),
+             Catch::Contains("bytes") && Catch::Contains("allowed up to 1048576"));
+  fs::remove(big);
+}
+
+TEST_CASE("bad case files: numerics.closures paths resolve from the case file's folder", "[bad_cases][io]") {
+  const fs::path dir = temp_path("closures-dir");
+  fs::create_directories(dir / "sets");
+  fs::copy_file(propdune::closures::closures_dir() / "default.toml", dir / "sets" / "mine.toml",
+                fs::copy_options::overwrite_existing);
+  std::ofstream(dir / "case.toml") << valid_case_text() << "\n[numerics]\nclosures = \"sets/mine.toml\"\n";
+  const auto c = propdune::io::read_case(dir / "case.toml");
+  CHECK(fs::path(c.numerics.closure_set) == dir / "sets" / "mine.toml");
+  CHECK(propdune::closures::load_closure_set(c.numerics.closure_set).name == "default");
+  // A closure set is read like a case file: regular files only.
+  CHECK_THAT(input_error_message([] { (void)propdune::closures::load_closure_set("/dev/null/x.toml"); }),
+             Catch::Contains("x.toml"));
+  CHECK_THAT(input_error_message([] { (void)propdune::closures::load_closure_set("../etc/passwd"); }),
+             Catch::Contains("not a closure-set name"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("bad case files: derived values are echoed as derived and are never 0 sentinels", "[bad_cases][io]") {
+  const auto c = propdune::io::read_case_string(valid_case_text() + "\n[cfd]\n", "derived.toml");
+  const auto source_of = [&](std::string_view key) {
+    for (const auto& p : c.resolved)
+      if (p.key == key) return std::string(propdune::source_name(p.source));
+    return std::string("absent");
+  };
+  CHECK(c.cfd.end_time == Approx(2.0));
+  CHECK(c.cfd.profile_bin == Approx(2 * c.proppant.sizes.mass_mean()));
+  CHECK(c.cfd.dem_time_step > 0);
+  for (const char* k : {"cfd.end_time", "cfd.profile_bin", "cfd.dem_time_step", "dem.wall_young_modulus",
+                        "dem.output_interval", "dem.checkpoint_interval", "schedule[1].rate", "proppant.bulk_density",
+                        "contacts.pw_restitution", "numerics.output_interval", "case.name"}) {
+    INFO(k);
+    CHECK(source_of(k) == "derived");
+  }
+}
+
+TEST_CASE("bad case files: a DEM experiment's defaults fit a large grain (dem bounce with 10 mm)", "[bad_cases][io]") {
+  const std::string text = "[proppant]\ndensity = \"2650 kg/m3\"\ndiameter = \"10 mm\"\n";
+  propdune::Case c;
+  REQUIRE_NOTHROW(c = propdune::io::read_case_string(text, "big-grain.toml", propdune::io::CaseUse::dem));
+  CHECK(c.repose.cell_depth >= 2 * 0.01);
+  CHECK(c.repose.column_width >= 3 * 0.01);
+  CHECK(c.repose.cell_length >= 2 * c.repose.column_width);
+  // Given values are still checked against the grain.
+  CHECK_THAT(input_error_message([&] {
+               (void)propdune::io::read_case_string(text + "[repose]\ncell_depth = \"4 mm\"\n", "big-grain.toml",
+                                                    propdune::io::CaseUse::dem);
+             }),
+             Catch::Contains("repose.cell_depth"));
+}
+
+TEST_CASE("bad case files: bounds are exact to a relative 1e-9 of each bound", "[bad_cases][io]") {
+  // "10 um" parses to 1.0000000000000001e-05 m: still the minimum diameter.
+  std::string text = valid_case_text();
+  text.replace(text.find("1.4 mm"), 6, "10 um");
+  text.replace(text.find("0.05 m"), 6, "0.01 m");
+  text.replace(text.find("6 mm"), 4, "1 mm");
+  CHECK_NOTHROW(propdune::io::read_case_string(text, "ten-um.toml"));
+  for (const char* bad : {"duration = \"0 s\"", "duration = \"-0.009 s\"", "duration = \"0.999e-6 s\""}) {
+    std::string t = valid_case_text();
+    t.replace(t.find("duration = \"2 s\""), 16, bad);
+    INFO(bad);
+    CHECK_THAT(input_error_message([&] { (void)propdune::io::read_case_string(t, "dur.toml"); }),
+               Catch::Contains("schedule[1].duration"));
+  }
+}
+
+// ---- fuzz regressions: every input the case fuzzer crashed on is an InputError or a case -------------
+
+TEST_CASE("bad case files: fuzz regressions read without a crash", "[bad_cases][io][fuzz]") {
+  const fs::path dir = fs::path(PROPDUNE_TEST_DATA) / ".." / ".." / "fuzz" / "regressions" / "fuzz_case";
+  if (!fs::is_directory(dir)) return;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    std::ifstream in(e.path(), std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (auto use : {propdune::io::CaseUse::rom, propdune::io::CaseUse::dem}) {
+      INFO(e.path().filename().string());
+      try {
+        const auto c = propdune::io::read_case_string(bytes, "fuzz.toml", use);
+        try {
+          (void)propdune::closures::load_closure_set(c.numerics.closure_set);
+        } catch (const InputError&) {
+        }
+      } catch (const InputError&) {
       }
     }
   }

@@ -1,4 +1,6 @@
-// Loading closure sets (closures/*.toml) and the repose-law fit.
+// Loading closure sets (closures/*.toml) and the repose-law fit. The keys of a closure set are
+// declared like the case file's (core/params.hpp): bounds, docs, the field each sets; one reader
+// (io/param_reader.hpp) reads both, and `propdune reference` documents both.
 #include "propdune/closures/closure_set.hpp"
 
 #include <algorithm>
@@ -6,64 +8,129 @@
 #include <cstdlib>
 #include <memory>
 #include <numbers>
+#include <system_error>
 
 #include <fmt/format.h>
 #include <gsl/gsl_multifit.h>
 #include <toml++/toml.h>
 
+#include "../io/param_reader.hpp"
 #include "propdune/core/error.hpp"
+#include "propdune/io/files.hpp"
+
+// Declarations name only the fields they need; the others take their defaults.
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
 
 namespace propdune::closures {
 namespace {
 
 constexpr double deg = std::numbers::pi / 180.0;
+/// A closure set is a small file: larger ones are refused before they are parsed.
+constexpr std::size_t kMaxSetBytes = std::size_t{1} << 20;
 
-class SetReader {
-public:
-  SetReader(const toml::table& root, std::string file) : root_(root), file_(std::move(file)) {}
+using K = ParamKind;
+using Spec = BasicParamSpec<ClosureSet>;
+using Table = BasicTableSpec<ClosureSet>;
+using SetScope = ParamScope<ClosureSet>;
 
-  const toml::node& node(std::string_view key) const {
-    auto n = root_.at_path(key);
-    if (!n) throw InputError(fmt::format("closure set {}: missing key '{}'", file_, key));
-    return *n.node();
-  }
-  double number(std::string_view key, double lo, double hi) const {
-    const auto& n = node(key);
-    auto v = n.value<double>();
-    if (!v || n.is_boolean())
-      throw InputError(fmt::format("closure set {}: '{}' must be a number", file_, key));
-    if (!std::isfinite(*v) || *v < lo || *v > hi)
-      throw InputError(fmt::format("closure set {}: '{}' = {} is out of range: allowed {} .. {}", file_, key, *v,
-                                   lo, hi));
-    return *v;
-  }
-  std::string text(std::string_view key) const {
-    auto v = node(key).value<std::string>();
-    if (!v) throw InputError(fmt::format("closure set {}: '{}' must be a string", file_, key));
-    return *v;
-  }
-  std::string choice(std::string_view key, std::initializer_list<std::string_view> allowed) const {
-    std::string v = text(key);
-    std::string list;
-    for (auto a : allowed) {
-      if (v == a) return v;
-      list += fmt::format("{}'{}'", list.empty() ? "" : ", ", a);
-    }
-    throw InputError(fmt::format("closure set {}: '{}' = '{}' is not allowed: expected one of {}", file_, key, v,
-                                 list));
-  }
-  bool flag(std::string_view key) const {
-    auto v = node(key).value_exact<bool>();
-    if (!v) throw InputError(fmt::format("closure set {}: '{}' must be true or false", file_, key));
-    return *v;
-  }
+// The ClosureSet field a key sets, and its scale from the file's unit.
+#define SET(field) [](ClosureSet& s, std::size_t, const ParamValue& v) { s.field = v.si; }
+#define SET_DEG(field) [](ClosureSet& s, std::size_t, const ParamValue& v) { s.field = v.si * deg; }
+#define SET_TEXT(field) [](ClosureSet& s, std::size_t, const ParamValue& v) { s.field = v.text; }
 
-private:
-  const toml::table& root_;
-  std::string file_;
-};
+Spec number(std::string_view key, double lo, double hi, std::string_view doc,
+            std::function<void(ClosureSet&, std::size_t, const ParamValue&)> bind) {
+  return Spec{key, K::quantity, units::Dim::dimensionless, {}, lo, hi, doc, {}, {}, std::move(bind)};
+}
+Spec text(std::string_view key, std::string_view doc, std::function<void(ClosureSet&, std::size_t, const ParamValue&)> bind) {
+  return Spec{key, K::text, units::Dim::dimensionless, {}, 0, 0, doc, {}, {}, std::move(bind)};
+}
+Spec choice(std::string_view key, std::vector<std::string_view> choices, std::string_view doc,
+            std::function<void(ClosureSet&, std::size_t, const ParamValue&)> bind) {
+  return Spec{key, K::choice, units::Dim::dimensionless, {}, 0, 0, doc, std::move(choices), {}, std::move(bind)};
+}
+Spec flag(std::string_view key, std::string_view doc, std::function<void(ClosureSet&, std::size_t, const ParamValue&)> bind) {
+  return Spec{key, K::boolean, units::Dim::dimensionless, {}, 0, 1, doc, {}, {}, std::move(bind)};
+}
+/// A table of a closure set: every key is required (a set states all its coefficients).
+Table table(std::string_view name, std::string_view doc, std::vector<Spec> params) {
+  std::vector<std::string_view> keys;
+  for (const auto& p : params) keys.push_back(p.key);
+  Table t{name, false, true, doc, std::move(params), {}};
+  t.rules.push_back({"every key is required", "", true,
+                     [keys](const SetScope& s) -> std::optional<BasicRule<ClosureSet>::Broken> {
+                       for (auto k : keys)
+                         if (!s.given(k)) return BasicRule<ClosureSet>::Broken{std::string(k), "missing required key"};
+                       return {};
+                     }});
+  return t;
+}
 
 } // namespace
+
+const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
+  static const std::vector<Table> spec = {
+      table("set", "Identification of the set; every result names it.",
+            {text("name", "Set name.", SET_TEXT(name)), text("description", "What the set is.", SET_TEXT(description)),
+             text("provenance", "Where its coefficients come from.", SET_TEXT(provenance))}),
+      table("settling", "Settling velocity of a grain.",
+            {choice("drag_curve", {"brown_lawler", "schiller_naumann", "clift_grace_weber"}, "Single-sphere drag curve.",
+                    [](ClosureSet& s, std::size_t, const ParamValue& v) {
+                      s.drag_curve = v.text == "brown_lawler"       ? DragCurve::brown_lawler
+                                     : v.text == "schiller_naumann" ? DragCurve::schiller_naumann
+                                                                    : DragCurve::clift_grace_weber;
+                    }),
+             flag("wall_factor", "Hindrance of a sphere between the two fracture faces.",
+                  [](ClosureSet& s, std::size_t, const ParamValue& v) { s.wall_factor = v.si != 0; })}),
+      table("shields", "Threshold of motion: Soulsby-Whitehouse scaled by tan(repose) / tan(reference).",
+            {number("reference_friction_angle_deg", 5, 60, "Friction angle (deg) of the sand of the Shields curve.",
+                    SET_DEG(shields_reference_angle)),
+             number("softplus_width", 1e-5, 0.2, "Width of the smooth threshold, Shields units.", SET(shields_width))}),
+      table("saltation", "Bedload by saltation (Meyer-Peter & Mueller form).",
+            {number("K", 0, 100, "Prefactor (8: Meyer-Peter & Mueller 1948; 0: none).", SET(saltation_K))}),
+      table("creep", "Creep of the surface layer (seed Eq. 27).",
+            {number("K", 0, 1e3, "Prefactor K_c.", SET(creep_K)),
+             choice("weight", {"submerged", "paper"},
+                    "Weight of the layer: submerged (rho_s - rho_f) g, or paper (rho_s g, Eq. 27 as printed).",
+                    [](ClosureSet& s, std::size_t, const ParamValue& v) {
+                      s.creep_weight = v.text == "paper" ? CreepWeight::paper : CreepWeight::submerged;
+                    }),
+             number("layer_solid_fraction", 0.05, 0.74, "Solid fraction eps-bar of the sheared layer.",
+                    SET(creep_layer_fraction)),
+             number("c", 1e-3, 100, "Constant c of Eq. 27 (1.5).", SET(creep_c)),
+             number("mu_m_scale", 0.01, 10, "mu_m = scale x contacts.pp_static_friction.", SET(creep_mu_m_scale)),
+             number("mu_d_scale", 0, 10, "mu_d = scale x contacts.pp_rolling_friction.", SET(creep_mu_d_scale))}),
+      table("resuspension", "Entrainment into suspension (Garcia & Parker 1991).",
+            {number("A", 0, 1e-3, "Prefactor A (1.3e-7).", SET(entrainment_A)),
+             number("scale", 0, 1e3, "Scale factor on the entrainment rate.", SET(entrainment_scale)),
+             choice("profile", {"rouse", "uniform"},
+                    "rouse: E_s divided by the Rouse-profile ratio c_b / c_mean; uniform: not.",
+                    [](ClosureSet& s, std::size_t, const ParamValue& v) { s.rouse_profile = v.text == "rouse"; })}),
+      table("repose", "Angle of repose of the bank: phi_r [deg] = a0 + a1 mu_s + a2 sqrt(mu_r).",
+            {number("a0_deg", -90, 90, "a0 (deg).", SET(repose_a0)),
+             number("a1_deg", -200, 200, "a1 (deg).", SET(repose_a1)),
+             number("a2_deg", -500, 500, "a2 (deg).", SET(repose_a2))}),
+      table("avalanche", "Downhill flux K softplus(|S| - tan phi_r) where the slope exceeds repose.",
+            {number("K", 0, 10, "K_a (m^2/s).", SET(avalanche_K)),
+             number("softplus_width", 1e-4, 1, "Width of the smooth onset, slope units.", SET(avalanche_width))}),
+      table("bed", "Bed availability.",
+            {number("availability_diameters", 0.1, 100,
+                    "Transport fades out as the bank thins below this many grain diameters.",
+                    SET(availability_diameters))}),
+  };
+  return spec;
+}
+
+#undef SET
+#undef SET_DEG
+#undef SET_TEXT
+
+std::string closure_set_reference_markdown() {
+  return "\n# Closure-set reference\n\n"
+         "A closure set is a TOML file in closures/ (or any path ending in .toml); every key is required. Numbers "
+         "are bare (the unit is in the key's name where it has one).\n" +
+         tables_markdown(closure_set_spec());
+}
 
 double ClosureSet::repose_angle(const Contacts& k) const {
   const double phi_deg = repose_a0 + repose_a1 * k.pp_static_friction + repose_a2 * std::sqrt(k.pp_rolling_friction);
@@ -90,6 +157,14 @@ CreepParams ClosureSet::creep_params(const Case& c) const {
 
 std::filesystem::path closures_dir() {
   if (const char* env = std::getenv("PROPDUNE_CLOSURES"); env && *env) return env;
+  // Installed: <prefix>/bin/propdune next to <prefix>/share/propdune/closures.
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const auto installed = exe.parent_path().parent_path() / "share" / "propdune" / "closures";
+    if (std::filesystem::is_directory(installed, ec)) return installed;
+  }
+  // An uninstalled build: the source tree's closures/.
   return std::filesystem::path(PROPDUNE_SOURCE_DIR) / "closures";
 }
 
@@ -102,52 +177,51 @@ std::vector<std::string> available_closure_sets() {
   return names;
 }
 
+namespace {
+bool set_name_ok(std::string_view name) {
+  return !name.empty() && std::all_of(name.begin(), name.end(), [](char ch) {
+    return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '_' ||
+           ch == '-' || ch == '.';
+  }) && name.find("..") == std::string_view::npos;
+}
+std::string available_list() {
+  std::string avail;
+  for (const auto& n : available_closure_sets()) avail += fmt::format("{}{}", avail.empty() ? "" : ", ", n);
+  return avail.empty() ? "none found" : avail;
+}
+} // namespace
+
 ClosureSet load_closure_set(std::string_view name_or_path) {
   std::filesystem::path file(name_or_path);
-  if (file.extension() != ".toml") file = closures_dir() / (std::string(name_or_path) + ".toml");
-  if (!std::filesystem::exists(file)) {
-    std::string avail;
-    for (const auto& n : available_closure_sets()) avail += fmt::format("{}{}", avail.empty() ? "" : ", ", n);
-    throw InputError(fmt::format("numerics.closures: unknown closure set '{}' (no file {}); available: {}",
-                                 name_or_path, file.string(), avail.empty() ? "none found" : avail));
+  if (file.extension() != ".toml") {
+    if (!set_name_ok(name_or_path))
+      throw InputError(fmt::format("numerics.closures: '{}' is not a closure-set name (letters, digits, _ - .) nor a "
+                                   "path ending in .toml; available: {}",
+                                   printable(name_or_path), available_list()));
+    file = closures_dir() / (std::string(name_or_path) + ".toml");
   }
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec))
+    throw InputError(fmt::format("numerics.closures: unknown closure set '{}' (no file {}); available: {}",
+                                 printable(name_or_path), printable(file.string()), available_list()));
+  const std::string text = io::read_regular_file(file, kMaxSetBytes, "closure set");
+  const std::string origin = fmt::format("closure set {}", printable(file.string()));
   toml::table root;
   try {
-    root = toml::parse_file(file.string());
+    root = toml::parse(text, file.string());
   } catch (const toml::parse_error& e) {
-    throw InputError(fmt::format("closure set {}: malformed TOML at line {}: {}", file.string(),
-                                 e.source().begin.line, e.description()));
+    throw InputError(fmt::format("{}: malformed TOML at line {}: {}", origin, e.source().begin.line,
+                                 printable(e.description())));
   }
-  SetReader r(root, file.string());
-  ClosureSet s;
+  ClosureSet s{};
   s.path = file.string();
-  s.name = r.text("set.name");
-  s.description = r.text("set.description");
-  s.provenance = r.text("set.provenance");
-  const std::string drag = r.choice("settling.drag_curve", {"brown_lawler", "schiller_naumann", "clift_grace_weber"});
-  s.drag_curve = drag == "brown_lawler"       ? DragCurve::brown_lawler
-                 : drag == "schiller_naumann" ? DragCurve::schiller_naumann
-                                              : DragCurve::clift_grace_weber;
-  s.wall_factor = r.flag("settling.wall_factor");
-  s.shields_reference_angle = r.number("shields.reference_friction_angle_deg", 5, 60) * deg;
-  s.shields_width = r.number("shields.softplus_width", 1e-5, 0.2);
-  s.saltation_K = r.number("saltation.K", 0, 100);
-  s.creep_K = r.number("creep.K", 0, 1e3);
-  s.creep_weight = r.choice("creep.weight", {"submerged", "paper"}) == "paper" ? CreepWeight::paper
-                                                                                : CreepWeight::submerged;
-  s.creep_layer_fraction = r.number("creep.layer_solid_fraction", 0.05, 0.74);
-  s.creep_c = r.number("creep.c", 1e-3, 100);
-  s.creep_mu_m_scale = r.number("creep.mu_m_scale", 0.01, 10);
-  s.creep_mu_d_scale = r.number("creep.mu_d_scale", 0, 10);
-  s.entrainment_A = r.number("resuspension.A", 0, 1e-3);
-  s.entrainment_scale = r.number("resuspension.scale", 0, 1e3);
-  s.rouse_profile = r.choice("resuspension.profile", {"rouse", "uniform"}) == "rouse";
-  s.repose_a0 = r.number("repose.a0_deg", -90, 90);
-  s.repose_a1 = r.number("repose.a1_deg", -200, 200);
-  s.repose_a2 = r.number("repose.a2_deg", -500, 500);
-  s.avalanche_K = r.number("avalanche.K", 0, 10);
-  s.avalanche_width = r.number("avalanche.softplus_width", 1e-4, 1);
-  s.availability_diameters = r.number("bed.availability_diameters", 0.1, 100);
+  io::detail::check_unknown_tables(root, closure_set_spec(), origin);
+  for (const auto& t : closure_set_spec()) {
+    const toml::table* tt = io::detail::sub_table(root, t.name, origin);
+    if (!tt) throw InputError(fmt::format("{}: missing required table [{}]", origin, t.name));
+    io::detail::ParamReader<ClosureSet> r(t, tt, std::string(t.name), s, 0, origin, nullptr, {});
+    r.read_all();
+  }
   return s;
 }
 

@@ -41,6 +41,18 @@ for f in "$dir"/*.toml; do
   done
 done
 
+# Item 11: a device or a FIFO is not a case file: exit 2 at once (never read forever, never block).
+f=/dev/zero
+timeout 10 "$bin" check /dev/zero >/dev/null 2>"$tmp/stderr"
+rc=$?
+[[ $rc -eq 2 ]] || fail "check /dev/zero exited $rc, expected 2"
+grep -qF "not a regular file" "$tmp/stderr" || fail "check /dev/zero: $(cat "$tmp/stderr")"
+f="$tmp/fifo.toml"
+mkfifo "$f"
+timeout 10 "$bin" check "$f" >/dev/null 2>"$tmp/stderr"
+rc=$?
+[[ $rc -eq 2 ]] || fail "check FIFO exited $rc, expected 2 (124: it blocked)"
+
 ((count >= 24)) || { echo "FAIL: only $count bad case files in $dir (expected >= 24)" >&2; fails=$((fails + 1)); }
 ((fails == 0)) && echo "bad_cases.sh: $count bad case files, all checks passed"
 exit $((fails > 0))

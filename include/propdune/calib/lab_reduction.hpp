@@ -51,6 +51,7 @@
 #include <string_view>
 #include <vector>
 
+#include "propdune/core/contact_defaults.hpp"
 #include "propdune/core/proppant_size.hpp"
 #include "propdune/core/units.hpp"
 
@@ -142,7 +143,8 @@ BounceLandings predict_landings(const BounceModel& m, double H1, double H2);
 
 /// Restitution in slickwater from the value in air (seed 2.1.3, refs 34-36: "the coefficient of
 /// restitution in slickwater is 40% of the value in the air").
-inline constexpr double slickwater_restitution_factor = 0.4;
+/// The value is the seed's, kept with the other contact defaults in core/contact_defaults.hpp.
+inline constexpr double slickwater_restitution_factor = contact_defaults::slickwater_restitution_factor;
 /// e_slickwater = slickwater_restitution_factor * e_air; e_air in (0, 1].
 double slickwater_restitution(double e_air);
 

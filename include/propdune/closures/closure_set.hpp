@@ -8,6 +8,7 @@
 
 #include "propdune/closures/laws.hpp"
 #include "propdune/core/case.hpp"
+#include "propdune/core/params.hpp"
 
 namespace propdune::closures {
 
@@ -63,9 +64,15 @@ struct ClosureSet {
   CreepParams creep_params(const Case& c) const;
 };
 
-/// Folder of the bundled closure sets: $PROPDUNE_CLOSURES, else <source>/closures.
+/// Folder of the bundled closure sets: $PROPDUNE_CLOSURES; else, installed, <prefix>/share/propdune/closures
+/// beside <prefix>/bin (found from /proc/self/exe); else the source tree's closures/ (an uninstalled build).
 std::filesystem::path closures_dir();
-/// Load a set by name ("default", "paper") from closures_dir(), or from a path ending in .toml.
+/// The declaration of a closure set's keys (bounds, docs, the field each sets), as for the case file.
+const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec();
+/// The closure-set part of `propdune reference` (Markdown).
+std::string closure_set_reference_markdown();
+/// Load a set by name ("default", "paper") from closures_dir(), or from a path ending in .toml
+/// (a regular file of at most 1 MiB).
 /// Throws InputError naming the file, key, value and allowed range; lists the available sets
 /// when the name is unknown.
 ClosureSet load_closure_set(std::string_view name_or_path);

@@ -1,6 +1,8 @@
 #pragma once
 // The resolved inputs of a run, all SI. Built by io::read_case() from a TOML case file; every
-// value is bounded and cross-checked there. Derived quantities are functions, not stored copies.
+// field is set by its declaration in core/params.cpp (bounds, default or derivation, rules), so a
+// value a file omits is already derived here (and range-checked), except the two intervals of
+// [dem] that only the experiment run knows (0 there: never a value a file can give).
 #include <algorithm>
 #include <string>
 #include <vector>
@@ -64,8 +66,8 @@ struct DemSettings {
   int threads;                                   // 0: all cores
   long seed;
   bool vtk;
-  double output_interval;     // s simulated; 0: the experiment's duration / 50
-  double checkpoint_interval; // s simulated; 0: the experiment's duration / 10
+  double output_interval;     // s simulated; 0 (not given): the experiment's duration / 50
+  double checkpoint_interval; // s simulated; 0 (not given): the experiment's duration / 10
 };
 
 /// The seed's calibration tests run as DEM experiments (tables [tilt], [roll], [bounce], [repose]).
@@ -73,15 +75,15 @@ struct DemSettings {
 struct CfdSettings {
   double cell_size;          // m, fluid cells in x and z
   double time_step;          // s, CFD step = coupling interval
-  double dem_time_step;      // s, 0: from dem.time_step_fraction
+  double dem_time_step;      // s; derived: dem.time_step_fraction x the Rayleigh time
   std::string turbulence;    // k-epsilon, laminar
   std::string drag;          // gidaspow, gidaspow-blended
   int smoothing_passes;
   double max_solid_fraction;
   double wall_jrc;           // 0: smooth faces
   double wall_rolloff_length; // m
-  double profile_bin;        // m, 0: 2 x mass-mean diameter
-  double end_time;           // s, 0: schedule total
+  double profile_bin;        // m; derived: 2 x mass-mean diameter
+  double end_time;           // s; derived: the schedule's total duration
   long max_particles;
 };
 
@@ -113,7 +115,7 @@ struct Numerics {
   int cells;                   // finite volumes along x
   double rel_tol;              // CVODE relative tolerance
   double output_interval;      // s between written profiles
-  std::string closure_set;     // name of a file in closures/ (without .toml) or a path
+  std::string closure_set;     // name of a file in closures/ (without .toml) or a path (read_case: from the case's folder)
   double gravity;              // m/s^2
   bool stop_at_equilibrium;    // end the run when the equilibrium event fires
   double equilibrium_tolerance;// crest growth rate below this fraction of the mean fill rate
