@@ -2,8 +2,12 @@
 // instant estimate, the seed's trends, and analytic limits of the estimator.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <string>
+#include <utility>
+#include <vector>
 #include <numeric>
 
 #include "propdune/closures/closure_set.hpp"
@@ -42,7 +46,8 @@ TEST_CASE("ROM conserves proppant: injected = bed + suspended + flowed out", "[r
     const auto& b = r.res.balance;
     INFO("injected " << b.injected << " bed " << b.bed << " susp " << b.suspended << " out " << b.flowed_out);
     CHECK(b.flowed_out > 0.01 * b.injected); // the bank reached the outlet: all three terms matter
-    CHECK(b.relative_error < 1e-6);
+    // The balance is a linear invariant that BDF keeps to round-off (model.hpp); measured 1e-14.
+    CHECK(b.relative_error < 1e-12);
     // The injected mass is the schedule's integral, Q c_in T rho_s.
     const auto& s = r.c.schedule[0];
     CHECK(b.injected == Approx(s.rate * s.concentration * s.duration * r.c.proppant.density).epsilon(1e-6));
@@ -50,7 +55,7 @@ TEST_CASE("ROM conserves proppant: injected = bed + suspended + flowed out", "[r
   SECTION("field design: pad, four ramp stages, 300 cells") {
     const auto r = run(load_case("examples/field-design.toml", {{"cells = 3000", "cells = 300"}}));
     const auto& b = r.res.balance;
-    CHECK(b.relative_error < 1e-6);
+    CHECK(b.relative_error < 1e-12);
     double expected = 0;
     for (const auto& s : r.c.schedule) expected += s.rate * s.concentration * s.duration;
     CHECK(b.injected == Approx(expected * r.c.proppant.density).epsilon(1e-6));
@@ -183,25 +188,63 @@ TEST_CASE("seed shear-velocity ratio case 3 / case 1", "[rom][paper]") {
   const double hand = std::pow(std::pow(0.8 / 0.6, 2) * std::sqrt((0.6 - 0.05) / (0.8 - 0.1)), 0.25);
   CHECK(r.literal == Approx(hand).epsilon(1e-12));
   CHECK(r.literal == Approx(1.1204).margin(5e-5));
-  CHECK(r.paper == 1.1236);
+  // The ratio is the ROM's own: through SlotModel::local, the transport the simulation uses, the
+  // Table 8 cases 1 and 3 see the same flow at the same bank (their hydraulics are equal), and
+  // their creep fluxes differ by ratio^4, so equal flux needs u*_3 / u*_1 = ratio. With the
+  // "paper" set (Eq. 27 as printed: mu_m = mu_s, mu_d = mu_r) that is the literal ratio.
+  const Case c1 = load_case("validation/table8-case1.toml");
+  const Case c3 = load_case("validation/table8-case3.toml");
+  for (const char* name : {"default", "paper"}) {
+    CAPTURE(name);
+    const auto set = closures::load_closure_set(name);
+    const double ratio = rom::paper_shear_ratio(set).computed;
+    const rom::SlotModel m1(c1, set), m3(c3, set);
+    const double Q = c1.schedule[0].rate;
+    for (double h : {0.01, 0.03}) {
+      const auto l1 = m1.local(h, 0.0, Q, c1.slot.length), l3 = m3.local(h, 0.0, Q, c3.slot.length);
+      REQUIRE(l1.u_star == Approx(l3.u_star).epsilon(1e-14));
+      REQUIRE(l3.q_creep > 0);
+      CHECK(std::pow(l1.q_creep / l3.q_creep, 0.25) == Approx(ratio).epsilon(1e-12));
+    }
+    if (std::string(name) == "paper") CHECK(ratio == Approx(r.literal).epsilon(1e-12));
+  }
 }
 
 TEST_CASE("horizontal well: the jet scours near the perforation only", "[rom][horizontal]") {
-  const Case v = load_case(kPaper);
   const Case hz = load_case("examples/paper-slot-horizontal.toml");
   const auto set = closures::load_closure_set("default");
-  const rom::SlotModel mv(v, set), mh(hz, set);
+  const rom::SlotModel mh(hz, set);
   const double Q = hz.schedule[0].rate, h = 0.01;
   // Far from the perforation (the jet has filled the channel) the flow is the channel flow.
   const double U_channel = Q / (hz.slot.aperture * (hz.slot.height - h));
   CHECK(mh.local(h, 0.0, Q, hz.slot.length).U == Approx(U_channel).epsilon(1e-3));
   // Near it, the jet at the bank is faster than the channel flow.
   CHECK(mh.local(0.02, 0.0, Q, 0.01).U > 1.2 * Q / (hz.slot.aperture * (hz.slot.height - 0.02)));
-  // Same rate, same far field: the same equilibrium height as the vertical well.
-  CHECK(rom::estimate_equilibrium(mh, hz).height == Approx(rom::estimate_equilibrium(mv, v).height).epsilon(1e-6));
-  // And the transient conserves mass there too.
-  const auto r = run(hz);
-  CHECK(r.res.balance.relative_error < 1e-6);
+  // In the transient, at t = 1 s (the bank near the inlet at about the perforation's height,
+  // 25 mm): the jet scours the bank in front of the perforation below the vertical well's, and
+  // the grains it moves settle just downstream of it; past the reach of the jet (where its
+  // half-width b = 0.1 x + s/2 exceeds half the open channel) the two banks agree.
+  const std::vector<std::pair<std::string, std::string>> one_s{{"duration = \"2 s\"", "duration = \"1 s\""}};
+  const auto rv = run(load_case(kPaper, one_s));
+  const auto rh = run(load_case("examples/paper-slot-horizontal.toml", one_s));
+  const auto& hv = rv.res.snapshots.back().h;
+  const auto& hh = rh.res.snapshots.back().h;
+  REQUIRE(hv.size() == hh.size());
+  INFO("bank at the inlet: vertical " << hv[0] << " m, horizontal " << hh[0] << " m");
+  CHECK(hh[0] < 0.9 * hv[0]);
+  const double gap = hz.slot.height - *std::max_element(hh.begin(), hh.end());
+  const double x_reach = (0.5 * gap - 0.5 * hz.slot.perforation_size) / 0.1;
+  double beyond = 0, upstream_excess = 0;
+  for (std::size_t i = 0; i < hh.size(); ++i) {
+    if (rh.res.x[i] > 1.5 * x_reach) beyond = std::max(beyond, std::abs(hh[i] - hv[i]) / hv[i]);
+    else upstream_excess = std::max(upstream_excess, hh[i] - hv[i]);
+  }
+  INFO("jet reach " << x_reach << " m; largest relative difference beyond 1.5 x reach " << beyond);
+  CHECK(upstream_excess > 0); // the scoured grains are deposited within the jet's reach
+  CHECK(beyond < 1e-2);
+  // Both pump the same mass and conserve it.
+  CHECK(rh.res.balance.injected == Approx(rv.res.balance.injected).epsilon(1e-12));
+  CHECK(rh.res.balance.relative_error < 1e-12);
 }
 
 TEST_CASE("output times, stage labels and the stop-at-equilibrium path", "[rom][events]") {

@@ -2,7 +2,12 @@
 //
 // Method: BDF (orders 1-5) with Newton iteration and a banded direct solver; the band Jacobian
 // (upper bandwidth 2, lower 3: the stencil of model.hpp) is built by difference quotients, 6 RHS per
-// Jacobian, so a step costs O(N). Pump-stage boundaries are discontinuities of the forcing: each
+// Jacobian, so a step costs O(N). The crest filter's row (below) is the one row outside the band:
+// dz/dt depends on z and on the crest cell, anywhere in the slot. It is set analytically and the
+// linear solver takes its off-band entry exactly (CrestBandSolver: the model block does not
+// depend on z, so the band LU solves it, and z follows by one substitution); the Newton matrix is
+// the full Jacobian of the integrated system (tests/test_rom_jacobian.cpp checks it against a
+// dense finite-difference Jacobian). Pump-stage boundaries are discontinuities of the forcing: each
 // stage is integrated up to its end exactly (CVodeSetStopTime) and the integrator is
 // re-initialised there.
 // Rootfinding (CVodeRootInit) detects
@@ -25,6 +30,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <stdexcept>
 
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
@@ -62,15 +68,28 @@ struct UserData {
   double tau = 1.0;              // s, time constant of the crest filter z
   double h_eq = 0, t_eq = 0, tol = 0; // equilibrium event scale (instant estimate) and tolerance
   bool equilibrium_armed = false;
+  // The crest filter's row of the last Jacobian: J(z, z) and J(z, h_crest) at column crest_col
+  // (outside the band; applied by CrestBandSolver). The row is analytic, so the solver takes its
+  // crest column from the latest state CVODE evaluated (crest_now, the Newton iterate), not
+  // from the state of the last Jacobian, which is kept for up to 10 steps while a migrating
+  // crest moves on. (Measured on the paper slots over rel_tol 0.9e-4 .. 1.1e-4: the step counts
+  // of both choices and of the old band without the crest entry agree within their scatter.)
+  double jac_zz = 0, jac_zcrest = 0;
+  sunindextype crest_col = 0;
+  sunindextype crest_now = 0;
   long jacobian_rhs_evals = 0;
   std::string last_message;
 };
 
-double crest_height(const SlotModel& m, std::span<const double> y) {
-  double h = y[0];
-  for (int i = 1; i < m.cells(); ++i) h = std::max(h, y[2 * i]);
-  return h;
+/// Index of the crest cell: the first cell of the highest bank.
+int crest_cell(const SlotModel& m, std::span<const double> y) {
+  int k = 0;
+  for (int i = 1; i < m.cells(); ++i)
+    if (y[2 * i] > y[2 * k]) k = i;
+  return k;
 }
+
+double crest_height(const SlotModel& m, std::span<const double> y) { return y[2 * crest_cell(m, y)]; }
 
 /// The model's RHS plus the crest filter dz/dt = (h_crest - z) / tau (last component).
 void full_rhs(const UserData& ud, std::span<const double> y, std::span<double> ydot) {
@@ -85,6 +104,7 @@ int rhs_callback(sunrealtype /*t*/, N_Vector y, N_Vector ydot, void* data) {
   std::span<const double> ys(N_VGetArrayPointer(y), n);
   std::span<double> yd(N_VGetArrayPointer(ydot), n);
   full_rhs(*ud, ys, yd);
+  ud->crest_now = 2 * static_cast<sunindextype>(crest_cell(*ud->model, ys));
   for (double v : yd)
     if (!std::isfinite(v)) return 1; // recoverable: CVODE retries with a smaller step
   return 0;
@@ -111,10 +131,16 @@ int root_callback(sunrealtype /*t*/, N_Vector y, sunrealtype* g, void* data) {
 /// sum_i w_i J_ij = O(1e-8) where the exact Jacobian has 0, and stiff Newton iterations amplify
 /// that into a visible mass-balance error (~1e-5 at rtol 1e-4, measured). Subtracting the column
 /// sum from the diagonal restores w^T J = 0 to rounding, so BDF keeps the linear invariant.
+/// Only the model's columns are perturbed, and only the model's rows are read from the quotients:
+/// the crest filter's row dz/dt = (h_crest - z) / tau is set analytically, J(z, z) = -1/tau in the
+/// band and J(z, h_crest) = 1/tau in ud (outside the band, for CrestBandSolver). (A quotient of
+/// that row would be wrong twice over: its crest column lies outside the band, and a perturbed
+/// crest cell sharing a column group with z or M_in is read as a derivative of those.)
 int jacobian_callback(sunrealtype /*t*/, N_Vector y, N_Vector fy, SUNMatrix J, void* data, N_Vector tmp1,
                       N_Vector tmp2, N_Vector /*tmp3*/) {
   auto* ud = static_cast<UserData*>(data);
   const auto n = N_VGetLength(y);
+  const auto nm = static_cast<sunindextype>(ud->model->state_size()); // model columns; z is column nm
   constexpr sunindextype width = kUpper + kLower + 1;
   double* yv = N_VGetArrayPointer(y);
   const double* f0 = N_VGetArrayPointer(fy);
@@ -126,17 +152,17 @@ int jacobian_callback(sunrealtype /*t*/, N_Vector y, N_Vector fy, SUNMatrix J, v
   std::copy(yv, yv + n, yp);
   const double srur = std::sqrt(std::numeric_limits<double>::epsilon());
   std::vector<double>& inc = ud->scratch;
-  for (sunindextype g = 0; g < width && g < n; ++g) {
-    for (sunindextype j = g; j < n; j += width) {
+  for (sunindextype g = 0; g < width && g < nm; ++g) {
+    for (sunindextype j = g; j < nm; j += width) {
       inc[j] = std::max(srur * std::abs(yv[j]), ud->inc_floor[j]);
       yp[j] = yv[j] + inc[j];
     }
     full_rhs(*ud, ys, fs);
     ++ud->jacobian_rhs_evals;
-    for (sunindextype j = g; j < n; j += width) {
+    for (sunindextype j = g; j < nm; j += width) {
       yp[j] = yv[j];
       double* col = SUNBandMatrix_Column(J, j);
-      const sunindextype i0 = std::max<sunindextype>(0, j - kUpper), i1 = std::min<sunindextype>(n - 1, j + kLower);
+      const sunindextype i0 = std::max<sunindextype>(0, j - kUpper), i1 = std::min<sunindextype>(nm - 1, j + kLower);
       double wsum = 0.0;
       for (sunindextype i = i0; i <= i1; ++i) {
         const double v = (f1[i] - f0[i]) / inc[j];
@@ -146,7 +172,135 @@ int jacobian_callback(sunrealtype /*t*/, N_Vector y, N_Vector fy, SUNMatrix J, v
       if (ud->weights[j] != 0.0) SM_COLUMN_ELEMENT_B(col, j, j) -= wsum / ud->weights[j];
     }
   }
+  // The crest filter's row, exact.
+  const std::span<const double> yvs(yv, static_cast<std::size_t>(n));
+  ud->jac_zz = -1.0 / ud->tau;
+  ud->jac_zcrest = 1.0 / ud->tau;
+  ud->crest_col = 2 * static_cast<sunindextype>(crest_cell(*ud->model, yvs));
+  SM_ELEMENT_B(J, nm, nm) = ud->jac_zz;
   return 0;
+}
+
+// ---- The linear solver: band LU plus the crest filter's row ------------------------------------
+// CVODE hands the solver M = I - gamma J in the band. M's last row (z) lacks its off-band entry
+// M(z, c) = -gamma J(z, c) at the crest column c (UserData::crest_now). No model row depends on
+// z, so the band solve returns the model block of x exactly and x_z = b_z / M(z, z); the full
+// row then gives x_z = (b_z - M(z, c) x_c) / M(z, z), one substitution. gamma is read off the
+// band's diagonal, M(z, z) - 1 = -gamma J(z, z), at setup (before the LU overwrites it).
+struct CrestSolverContent {
+  SUNLinearSolver band = nullptr;
+  const UserData* ud = nullptr;
+  sunindextype z = 0; // row and column of z
+  double m_zz = 1, m_zc = 0;
+};
+
+CrestSolverContent* crest_content(SUNLinearSolver S) { return static_cast<CrestSolverContent*>(S->content); }
+
+SUNLinearSolver_Type crest_gettype(SUNLinearSolver) { return SUNLINEARSOLVER_DIRECT; }
+SUNLinearSolver_ID crest_getid(SUNLinearSolver) { return SUNLINEARSOLVER_CUSTOM; }
+int crest_initialize(SUNLinearSolver S) { return SUNLinSolInitialize(crest_content(S)->band); }
+int crest_setup(SUNLinearSolver S, SUNMatrix A) {
+  CrestSolverContent& k = *crest_content(S);
+  k.z = SUNBandMatrix_Columns(A) - 1;
+  k.m_zz = SM_ELEMENT_B(A, k.z, k.z);
+  k.m_zc = k.ud->jac_zz != 0.0 ? (k.m_zz - 1.0) * k.ud->jac_zcrest / k.ud->jac_zz : 0.0;
+  return SUNLinSolSetup(k.band, A);
+}
+int crest_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol) {
+  CrestSolverContent& k = *crest_content(S);
+  const int flag = SUNLinSolSolve(k.band, A, x, b, tol);
+  if (flag != 0) return flag;
+  double* xv = N_VGetArrayPointer(x);
+  xv[k.z] -= k.m_zc * xv[k.ud->crest_now] / k.m_zz;
+  return 0;
+}
+sunindextype crest_lastflag(SUNLinearSolver S) { return SUNLinSolLastFlag(crest_content(S)->band); }
+int crest_free(SUNLinearSolver S) {
+  if (!S) return 0;
+  if (S->content) {
+    SUNLinSolFree(crest_content(S)->band);
+    delete crest_content(S);
+    S->content = nullptr;
+  }
+  SUNLinSolFreeEmpty(S);
+  return 0;
+}
+
+/// The band solver for y (size n) and A wrapped with the crest row; reads the row from ud.
+SUNLinearSolver crest_band_solver(N_Vector y, SUNMatrix A, const UserData* ud, SUNContext ctx) {
+  SUNLinearSolver band = SUNLinSol_Band(y, A, ctx);
+  if (!band) return nullptr;
+  SUNLinearSolver S = SUNLinSolNewEmpty(ctx);
+  if (!S) {
+    SUNLinSolFree(band);
+    return nullptr;
+  }
+  S->ops->gettype = crest_gettype;
+  S->ops->getid = crest_getid;
+  S->ops->initialize = crest_initialize;
+  S->ops->setup = crest_setup;
+  S->ops->solve = crest_solve;
+  S->ops->lastflag = crest_lastflag;
+  S->ops->free = crest_free;
+  S->content = new CrestSolverContent{band, ud};
+  return S;
+}
+
+/// Absolute tolerances of the integrated state (model state + z), from the scales of the case: the
+/// bank from 1e-3 H or 1 % of the mean bank the whole job could build, whichever is smaller (a
+/// lightly loaded job must not sit below atol); the suspension likewise from the largest injected
+/// concentration.
+std::vector<double> absolute_tolerances(const SlotModel& model, const Case& c) {
+  const int N = model.cells();
+  const double H = model.height(), L = c.slot.length, rtol = c.numerics.rel_tol;
+  double volume = 0.0, c_max = 0.0;
+  for (const auto& s : c.schedule) {
+    volume += s.rate * s.concentration * s.duration;
+    c_max = std::max(c_max, s.concentration);
+  }
+  const double h_job = volume / (c.slot.aperture * L * model.packing());
+  const double h_scale = std::max(std::min(1e-3 * H, 1e-2 * h_job), 1e-30);
+  const double m_scale = std::max(std::min(1e-4 * H, 1e-2 * c_max * H), 1e-30);
+  std::vector<double> ap(static_cast<std::size_t>(model.state_size() + 1));
+  for (int i = 0; i < N; ++i) {
+    ap[2 * i] = rtol * h_scale;     // bank height
+    ap[2 * i + 1] = rtol * m_scale; // suspended volume per area, ~ c (H - h)
+  }
+  ap[2 * N] = ap[2 * N + 1] = rtol * h_scale * L;
+  ap[2 * N + 2] = rtol * h_scale; // crest filter
+  return ap;
+}
+
+/// The stage-independent part of the user data: the model, the mass-balance weights, the
+/// difference-quotient increment floors (from atol).
+void init_user_data(UserData& ud, const SlotModel& model, const Case& c, const std::vector<double>& atol) {
+  const int N = model.cells();
+  const std::size_t n = atol.size();
+  ud.model = &model;
+  ud.scratch.resize(n);
+  ud.tol = c.numerics.equilibrium_tolerance;
+  ud.weights.assign(n, 0.0);
+  ud.inc_floor.assign(n, 0.0);
+  for (int i = 0; i < N; ++i) {
+    ud.weights[2 * i] = model.packing() * model.dx();
+    ud.weights[2 * i + 1] = model.dx();
+  }
+  ud.weights[2 * N] = -1.0;    // M_in
+  ud.weights[2 * N + 1] = 1.0; // M_out
+  for (std::size_t k = 0; k < n; ++k)
+    ud.inc_floor[k] = std::sqrt(std::numeric_limits<double>::epsilon()) * atol[k] / c.numerics.rel_tol;
+}
+
+/// Stage k's forcing and the crest filter's time constant (0.1 t_eq of the stage's instant
+/// estimate, or 1e-3 of the stage's remaining time where there is no estimate).
+EquilibriumEstimate set_stage(UserData& ud, const SlotModel& model, const Case& c, int k, double t_from) {
+  ud.forcing = model.stage_forcing(k);
+  const EquilibriumEstimate est = estimate_equilibrium(model, c, k);
+  ud.h_eq = est.height;
+  ud.t_eq = est.time_to_equilibrium;
+  const double t_stage = model.stage_ends()[static_cast<std::size_t>(k)];
+  ud.tau = ud.t_eq > 0 ? 0.1 * ud.t_eq : std::max(1e-3 * (t_stage - t_from), 1e-9);
+  return est;
 }
 
 void error_handler(int code, const char* module, const char* function, char* msg, void* data) {
@@ -191,33 +345,13 @@ SimulationResult simulate(const SlotModel& model, const Case& c, const SimulateO
   if (!y || !atol) throw SolverError("N_VNew_Serial failed");
   double* yp = N_VGetArrayPointer(y.get());
   double* ap = N_VGetArrayPointer(atol.get());
-  const double H = model.height(), L = c.slot.length, rtol = c.numerics.rel_tol;
-  // Absolute tolerances from the scales of the case: the bank from 1e-3 H or 1 % of the mean bank
-  // the whole job could build, whichever is smaller (a lightly loaded job must not sit below
-  // atol); the suspension likewise from the largest injected concentration.
-  double volume = 0.0, c_max = 0.0;
-  for (const auto& s : c.schedule) {
-    volume += s.rate * s.concentration * s.duration;
-    c_max = std::max(c_max, s.concentration);
-  }
-  const double h_job = volume / (c.slot.aperture * L * model.packing());
-  const double h_scale = std::max(std::min(1e-3 * H, 1e-2 * h_job), 1e-30);
-  const double m_scale = std::max(std::min(1e-4 * H, 1e-2 * c_max * H), 1e-30);
-  for (int i = 0; i < N; ++i) {
-    yp[2 * i] = 0.0;
-    yp[2 * i + 1] = 0.0;
-    ap[2 * i] = rtol * h_scale;     // bank height
-    ap[2 * i + 1] = rtol * m_scale; // suspended volume per area, ~ c (H - h)
-  }
-  yp[2 * N] = yp[2 * N + 1] = 0.0;
-  ap[2 * N] = ap[2 * N + 1] = rtol * h_scale * L;
-  yp[2 * N + 2] = 0.0; // crest filter
-  ap[2 * N + 2] = rtol * h_scale;
+  const double rtol = c.numerics.rel_tol;
+  const std::vector<double> atol_v = absolute_tolerances(model, c);
+  std::copy(atol_v.begin(), atol_v.end(), ap);
+  std::fill(yp, yp + n, 0.0); // empty slot, counters and crest filter at 0
 
   UserData ud;
-  ud.model = &model;
-  ud.scratch.resize(static_cast<std::size_t>(n));
-  ud.tol = c.numerics.equilibrium_tolerance;
+  init_user_data(ud, model, c, atol_v);
 
   CvodePtr mem(CVodeCreate(CV_BDF, ctx.get()));
   if (!mem) throw SolverError("CVodeCreate failed");
@@ -227,18 +361,9 @@ SimulationResult simulate(const SlotModel& model, const Case& c, const SimulateO
   check(CVodeSVtolerances(cv, rtol, atol.get()), "CVodeSVtolerances");
   check(CVodeSetUserData(cv, &ud), "CVodeSetUserData");
   MatrixPtr A(SUNBandMatrix(n, kUpper, kLower, ctx.get()));
-  SolverPtr LS(SUNLinSol_Band(y.get(), A.get(), ctx.get()));
+  SolverPtr LS(crest_band_solver(y.get(), A.get(), &ud, ctx.get()));
   if (!A || !LS) throw SolverError("band matrix / solver allocation failed");
   check(CVodeSetLinearSolver(cv, LS.get(), A.get()), "CVodeSetLinearSolver");
-  ud.weights.assign(static_cast<std::size_t>(n), 0.0);
-  ud.inc_floor.assign(static_cast<std::size_t>(n), 0.0);
-  for (int i = 0; i < N; ++i) {
-    ud.weights[2 * i] = model.packing() * model.dx();
-    ud.weights[2 * i + 1] = model.dx();
-  }
-  ud.weights[2 * N] = -1.0;    // M_in
-  ud.weights[2 * N + 1] = 1.0; // M_out
-  for (sunindextype k = 0; k < n; ++k) ud.inc_floor[k] = std::sqrt(std::numeric_limits<double>::epsilon()) * ap[k] / rtol;
   check(CVodeSetJacFn(cv, jacobian_callback), "CVodeSetJacFn");
   check(CVodeSetMaxNumSteps(cv, c.numerics.max_steps), "CVodeSetMaxNumSteps");
   check(CVodeRootInit(cv, 2, root_callback), "CVodeRootInit");
@@ -311,14 +436,10 @@ SimulationResult simulate(const SlotModel& model, const Case& c, const SimulateO
   const std::span<const double> ends = model.stage_ends();
   for (std::size_t k = 0; k < ends.size() && !stop; ++k) {
     const double t_stage = ends[k];
-    ud.forcing = model.stage_forcing(static_cast<int>(k));
     // Arm the equilibrium event with this stage's instant estimate, if it pumps proppant.
-    const EquilibriumEstimate est = estimate_equilibrium(model, c, static_cast<int>(k));
+    const EquilibriumEstimate est = set_stage(ud, model, c, static_cast<int>(k), t);
     ud.equilibrium_armed = ud.forcing.Q * ud.forcing.c_in > 0 && est.regime == EquilibriumRegime::bank &&
                            est.time_to_equilibrium > 0;
-    ud.h_eq = est.height;
-    ud.t_eq = est.time_to_equilibrium;
-    ud.tau = ud.t_eq > 0 ? 0.1 * ud.t_eq : std::max(1e-3 * (t_stage - t), 1e-9);
     if (k > 0 && ud.equilibrium_armed &&
         equilibrium_function(ud, std::span<const double>(yp, static_cast<std::size_t>(n))) < 0) {
       // The stage starts at its equilibrium already: no crossing will come; record it now.
@@ -398,3 +519,87 @@ SimulationResult simulate(const SlotModel& model, const Case& c, const SimulateO
 }
 
 } // namespace propdune::rom
+
+namespace propdune::rom::detail {
+namespace {
+
+/// The pieces simulate() builds for stage k, for the hooks below.
+struct Harness {
+  ContextPtr ctx;
+  UserData ud;
+  sunindextype n;
+  Harness(const SlotModel& model, const Case& c, int stage) {
+    SUNContext raw = nullptr;
+    if (SUNContext_Create(nullptr, &raw) != 0) throw SolverError("SUNContext_Create failed");
+    ctx.reset(raw);
+    n = static_cast<sunindextype>(model.state_size() + 1);
+    if (stage < 0 || stage >= static_cast<int>(c.schedule.size()))
+      throw InputError(fmt::format("stage {} does not exist (1 .. {})", stage + 1, c.schedule.size()));
+    init_user_data(ud, model, c, absolute_tolerances(model, c));
+    const double t_from = stage > 0 ? model.stage_ends()[static_cast<std::size_t>(stage - 1)] : 0.0;
+    set_stage(ud, model, c, stage, t_from);
+  }
+  VectorPtr vector(std::span<const double> v = {}) {
+    VectorPtr p(N_VNew_Serial(n, ctx.get()));
+    if (!p) throw SolverError("N_VNew_Serial failed");
+    double* d = N_VGetArrayPointer(p.get());
+    std::fill(d, d + n, 0.0);
+    if (!v.empty()) {
+      if (static_cast<sunindextype>(v.size()) != n)
+        throw std::invalid_argument(fmt::format("a vector of {} values where the system has {}", v.size(), n));
+      std::copy(v.begin(), v.end(), d);
+    }
+    return p;
+  }
+  /// The band Jacobian at y as the solver's callback builds it.
+  MatrixPtr jacobian(std::span<const double> y) {
+    VectorPtr yv = vector(y), f = vector(), t1 = vector(), t2 = vector(), t3 = vector();
+    full_rhs(ud, y, std::span<double>(N_VGetArrayPointer(f.get()), static_cast<std::size_t>(n)));
+    MatrixPtr J(SUNBandMatrix(n, kUpper, kLower, ctx.get()));
+    if (!J) throw SolverError("SUNBandMatrix failed");
+    jacobian_callback(0.0, yv.get(), f.get(), J.get(), &ud, t1.get(), t2.get(), t3.get());
+    return J;
+  }
+};
+
+} // namespace
+
+std::size_t integrated_size(const SlotModel& model) { return static_cast<std::size_t>(model.state_size() + 1); }
+
+void integrated_rhs(const SlotModel& model, const Case& c, int stage, std::span<const double> y,
+                    std::span<double> ydot) {
+  Harness h(model, c, stage);
+  if (y.size() != integrated_size(model) || ydot.size() != y.size())
+    throw std::invalid_argument("integrated_rhs: y and ydot need state_size() + 1 values");
+  full_rhs(h.ud, y, ydot);
+}
+
+std::vector<double> newton_jacobian(const SlotModel& model, const Case& c, int stage, std::span<const double> y) {
+  Harness h(model, c, stage);
+  const MatrixPtr J = h.jacobian(y);
+  const auto n = h.n;
+  std::vector<double> dense(static_cast<std::size_t>(n * n), 0.0);
+  for (sunindextype j = 0; j < n; ++j)
+    for (sunindextype i = std::max<sunindextype>(0, j - kUpper); i <= std::min<sunindextype>(n - 1, j + kLower); ++i)
+      dense[static_cast<std::size_t>(i * n + j)] = SM_ELEMENT_B(J.get(), i, j);
+  dense[static_cast<std::size_t>((n - 1) * n + h.ud.crest_col)] += h.ud.jac_zcrest;
+  return dense;
+}
+
+std::vector<double> newton_solve(const SlotModel& model, const Case& c, int stage, std::span<const double> y,
+                                 double gamma, std::span<const double> b) {
+  Harness h(model, c, stage);
+  const MatrixPtr M = h.jacobian(y);
+  h.ud.crest_now = h.ud.crest_col; // the Newton iterate is y
+  VectorPtr x = h.vector(), bv = h.vector(b);
+  if (SUNMatScaleAddI(-gamma, M.get()) != 0) throw SolverError("SUNMatScaleAddI failed");
+  SolverPtr LS(crest_band_solver(x.get(), M.get(), &h.ud, h.ctx.get()));
+  if (!LS) throw SolverError("linear solver allocation failed");
+  if (SUNLinSolInitialize(LS.get()) != 0 || SUNLinSolSetup(LS.get(), M.get()) != 0 ||
+      SUNLinSolSolve(LS.get(), M.get(), x.get(), bv.get(), 0.0) != 0)
+    throw SolverError("newton_solve: the band solver failed (singular matrix)");
+  const double* xv = N_VGetArrayPointer(x.get());
+  return {xv, xv + h.n};
+}
+
+} // namespace propdune::rom::detail

@@ -4,6 +4,7 @@
 // screen-out and equilibrium.
 #include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -62,5 +63,21 @@ struct SimulateOptions {
 /// Run the transient model. Each stage's instant estimate sets the scale of its equilibrium
 /// event. Throws SolverError with the time and cell of a CVODE failure.
 SimulationResult simulate(const SlotModel& model, const Case& c, const SimulateOptions& options = {});
+
+/// What simulate()'s Newton iteration works with, for the tests (tests/test_rom_jacobian.cpp).
+/// The integrated system is y = [model state (state_size()), z], z the crest filter of the
+/// equilibrium event, dz/dt = (max_i h_i - z) / tau, under stage k's forcing and with the tau
+/// simulate() sets for that stage (0-based stage index).
+namespace detail {
+std::size_t integrated_size(const SlotModel& model); // state_size() + 1
+void integrated_rhs(const SlotModel& model, const Case& c, int stage, std::span<const double> y,
+                    std::span<double> ydot);
+/// The Jacobian dF/dy the solver uses at y (its band difference quotients, made mass-conserving
+/// column by column, and the crest filter's row), dense, row-major, n x n.
+std::vector<double> newton_jacobian(const SlotModel& model, const Case& c, int stage, std::span<const double> y);
+/// x with (I - gamma J) x = b, solved by simulate()'s linear solver with J = newton_jacobian(y).
+std::vector<double> newton_solve(const SlotModel& model, const Case& c, int stage, std::span<const double> y,
+                                 double gamma, std::span<const double> b);
+} // namespace detail
 
 } // namespace propdune::rom
