@@ -1,11 +1,13 @@
 // Lab data reduction of the seed's calibration tests (calib/lab_reduction.hpp): Eqs 1-6, the
 // tilt test, the slickwater factor. Expected values are hand calculations written out beside each
 // check; the bounce reduction is also checked against its forward model (round trip).
+#include "propdune/calib/experiments.hpp"
 #include "propdune/calib/lab_reduction.hpp"
 #include "propdune/core/error.hpp"
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -104,7 +106,6 @@ TEST_CASE("the general plate-angle form reduces to Eq. 4 at 45 deg", "[lab]") {
 }
 
 TEST_CASE("bounce round trip: forward model -> landing marks -> reduction returns e", "[lab]") {
-  int cases = 0;
   for (double e : {0.1, 0.24, 0.6, 0.9}) {
     for (double beta : {1.0, 0.7}) {
       for (double theta_deg : {45.0, 30.0, 60.0}) {
@@ -129,13 +130,23 @@ TEST_CASE("bounce round trip: forward model -> landing marks -> reduction return
             CHECK(std::abs(r.tangential_ratio - beta) < 1e-10);
             CHECK(r.Vx == Approx(land.v.Vx).epsilon(1e-10));
             CHECK(r.Vy == Approx(land.v.Vy).margin(1e-10));
-            ++cases;
+            // Independently of both: the reduced rebound is a ballistic flight through the two
+            // marks (y down = Vy t + g t^2 / 2 at t = S / Vx), and the ratio of its normal
+            // component to the impact's, with the plate normal n = (sin theta, cos theta) written
+            // here, is the restitution.
+            for (auto [Hk, Sk] : {std::pair{H1, land.S1}, std::pair{H2, land.S2}}) {
+              const double t = Sk / r.Vx;
+              CHECK(r.Vy * t + 0.5 * m.g * t * t == Approx(Hk).epsilon(1e-10));
+            }
+            const double th = model.plate_angle;
+            const double v_out_n = r.Vx * std::sin(th) + (-r.Vy) * std::cos(th); // (Vx, -Vy) . n
+            const double v_in_n = -(0.0 * std::sin(th) + (-model.V0) * std::cos(th)); // -(0, -V0) . n
+            CHECK(v_out_n / v_in_n == Approx(e).epsilon(1e-10));
           }
         }
       }
     }
   }
-  CHECK(cases == 4 * 2 * 3 * 3 * 3);
 }
 
 TEST_CASE("forward model by hand at 45 deg", "[lab]") {
@@ -157,7 +168,7 @@ TEST_CASE("forward model by hand at 45 deg", "[lab]") {
 }
 
 TEST_CASE("seed Table 1: slickwater restitution = 0.4 x air", "[lab]") {
-  CHECK(slickwater_restitution_factor == 0.4);
+  // (The factor is the ratio of Table 1's two columns, checked row by row below.)
   CHECK(slickwater_restitution(0.6) == Approx(0.24).epsilon(1e-14));   // plexiglass: 0.4 * 0.6
   CHECK(slickwater_restitution(0.36) == Approx(0.144).epsilon(1e-14)); // shale: 0.4 * 0.36
   CHECK(slickwater_restitution(0.53) == Approx(0.212).epsilon(1e-14)); // proppant-proppant (seed 2.2: 0.21)
@@ -204,18 +215,29 @@ TEST_CASE("plate test: Eq. 1 as printed and the torque balance", "[lab]") {
   // Eq. 1: 0.01 / (2 * 0.2) = 0.025; torque balance: 0.01 / 0.2 = 0.05
   CHECK(rolling_friction_eq1(f) == Approx(0.025).epsilon(1e-14));
   CHECK(rolling_friction_torque_balance(f) == Approx(0.05).epsilon(1e-14));
-  // Torque balance about the centre of a sphere of radius R at the onset of rolling: the two
-  // tangential forces drive 2 F_s R, the two contacts resist 2 mu_r F_n R. Check it for R = 0.4 mm.
+  // Free body of one grain (radius R, centre at the origin, x along the pull, z up) at the onset
+  // of rolling, written out here: the lower plate pushes +F_n z and pulls +F_s x at (0, 0, -R),
+  // the upper plate (held by the sensor) pushes -F_n z and holds -F_s x at (0, 0, R). Forces
+  // cancel; the two tangential forces turn the grain the same way, and each contact resists
+  // with a rolling torque mu F_n R against that turn. The torques balance at mu = the
+  // torque-balance reduction (and not at Eq. 1's half of it).
   const double R = 0.4 * mm;
   const double mu_tb = rolling_friction_torque_balance(f);
-  CHECK(2 * f.F_s * R == Approx(2 * mu_tb * f.F_n * R).epsilon(1e-14));
-  // Eq. 1 is half of it for any forces: the seed's plexiglass 6.5e-4 (Eq. 1) is 1.3e-3 by the
-  // torque balance, the shale 0.24 is 0.48.
-  for (double Fs : {1e-5, 3e-3, 0.7}) {
-    for (double Fn : {1e-3, 0.2, 5.0}) {
-      CHECK(rolling_friction_torque_balance(Fs, Fn) == Approx(2 * rolling_friction_eq1(Fs, Fn)).epsilon(1e-14));
+  auto cross_y = [](double rx, double rz, double Fx, double Fz) { return rz * Fx - rx * Fz; }; // (r x F)_y
+  const double drive = cross_y(0, -R, f.F_s, f.F_n) + cross_y(0, R, -f.F_s, -f.F_n);
+  REQUIRE(std::abs(drive) == Approx(2 * f.F_s * R)); // they add, not cancel
+  auto net_torque = [&](double mu) { return drive - std::copysign(2 * mu * f.F_n * R, drive); };
+  CHECK(std::abs(net_torque(mu_tb)) < 1e-14 * std::abs(drive));
+  CHECK(std::abs(net_torque(rolling_friction_eq1(f))) > 0.4 * std::abs(drive)); // Eq. 1: half the resistance
+  // The per-contact forces: n grains under the plate carry n times one grain's forces, and the
+  // coefficient is dimensionless: neither the grain count nor the force scale changes it.
+  for (int n : {1, 2, 3, 5})
+    for (double scale : {1e-3, 1.0, 40.0}) {
+      const auto fn = plate_test_contact_forces(n * 0.01 * scale, n * 0.2 * scale, n);
+      CHECK(rolling_friction_torque_balance(fn) == Approx(0.05).epsilon(1e-13));
+      CHECK(rolling_friction_eq1(fn) == Approx(0.025).epsilon(1e-13));
     }
-  }
+  // The seed's plexiglass 6.5e-4 (Eq. 1) is 1.3e-3 by the torque balance, the shale 0.24 is 0.48.
   CHECK(rolling_friction_torque_balance(2 * 6.5e-4 * 0.2, 0.2) == Approx(1.3e-3).epsilon(1e-14));
   CHECK(rolling_friction_eq1(2 * 6.5e-4 * 0.2, 0.2) == Approx(6.5e-4).epsilon(1e-14));
   // One particle: the per-contact forces are the totals.
@@ -228,10 +250,31 @@ TEST_CASE("Eq. 5: repose angle from the collapse test", "[lab]") {
   // H / L = 0.02 / 0.04: atan(0.5) = 26.56505 deg
   CHECK(repose_angle(0.02, 0.04) / deg == Approx(26.5650511771).epsilon(1e-10));
   CHECK(repose_angle(0.03, 0.03) / deg == Approx(45.0).epsilon(1e-14));
-  // The seed's 24.22 deg for its 0.02 m pile: tan(24.22 deg) = 0.4498375, L = 0.02 / 0.4498375 = 0.0444605 m
-  const double L = 0.02 / std::tan(24.22 * deg);
-  CHECK(L == Approx(0.0444605041).epsilon(1e-9));
-  CHECK(repose_angle(0.02, L) / deg == Approx(24.22).epsilon(1e-13));
+  CHECK(repose_angle(0.02, 0.02 / std::tan(24.22 * deg)) / deg == Approx(24.22).epsilon(1e-13));
+}
+
+TEST_CASE("pile angles of the collapse test on an exact wedge", "[lab]") {
+  // A pile of height H at the back wall whose surface falls at alpha to the floor (seed 24.22 deg),
+  // sampled at bin centres as calib::surface_profile gives it: the line fit between 15 % and 85 %
+  // of H recovers alpha to rounding. Eq. 5 takes L from the crest (the top below 95 % of H) to
+  // the toe (the first bin below one grain), a bin each way: tan(alpha_eq5) = H / L with
+  // L = (0.95 H - d) / tan(alpha) +- one bin, i.e. about 2 deg steeper than the wedge here.
+  const double H = 0.02, d = 0.72 * mm, bin = 0.5 * mm;
+  for (double a_deg : {24.22, 35.0}) {
+    CAPTURE(a_deg);
+    const double ta = std::tan(a_deg * deg);
+    std::vector<double> h;
+    for (int k = 0; k < 200; ++k) h.push_back(std::max(0.0, H - (k + 0.5) * bin * ta));
+    h[0] = h[1] = H; // the column's top against the back wall
+    const auto p = pile_angles(h, bin, d);
+    CHECK(p.H == H);
+    CHECK(p.angle_fit / deg == Approx(a_deg).epsilon(1e-9));
+    const double L = (0.95 * H - d) / ta;
+    CHECK(p.L >= L - bin);
+    CHECK(p.L <= L + bin);
+    CHECK(p.angle_eq5 == Approx(std::atan(H / p.L)).epsilon(1e-14));
+    CHECK(p.angle_eq5 > a_deg * deg);
+  }
 }
 
 // ---- sieve ------------------------------------------------------------------------------------------

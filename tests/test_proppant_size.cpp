@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <numbers>
 #include <numeric>
 #include <string>
 #include <vector>
@@ -55,8 +56,17 @@ TEST_CASE("seed Tables 2-3 sieve groups with Eq. 6", "[proppant]") {
   }
   // d32 = 1 / sum(w/d) = 1 / (0.176729 + 0.492933 + 0.507216 + 0.230348) = 0.710616 mm
   const double d32 = 1.0 / (w[0] / d[0] + w[1] / d[1] + w[2] / d[2] + w[3] / d[3]);
-  CHECK(d32 == Approx(0.710616).epsilon(1e-6));
   CHECK(dist.sauter_mean() == Approx(d32 * mm).epsilon(1e-12));
+  // The Sauter mean by its definition, 6 V / S of the grains: one kilogram of this sand (density
+  // 2650 kg/m3) holds w_i / (rho pi d_i^3 / 6) grains of class i; their volume over their surface.
+  double V = 0, S = 0;
+  for (int i = 0; i < 4; ++i) {
+    const double di = dist.diameter[i], count = w[i] / (2650 * std::numbers::pi * di * di * di / 6);
+    V += count * std::numbers::pi * di * di * di / 6;
+    S += count * std::numbers::pi * di * di;
+  }
+  CHECK(V == Approx(1.0 / 2650).epsilon(1e-14));
+  CHECK(dist.sauter_mean() == Approx(6 * V / S).epsilon(1e-12));
   // mass mean = sum(w d) = 0.722660 mm
   CHECK(dist.mass_mean() == Approx(0.722660375 * mm).epsilon(1e-12));
   // d50: mid-mass cumulative points F = 0.05, 0.26, 0.61, 0.90; 0.5 lies between classes 2

@@ -51,6 +51,33 @@ double fitted_hurst(const RoughProfile& p, std::size_t kmin, std::size_t kmax) {
   return (-slope - 1) / 2;
 }
 
+/// Z2 at interval `ds` computed here from its definition (Myers 1962) and Tse & Cruden's
+/// correlation JRC = 32.2 + 32.47 log10(Z2), on points s_j = j ds of the profile, independently
+/// of z2_of, jrc_from_z2 and RoughProfile::resampled.
+double independent_jrc(const RoughProfile& p, double ds) {
+  double sum = 0, prev = p.height_at(0.0);
+  int n = 0;
+  for (std::size_t j = 1; static_cast<double>(j) * ds <= p.length(); ++j, ++n) {
+    const double h = p.height_at(static_cast<double>(j) * ds);
+    sum += (h - prev) * (h - prev) / (ds * ds);
+    prev = h;
+  }
+  return 32.2 + 32.47 * std::log10(std::sqrt(sum / n));
+}
+
+/// Z2 at the lag `lag` samples, over all offsets of the periodic profile: the rms slope of
+/// secants lag x spacing long.
+double z2_at_lag(const RoughProfile& p, std::size_t lag) {
+  const std::size_t M = p.height.size() - 1;
+  double sum = 0;
+  for (std::size_t j = 0; j < M; ++j) {
+    const double dh = p.height[(j + lag) % M] - p.height[j];
+    sum += dh * dh;
+  }
+  const double ds = static_cast<double>(lag) * p.spacing;
+  return std::sqrt(sum / static_cast<double>(M)) / ds;
+}
+
 using propdune::testing::error_message;
 
 } // namespace
@@ -61,7 +88,37 @@ TEST_CASE("Tse & Cruden: JRC = 32.2 + 32.47 log10 Z2 and its inverse", "[roughne
   CHECK(z2_from_jrc(10) == Approx(std::pow(10.0, -22.2 / 32.47)));
   CHECK(z2_from_jrc(10) == Approx(0.20715).epsilon(1e-4));
   for (const double jrc : {0.0, 2.0, 10.0, 20.0}) CHECK(jrc_from_z2(z2_from_jrc(jrc)) == Approx(jrc).margin(1e-12));
-  CHECK(tse_cruden_interval == 0.05 * 0.0254); // 0.05 in
+}
+
+TEST_CASE("rough profile: Z2 falls with the interval as the spectrum says, so the JRC needs Tse & Cruden's",
+          "[roughness]") {
+  // Over all offsets of a periodic profile, the mean squared secant over l = n ds is fixed by the
+  // power spectrum alone (the phases drop out): <(h(s + l) - h(s))^2> = sum_k 2 P_k (1 - cos(2 pi
+  // k n / M)), P_k ~ k^-(1 + 2H) for modes 0 < k < M/2 (Fourier filtering, file header). So Z2 at
+  // lag n, Z2(n) = sqrt(that) / l, is the same for every seed and falls with the interval roughly
+  // as l^(H - 1), the self-affine scaling (exactly so for l << L, which 500 intervals do not
+  // reach: the local slope over lags 2 .. 8 lies within 0.04 of H - 1 for H = 0.5, 0.8). That is
+  // why the correlation is tied to its 0.05 in interval: at twice it a wall reads some 13 % less
+  // Z2 at H = 0.8, two points of JRC.
+  for (const double H : {0.3, 0.5, 0.8})
+    for (const std::uint64_t seed : {1u, 2u, 77u}) {
+      CAPTURE(H, seed);
+      const RoughProfile p = rough_profile(spec_of(10, seed, 0.25, 0.5e-3, H));
+      const std::size_t M = p.height.size() - 1;
+      auto predicted = [&](std::size_t n) {
+        double sum = 0;
+        for (std::size_t k = 1; 2 * k < M; ++k)
+          sum += 2 * std::pow(static_cast<double>(k), -(1 + 2 * H)) *
+                 (1 - std::cos(2 * std::numbers::pi * static_cast<double>(k * n) / static_cast<double>(M)));
+        return std::sqrt(sum) / static_cast<double>(n);
+      };
+      for (const std::size_t n : {2u, 4u, 8u, 16u, 32u})
+        CHECK(z2_at_lag(p, n) / z2_at_lag(p, 1) == Approx(predicted(n) / predicted(1)).epsilon(1e-10));
+      if (H >= 0.5) {
+        const double slope = std::log(z2_at_lag(p, 8) / z2_at_lag(p, 2)) / std::log(4.0);
+        CHECK(slope == Approx(H - 1).margin(0.04));
+      }
+    }
 }
 
 TEST_CASE("Z2 (Myers 1962): rms of the first difference over the spacing", "[roughness]") {
@@ -84,16 +141,25 @@ TEST_CASE("rough profile: the JRC through Z2 at 1.27 mm equals the target", "[ro
       for (std::size_t j = 0; static_cast<double>(j) * tse_cruden_interval <= p.length(); ++j)
         y.push_back(p.height_at(static_cast<double>(j) * tse_cruden_interval));
       CHECK(y.size() == 197); // floor(0.25 m / 1.27 mm) + 1
-      CHECK(jrc_from_z2(z2_of(y, tse_cruden_interval)) == Approx(jrc).margin(0.5));
-      CHECK(p.jrc() == Approx(jrc).margin(1e-9));
+      CHECK(jrc_from_z2(z2_of(y, tse_cruden_interval)) == Approx(jrc).margin(1e-9));
+      CHECK(independent_jrc(p, 0.05 * 0.0254) == Approx(jrc).margin(1e-9)); // 0.05 in
+      // The seed sets the shape and the JRC only the amplitude (Z2 is proportional to it): the
+      // same seed at JRC 12 is this profile times Z2(12) / Z2(jrc) = 10^((12 - jrc) / 32.47).
+      const RoughProfile q = rough_profile(spec_of(12, seed));
+      REQUIRE(q.height.size() == p.height.size());
+      const double k = std::pow(10.0, (12 - jrc) / 32.47);
+      double dev = 0;
+      for (std::size_t i = 0; i < p.height.size(); ++i) dev = std::max(dev, std::abs(q.height[i] - k * p.height[i]));
+      CHECK(dev < 1e-12 * q.rms_height());
       // Finer sampling sees steeper slopes (H < 1): Z2 at 0.5 mm exceeds Z2 at 1.27 mm.
       CHECK(p.z2() > p.z2_at(tse_cruden_interval));
     }
   // A spacing coarser than 1.27 mm: the piecewise-linear wall is what is matched.
   const RoughProfile coarse = rough_profile(spec_of(10, 7, 0.1, 2e-3));
-  CHECK(coarse.jrc() == Approx(10).margin(1e-9));
-  CHECK(rough_profile(spec_of(0, 1)).jrc() == Approx(0).margin(1e-9));
-  CHECK(rough_profile(spec_of(20, 1)).jrc() == Approx(20).margin(1e-9));
+  CHECK(independent_jrc(coarse, 0.05 * 0.0254) == Approx(10).margin(1e-9));
+  // The ends of Barton's scale.
+  CHECK(independent_jrc(rough_profile(spec_of(0, 1)), 0.05 * 0.0254) == Approx(0).margin(1e-9));
+  CHECK(independent_jrc(rough_profile(spec_of(20, 1)), 0.05 * 0.0254) == Approx(20).margin(1e-9));
 }
 
 TEST_CASE("rough profile: grid, zero mean, periodic, derived rms height", "[roughness]") {
@@ -136,13 +202,23 @@ TEST_CASE("rough profile: the same seed gives the same profile, another seed ano
 }
 
 TEST_CASE("rough profile: the spectral slope recovers the Hurst exponent", "[roughness]") {
-  for (const double H : {0.3, 0.5, 0.8})
-    for (const std::uint64_t seed : {1u, 9u}) {
-      INFO("H " << H << ", seed " << seed);
+  // Fourier filtering fixes each mode's amplitude (k^-(1/2 + H)) and draws only its phase, so the
+  // periodogram of the profile is the synthesised power law itself, not a random sample of it:
+  // the estimator has no statistical spread over seeds, only rounding (measured: within 5e-14 of
+  // H for seeds 1 .. 8, H = 0.3 .. 0.8). A generator that drew random amplitudes (Rayleigh, the
+  // other common choice), or mis-set the exponent, would scatter by ~0.1 or shift the mean.
+  for (const double H : {0.3, 0.5, 0.8}) {
+    double worst = 0;
+    for (std::uint64_t seed = 1; seed <= 8; ++seed) {
       const RoughProfile p = rough_profile(spec_of(10, seed, 0.25, 0.5e-3, H));
       // 500 intervals: modes 1 .. 249; the middle of the band in log k is 8 .. 64.
-      CHECK(fitted_hurst(p, 8, 64) == Approx(H).margin(0.15));
+      worst = std::max(worst, std::abs(fitted_hurst(p, 8, 64) - H));
+      // the whole band too
+      worst = std::max(worst, std::abs(fitted_hurst(p, 1, 249) - H));
     }
+    INFO("H " << H << ": largest deviation of the fitted exponent over 8 seeds " << worst);
+    CHECK(worst < 1e-9);
+  }
 }
 
 TEST_CASE("RoughProfile: linear interpolation between samples, slope per segment", "[roughness]") {

@@ -7,6 +7,8 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <map>
+#include <utility>
 #include <numbers>
 #include <string>
 
@@ -184,8 +186,37 @@ TEST_CASE("unknown units throw naming the key, the unit and the accepted units",
 
 TEST_CASE("every accepted spelling converts, the SI spelling first with factor 1", "[units]") {
   using namespace propdune::units;
-  for (Dim dim : {Dim::dimensionless, Dim::length, Dim::time, Dim::velocity, Dim::flow_rate,
-                  Dim::viscosity, Dim::density, Dim::pressure, Dim::angle, Dim::mass}) {
+  // Each unit's SI value from its legal definition (NIST SP 811, 2008, appendix B; the 1959
+  // international yard and pound: in = 0.0254 m, lb = 0.45359237 kg; US gallon = 231 in^3; oil
+  // barrel = 42 gal; lbf = lb x g_n, g_n = 9.80665 m/s^2; poise = 0.1 Pa s), built here from
+  // those definitions and not from the code's constants. Every spelling the parser accepts must
+  // be listed: a new unit needs its definition here.
+  const double in = 0.0254, ft = 12 * in, lb = 0.45359237, gn = 9.80665, gal = 231 * in * in * in;
+  const std::map<std::pair<Dim, std::string>, double> definition{
+      {{Dim::dimensionless, "1"}, 1.0}, {{Dim::dimensionless, "%"}, 0.01},
+      {{Dim::length, "m"}, 1.0}, {{Dim::length, "cm"}, 0.01}, {{Dim::length, "mm"}, 1e-3},
+      {{Dim::length, "um"}, 1e-6}, {{Dim::length, "in"}, in}, {{Dim::length, "ft"}, ft},
+      {{Dim::time, "s"}, 1.0}, {{Dim::time, "ms"}, 1e-3}, {{Dim::time, "min"}, 60.0},
+      {{Dim::time, "h"}, 3600.0}, {{Dim::time, "hr"}, 3600.0},
+      {{Dim::velocity, "m/s"}, 1.0}, {{Dim::velocity, "cm/s"}, 0.01}, {{Dim::velocity, "mm/s"}, 1e-3},
+      {{Dim::velocity, "ft/s"}, ft}, {{Dim::velocity, "ft/min"}, ft / 60},
+      {{Dim::flow_rate, "m3/s"}, 1.0}, {{Dim::flow_rate, "m3/min"}, 1.0 / 60}, {{Dim::flow_rate, "m3/h"}, 1.0 / 3600},
+      {{Dim::flow_rate, "m3/hr"}, 1.0 / 3600}, {{Dim::flow_rate, "L/s"}, 1e-3}, {{Dim::flow_rate, "L/min"}, 1e-3 / 60},
+      {{Dim::flow_rate, "bbl/min"}, 42 * gal / 60}, {{Dim::flow_rate, "bpm"}, 42 * gal / 60},
+      {{Dim::flow_rate, "gal/min"}, gal / 60}, {{Dim::flow_rate, "gpm"}, gal / 60},
+      {{Dim::viscosity, "Pa.s"}, 1.0}, {{Dim::viscosity, "Pa s"}, 1.0}, {{Dim::viscosity, "Pa*s"}, 1.0},
+      {{Dim::viscosity, "mPa.s"}, 1e-3}, {{Dim::viscosity, "mPa s"}, 1e-3}, {{Dim::viscosity, "cP"}, 1e-3},
+      {{Dim::viscosity, "cp"}, 1e-3}, {{Dim::viscosity, "P"}, 0.1},
+      {{Dim::density, "kg/m3"}, 1.0}, {{Dim::density, "g/cm3"}, 1e-3 / 1e-6}, {{Dim::density, "g/cc"}, 1e-3 / 1e-6},
+      {{Dim::density, "lb/gal"}, lb / gal}, {{Dim::density, "ppg"}, lb / gal},
+      {{Dim::density, "lb/ft3"}, lb / (ft * ft * ft)},
+      {{Dim::pressure, "Pa"}, 1.0}, {{Dim::pressure, "kPa"}, 1e3}, {{Dim::pressure, "MPa"}, 1e6},
+      {{Dim::pressure, "GPa"}, 1e9}, {{Dim::pressure, "psi"}, lb * gn / (in * in)}, {{Dim::pressure, "bar"}, 1e5},
+      {{Dim::angle, "rad"}, 1.0}, {{Dim::angle, "deg"}, std::numbers::pi / 180},
+      {{Dim::mass, "kg"}, 1.0}, {{Dim::mass, "g"}, 1e-3}, {{Dim::mass, "lb"}, lb},
+      {{Dim::acceleration, "m/s2"}, 1.0}, {{Dim::acceleration, "ft/s2"}, ft}, {{Dim::acceleration, "g0"}, gn}};
+  for (Dim dim : {Dim::dimensionless, Dim::length, Dim::time, Dim::velocity, Dim::flow_rate, Dim::viscosity,
+                  Dim::density, Dim::pressure, Dim::angle, Dim::mass, Dim::acceleration}) {
     INFO("dimension: " << std::string(dim_name(dim)));
     const auto accepted = accepted_units(dim);
     REQUIRE(!accepted.empty());
@@ -196,10 +227,12 @@ TEST_CASE("every accepted spelling converts, the SI spelling first with factor 1
       const double f = to_si_factor(u, dim);
       CHECK(std::isfinite(f));
       CHECK(f > 0.0);
-      CHECK(parse_quantity("2 " + u, dim) == exact(2 * f));
+      const auto def = definition.find({dim, u});
+      REQUIRE(def != definition.end()); // an accepted unit without a definition above
+      CHECK(f == exact(def->second));
+      CHECK(parse_quantity("2 " + u, dim) == exact(2 * def->second));
     }
   }
-  CHECK(to_si_factor("bpm", Dim::flow_rate) == exact(0.158987294928 / 60));
 }
 
 // ---- concentration ---------------------------------------------------------------------------
