@@ -10,7 +10,11 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <random>
 #include <string>
 
@@ -89,6 +93,89 @@ vtk = false
                               "slot-test.toml", io::CaseUse::dem);
 }
 
+/// Grain centres and radii from a grains VTU file of the slot run (the raw appended block: per
+/// array a UInt64 byte count, then the doubles), read here independently of the run's counters.
+struct GrainFrame {
+  std::vector<Vec3> x;
+  std::vector<double> radius;
+};
+GrainFrame read_grains_vtu(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  REQUIRE(in);
+  const std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto data = all.find("<AppendedData encoding=\"raw\">");
+  REQUIRE(data != std::string::npos);
+  const std::size_t block = all.find('_', data) + 1;
+  auto array = [&](const std::string& name) {
+    const auto at = all.find("Name=\"" + name + "\"");
+    REQUIRE(at < data);
+    const auto o = all.find("offset=\"", at) + 8;
+    const std::size_t offset = std::stoull(all.substr(o, all.find('"', o) - o));
+    std::uint64_t bytes = 0;
+    std::memcpy(&bytes, all.data() + block + offset, sizeof bytes);
+    std::vector<double> v(bytes / sizeof(double));
+    std::memcpy(v.data(), all.data() + block + offset + sizeof bytes, bytes);
+    return v;
+  };
+  GrainFrame g;
+  g.radius = array("radius");
+  const auto xyz = array("Points");
+  REQUIRE(xyz.size() == 3 * g.radius.size());
+  for (std::size_t i = 0; i < g.radius.size(); ++i) g.x.emplace_back(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+  return g;
+}
+
+/// The slot run with its files in a fresh folder; the grains of its last frame (written with the
+/// last sample) counted from their positions.
+struct CountedRun {
+  cfd::SlotRunResult r;
+  GrainFrame last;
+};
+CountedRun run_and_count(Case c, const std::string& tag) {
+  c.dem.vtk = true;
+  const auto dir = std::filesystem::temp_directory_path() / ("propdune-test-slot-count-" + tag);
+  std::filesystem::remove_all(dir);
+  cfd::SlotRunOptions o;
+  o.out_dir = dir;
+  CountedRun out{cfd::run_slot(c, o), {}};
+  const auto frame = dir / "vtk" / fmt::format("slot_{:05d}_grains.vtu", out.r.samples.size() - 1);
+  REQUIRE(std::filesystem::exists(frame));
+  REQUIRE_FALSE(std::filesystem::exists(dir / "vtk" / fmt::format("slot_{:05d}_grains.vtu", out.r.samples.size())));
+  out.last = read_grains_vtu(frame);
+  std::filesystem::remove_all(dir);
+  return out;
+}
+
+/// The balance of a slot run counted independently of its insertion and removal counters: the
+/// grains found inside the slot by position, and the mass the schedule injects, c Q t rho_s
+/// (paid to the nearest grain each interval), must account for the counted in-slot and outflow.
+void check_balance_by_position(const Case& c, const CountedRun& run, double t_end) {
+  const auto& last = run.r.samples.back();
+  const double L = c.slot.length, H = c.slot.height, W = c.slot.aperture, rho = c.proppant.density;
+  long inside = 0;
+  double mass_inside = 0;
+  for (std::size_t i = 0; i < run.last.x.size(); ++i) {
+    const Vec3& x = run.last.x[i];
+    const double r = run.last.radius[i];
+    // centre within the slot: x in [0, L], the faces and the floor/roof within a radius overlap
+    if (x.x() >= 0 && x.x() <= L && x.y() > 0.5 * r && x.y() < W - 0.5 * r && x.z() > 0.5 * r && x.z() < H - 0.5 * r) {
+      ++inside;
+      mass_inside += rho * M_PI / 6 * std::pow(2 * r, 3);
+    }
+  }
+  INFO("grains by position " << inside << " of " << run.last.x.size() << " in the frame; counters: inserted "
+                             << last.inserted << ", in slot " << last.grains_in_slot << ", out " << last.flowed_out);
+  CHECK(static_cast<long>(run.last.x.size()) == inside);      // every grain of the frame is inside the slot
+  CHECK(inside == last.inserted - last.flowed_out);            // removal counted once per grain gone
+  CHECK(mass_inside == Approx(last.slot_mass).epsilon(1e-12)); // the in-slot mass is the grains' mass
+  REQUIRE(run.r.deferred_insertions == 0);
+  const auto& st = c.schedule.front();
+  const double injected = st.concentration * st.rate * t_end * rho;
+  const double grain = rho * M_PI / 6 * std::pow(c.proppant.diameter(), 3);
+  INFO("schedule injects " << injected << " kg; in slot " << mass_inside << " + out " << last.out_mass);
+  CHECK(std::abs(injected - mass_inside - last.out_mass) < grain);
+}
+
 } // namespace
 
 TEST_CASE("cfd: Gidaspow drag pulls the grain toward the fluid and is continuous in the blended form",
@@ -157,17 +244,37 @@ TEST_CASE("cfd: the empty slot matches the laminar Hele-Shaw-Brinkman profile an
     // dp/dx = -rho 12 nu A / W^2 (the core is a Hele-Shaw flow)
     CHECK(pressure_gradient(f, 12, 22) == Approx(-1000 * 12 * 1e-6 * A / (W * W)).epsilon(0.02));
   }
-  SECTION("turbulent, free slip in-plane: dp/dx = -f rho U^2 / (2 D_h) with Churchill's f") {
-    const double L = 0.1, H = 0.02, W = 6e-3, U = 0.3;
-    auto s = box(L, H, W, 25, 8, cfd::Turbulence::k_epsilon);
-    s.no_slip_top_bottom = false;
-    cfd::SlotFlow f(s);
-    f.set_inlet(std::vector<double>(8, U));
-    for (int n = 0; n < 1000; ++n) f.step(5e-4);
-    const double Re = U * 2 * W / 1e-6;
-    const double fd = closures::darcy_friction_slot(Re, 0.0);
-    CHECK(pressure_gradient(f, 8, 20) == Approx(-fd * 1000 * U * U / (2 * 2 * W)).epsilon(0.01));
-    CHECK(f.outlet_flux() == Approx(U * H * W).epsilon(1e-9));
+  SECTION("turbulent, free slip in-plane: dp/dx = -f rho U^2 / (2 D_h), f of Prandtl and Colebrook") {
+    // Fully turbulent (Re_Dh = 12000, D_h = 2 W) between smooth faces and faces of relative
+    // roughness k_s / D_h = 0.01. The reference is computed here, independently of the Churchill
+    // (1977) fit the solver uses: Prandtl's universal law for smooth walls, 1/sqrt(f) =
+    // 2 log10(Re sqrt(f)) - 0.8 (Nikuradse's data within ~1 %), and Colebrook (1939),
+    // 1/sqrt(f) = -2 log10(eps / 3.7 + 2.51 / (Re sqrt(f))); Churchill's fit is within 0.2 % and
+    // 2 % of them there.
+    const double L = 0.1, H = 0.02, W = 6e-3, U = 1.0, Re = U * 2 * W / 1e-6;
+    auto colebrook = [&](double eps) {
+      double f = 0.03;
+      for (int k = 0; k < 60; ++k) {
+        const double r = eps > 0 ? -2 * std::log10(eps / 3.7 + 2.51 / (Re * std::sqrt(f)))
+                                 : 2 * std::log10(Re * std::sqrt(f)) - 0.8;
+        f = 1 / (r * r);
+      }
+      return f;
+    };
+    for (double eps : {0.0, 0.01}) {
+      CAPTURE(eps);
+      auto s = box(L, H, W, 25, 8, cfd::Turbulence::k_epsilon);
+      s.no_slip_top_bottom = false;
+      s.face_roughness = eps * 2 * W;
+      cfd::SlotFlow f(s);
+      f.set_inlet(std::vector<double>(8, U));
+      for (int n = 0; n < 1000; ++n) f.step(5e-4);
+      const double fd = colebrook(eps);
+      const double measured = -pressure_gradient(f, 8, 20) * 2 * 2 * W / (1000 * U * U);
+      INFO("Darcy friction factor from the pressure drop " << measured << ", Prandtl / Colebrook " << fd);
+      CHECK(measured == Approx(fd).epsilon(eps > 0 ? 0.04 : 0.02));
+      CHECK(f.outlet_flux() == Approx(U * H * W).epsilon(1e-9));
+    }
   }
 }
 
@@ -296,12 +403,13 @@ TEST_CASE("cfd: k-epsilon stays finite in still fluid, and the inlet seeds it on
 TEST_CASE("cfd: a horizontal-well slot takes its flow through the perforation rows only", "[cfd][slot]") {
   const Case c = slot_case("", "well = \"horizontal\"\nperforation_size = \"6 mm\"\nperforation_height = \"15 mm\"\n",
                            "0.2 s");
-  const auto r = cfd::run_slot(c);
+  const auto run = run_and_count(c, "horizontal");
+  const auto& r = run.r;
   const auto& last = r.samples.back();
   const auto& st = c.schedule.front();
   // fluid through the inlet: (1 - c) Q, Q = 0.3 m/s x 6 mm x 6 mm
   CHECK(last.inlet_flux == Approx((1 - st.concentration) * 0.3 * 36e-6).epsilon(1e-9));
-  CHECK(last.inserted == last.grains_in_slot + last.flowed_out);
+  check_balance_by_position(c, run, 0.2);
   CHECK(last.leaked == 0);
   CHECK(last.inserted_mass == Approx(st.concentration * st.rate * 0.2 * c.proppant.density).epsilon(0.03));
 }
@@ -309,15 +417,17 @@ TEST_CASE("cfd: a horizontal-well slot takes its flow through the perforation ro
 TEST_CASE("cfd: a short slot run builds a growing bank, closes the mass balance and leaks nothing",
           "[cfd][slot]") {
   const Case c = slot_case("");
-  const auto r = cfd::run_slot(c);
+  const auto run = run_and_count(c, "vertical");
+  const auto& r = run.r;
   REQUIRE(r.samples.size() == 7); // t = 0, 0.1, ..., 0.6 s
   const auto& last = r.samples.back();
   INFO("grains inserted " << last.inserted << ", in slot " << last.grains_in_slot << ", out " << last.flowed_out);
   CHECK(last.inserted > 1500); // a few thousand grains
-  // Mass balance: exact in counts, to round-off in mass.
-  CHECK(last.inserted == last.grains_in_slot + last.flowed_out);
+  CHECK(last.flowed_out > 0);  // the outflow term of the balance is exercised
+  // Mass balance, counted independently of the run's counters: the grains by position and the
+  // schedule's injected mass.
+  check_balance_by_position(c, run, 0.6);
   CHECK(last.leaked == 0);
-  CHECK(std::abs(last.inserted_mass - last.slot_mass - last.out_mass) < 1e-12 * last.inserted_mass);
   // The injected mass follows the rate the concentration implies (to a grain per interval).
   const auto& st = c.schedule.front();
   const double expected = st.concentration * st.rate * 0.6 * c.proppant.density;
