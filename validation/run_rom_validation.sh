@@ -31,7 +31,12 @@ checks = [
     ("case 3 bank above case 1 (seed 3.3 (1))", c3[1] > c1[1] and c3[3] > c1[3]),
     ("case 3 build and drawdown angles above case 1 (seed 3.3 (1))",
      None not in (c1[4], c3[4], c1[5], c3[5]) and c3[4] > c1[4] and c3[5] > c1[5]),
-    ("case 2 within 3 % of case 1 (restitution has little effect)", abs(c2[3] - c1[3]) <= 0.03 * c1[3]),
+    # Case 2 differs from case 1 only in the restitution coefficients and the wall's sliding
+    # friction, which no ROM closure reads: every ROM answer must be the same number (the seed
+    # finds restitution has little effect; the ROM gives it none, and any drift is a closure
+    # that started to read an input it does not model).
+    ("case 2 identical to case 1 (the ROM reads neither restitution nor wall sliding friction)",
+     c2[1:] == c1[1:]),
     (f"u*_3 / u*_1 = {ratio:.4f} > 1 (seed: 1.1236 from Eq. 27)", ratio > 1.0),
 ]
 bad = 0
