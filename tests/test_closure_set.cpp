@@ -60,3 +60,33 @@ TEST_CASE("closure sets: listing, unknown names, bad values", "[closures]") {
                       Catch::Contains("saltation.K") && Catch::Contains("-8") && Catch::Contains("0 .. 100"));
   std::filesystem::remove(bad);
 }
+
+TEST_CASE("closure sets: keys are declared, documented and read by the case file's reader", "[closures]") {
+  // Every declared key is in the reference; unknown keys, control characters and missing keys are refused.
+  const std::string md = case_file_reference_markdown();
+  for (const auto& t : closures::closure_set_spec())
+    for (const auto& p : t.params) {
+      INFO(std::string(t.name) + "." + std::string(p.key));
+      CHECK_THAT(md, Catch::Contains("`" + std::string(p.key) + "`"));
+    }
+  CHECK_THAT(md, Catch::Contains("## [creep]"));
+  const auto dir = std::filesystem::temp_directory_path() / ("propdune-test-sets-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string good = test::read_text(closures::closures_dir() / "default.toml");
+  const auto load_with = [&](const std::string& text) {
+    std::ofstream(dir / "s.toml") << text;
+    return closures::load_closure_set((dir / "s.toml").string());
+  };
+  CHECK(load_with(good).name == "default");
+  std::string typo = good;
+  typo.replace(typo.find("K = 8.0"), 7, "Kk = 8.0");
+  CHECK_THROWS_WITH(load_with(typo), Catch::Contains("saltation.Kk") && Catch::Contains("did you mean 'K'"));
+  std::string ctl = good;
+  ctl.replace(ctl.find("name = \"default\""), 16, "name = \"de\\u001bfault\"");
+  CHECK_THROWS_WITH(load_with(ctl), Catch::Contains("set.name") && Catch::Contains("control character"));
+  std::string missing = good;
+  missing.erase(missing.find("availability_diameters"), std::string("availability_diameters = 4.0").size());
+  CHECK_THROWS_WITH(load_with(missing), Catch::Contains("bed.availability_diameters") &&
+                                            Catch::Contains("missing required key"));
+  std::filesystem::remove_all(dir);
+}

@@ -230,14 +230,14 @@ private:
   void check_range(const Spec& p, const ParamValue& v) const {
     if (p.kind != ParamKind::quantity && p.kind != ParamKind::integer) return;
     if (in_bounds(v.si, p.min, p.max)) return;
-    const std::string unit(unit_of(p));
+    const std::string unit(message_unit(p));
     if (v.source == Source::derived)
       fail(p.key, fmt::format("derived value ({}) {}{}{} is out of range: allowed {}", v.how, fmt_si(v.si),
                               unit.empty() ? "" : " ", unit, range_words(p)));
     if (p.kind == ParamKind::integer)
       fail(p.key, fmt::format("value {} is out of range: allowed {} .. {}", v.how, fmt_si(p.min), fmt_si(p.max)));
-    fail(p.key, fmt::format("value {} = {} {} is out of range: allowed {}", v.how, fmt_si(v.si), unit,
-                            range_words(p)));
+    fail(p.key, fmt::format("value {} = {}{}{} is out of range: allowed {}", v.how, fmt_si(v.si),
+                            unit.empty() ? "" : " ", unit, range_words(p)));
   }
 
   void echo(const Spec& p, const ParamValue& v) {
@@ -264,8 +264,12 @@ private:
     default: return "see the reference";
     }
   }
+  /// The unit in a message: none for a dimensionless quantity.
+  static std::string_view message_unit(const Spec& p) {
+    return p.dim == units::Dim::dimensionless ? std::string_view{} : unit_of(p);
+  }
   static std::string range_words(const Spec& p) {
-    const auto unit = unit_of(p);
+    const auto unit = message_unit(p);
     return fmt::format("{} .. {}{}{}", fmt_si(p.min), fmt_si(p.max), unit.empty() ? "" : " ", unit);
   }
 
