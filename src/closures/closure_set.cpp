@@ -40,17 +40,18 @@ using SetScope = ParamScope<ClosureSet>;
 
 Spec number(std::string_view key, double lo, double hi, std::string_view doc,
             std::function<void(ClosureSet&, std::size_t, const ParamValue&)> bind) {
-  return Spec{key, K::quantity, units::Dim::dimensionless, {}, lo, hi, doc, {}, {}, std::move(bind)};
+  return Spec{key, K::quantity, units::Dim::dimensionless, {}, lo, hi, doc, {}, "required", std::move(bind)};
 }
 Spec text(std::string_view key, std::string_view doc, std::function<void(ClosureSet&, std::size_t, const ParamValue&)> bind) {
-  return Spec{key, K::text, units::Dim::dimensionless, {}, 0, 0, doc, {}, {}, std::move(bind)};
+  return Spec{key, K::text, units::Dim::dimensionless, {}, 0, 0, doc, {}, "required", std::move(bind)};
 }
 Spec choice(std::string_view key, std::vector<std::string_view> choices, std::string_view doc,
             std::function<void(ClosureSet&, std::size_t, const ParamValue&)> bind) {
-  return Spec{key, K::choice, units::Dim::dimensionless, {}, 0, 0, doc, std::move(choices), {}, std::move(bind)};
+  return Spec{key, K::choice, units::Dim::dimensionless, {}, 0, 0, doc, std::move(choices), "required",
+              std::move(bind)};
 }
 Spec flag(std::string_view key, std::string_view doc, std::function<void(ClosureSet&, std::size_t, const ParamValue&)> bind) {
-  return Spec{key, K::boolean, units::Dim::dimensionless, {}, 0, 1, doc, {}, {}, std::move(bind)};
+  return Spec{key, K::boolean, units::Dim::dimensionless, {}, 0, 1, doc, {}, "required", std::move(bind)};
 }
 /// A table of a closure set: every key is required (a set states all its coefficients).
 Table table(std::string_view name, std::string_view doc, std::vector<Spec> params) {

@@ -638,6 +638,7 @@ std::string kind_text(ParamKind kind, units::Dim dim, const std::vector<std::str
 }
 std::string default_text(ParamKind kind, const std::optional<double>& default_si,
                          const std::vector<std::string_view>& choices, std::string_view derived, bool derives) {
+  if (derived == "required") return "required"; // a key without a default (closure sets)
   if (kind == K::choice) return std::string(choices.front()) + " (first)";
   if (kind == K::boolean && default_si) return *default_si != 0 ? "true" : "false";
   if (default_si) return fmt::format("{:g}", *default_si);
