@@ -41,7 +41,17 @@ TEST_CASE("tilt: a block of four grains slides at atan(mu_s)", "[calib][tilt]") 
     REQUIRE(r.slid);
     CHECK(std::abs(r.onset_angle - a) < 0.3 * kDeg); // the tolerance
     CHECK(r.mu_s_measured == Approx(mu).epsilon(0.02));
-    CHECK(r.threshold_angle > r.onset_angle); // the onset precedes the displacement threshold
+    // Past the onset the block slides against Coulomb friction mu_s: its acceleration is
+    // g (sin a - mu cos a) = g sin(a - a_c) / cos(a_c), with a - a_c = w (t - t0) on the ramp (w
+    // its rate), so it covers x = g w (t - t0)^3 / (6 cos a_c) and reaches the threshold
+    // displacement (tilt.slide_distance = 0.1 d) a tilt w (t - t0) = (6 x cos(a_c) w^2 / g)^(1/3)
+    // past the onset (0.18 deg at 11 deg, 0.14 deg at 40 deg). A block that stuck longer, slid
+    // at a kinetic friction below mu_s, or carried inertia wrongly misses it.
+    const double w = 6 * kDeg / 4.0, x = 0.1 * c.proppant.diameter();
+    const double predicted = std::cbrt(6 * x * std::cos(a) * w * w / c.numerics.gravity);
+    INFO("tilt from the onset to the threshold: " << (r.threshold_angle - r.onset_angle) / kDeg
+                                                  << " deg, Coulomb sliding " << predicted / kDeg << " deg");
+    CHECK(r.threshold_angle - r.onset_angle == Approx(predicted).epsilon(0.1)); // measured 0.5 %, 3.3 %
   }
 }
 
@@ -58,8 +68,24 @@ TEST_CASE("roll: the plate test returns mu_r, and seed Eq. 1 reads half of it", 
                                                    medium, mu_r, model));
         const auto r = calib::run_roll(c);
         CHECK(r.mu_r_torque_balance == Approx(mu_r).epsilon(0.05));
-        CHECK(r.mu_r_eq1 == Approx(0.5 * r.mu_r_torque_balance).epsilon(1e-12));
+        // Seed Eq. 1 as printed reads half of the coefficient the grains were given.
+        CHECK(r.mu_r_eq1 == Approx(0.5 * mu_r).epsilon(0.05));
       }
+  // The rolling resistance is a torque mu_r F_n R: the sensor's pull grows in proportion to the
+  // load on the grains. Four times the plate's mass: four times the pull (a resistance that did
+  // not scale with the normal force, or a rig that did not carry the plate on the grains, fails).
+  auto pull = [](double plate_mass) {
+    const Case c = experiment_case(fmt::format("[contacts]\nmedium = \"air\"\npw_rolling_friction = 0.05\n"
+                                               "[dem]\nrolling_model = \"epsd\"\n[roll]\nplate_speed = 0.1\n"
+                                               "plate_mass = \"{} kg\"\nduration = \"0.1 s\"\n",
+                                               plate_mass));
+    const auto r = calib::run_roll(c);
+    CHECK(r.plate_weight == Approx(plate_mass * c.numerics.gravity).epsilon(1e-12));
+    return r.sensor_force;
+  };
+  const double f1 = pull(1e-3), f4 = pull(4e-3);
+  INFO("sensor force: " << f1 << " N at 1 g, " << f4 << " N at 4 g");
+  CHECK(f4 / f1 == Approx(4.0).epsilon(0.1)); // measured 4.11; a load-independent torque gives 1
 }
 
 TEST_CASE("bounce: the virtual lab's Eqs 2-4 return the restitution", "[calib][bounce]") {

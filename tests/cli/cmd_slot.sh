@@ -40,6 +40,77 @@ grep -q "CFD-DEM / ROM" <<<"$out" || fail "compare does not print the time ratio
 for f in compare.csv compare.json compare.gp compare_profiles.dat rom/summary.json cfd-dem/slot_summary.json; do
   [[ -s "$tmp/cmp/$f" ]] || fail "compare did not write $f"
 done
+# compare's values: each row holds the ROM's and the CFD-DEM run's metric at one time, and their
+# difference. Checked against the two runs' own outputs: the crest height is recomputed here from
+# the profiles each run wrote (rom/profiles.csv, cfd-dem/bed_profiles.csv) at the row's time,
+# every value is the one its run reported at that time; abs_diff = rom - cfd_dem and
+# rel_diff = abs_diff / |cfd_dem|; compare.csv holds the same rows as compare.json to 6 digits.
+cmp_check=$(python3 - "$tmp/cmp" <<'PY' 2>&1
+import csv, json, math, sys
+d = sys.argv[1]
+bad = []
+rows = json.load(open(f"{d}/compare.json"))["metrics"]
+if not rows:
+    bad.append("compare.json has no metric rows")
+def close(a, b, rel):
+    return abs(a - b) <= rel * max(abs(a), abs(b), 1e-300)
+def profiles(path, hcol):
+    out = {}
+    for r in csv.DictReader(l for l in open(path) if not l.startswith("#")):
+        out.setdefault(round(float(r["t_s"]), 9), []).append((float(r["x_m"]), float(r[hcol])))
+    return out
+rom = profiles(f"{d}/rom/profiles.csv", "h_m")
+dem_hdr = [l for l in open(f"{d}/cfd-dem/bed_profiles.csv") if not l.startswith("#")][0].strip().split(",")
+dem = profiles(f"{d}/cfd-dem/bed_profiles.csv", "h_m" if "h_m" in dem_hdr else dem_hdr[2])
+case = json.load(open(f"{d}/compare.json"))["resolved_inputs"]
+crest_rows = 0
+for r in rows:
+    t, name, a, b, dd, rel = r["t_s"], r["metric"], r["rom"], r["cfd_dem"], r["abs_diff"], r["rel_diff"]
+    if a is not None and b is not None:
+        if dd is None or not close(dd, a - b, 1e-12) and abs(dd - (a - b)) > 1e-15:
+            bad.append(f"t={t} {name}: abs_diff {dd} != rom - cfd_dem = {a - b}")
+        if b != 0 and (rel is None or not close(rel, (a - b) / abs(b), 1e-12)):
+            bad.append(f"t={t} {name}: rel_diff {rel} != (rom - cfd_dem) / |cfd_dem| = {(a - b) / abs(b)}")
+    elif dd is not None or rel is not None:
+        bad.append(f"t={t} {name}: a difference without both values")
+    if name == "crest_height_m":
+        k = round(t, 9)
+        if k not in rom or k not in dem:
+            bad.append(f"t={t}: no ROM or CFD-DEM profile at the row's time")
+            continue
+        crest_rows += 1
+        hr = max(h for _, h in rom[k]); hd = max(h for _, h in dem[k])
+        if not close(a, hr, 1e-5):
+            bad.append(f"t={t}: ROM crest {a} but rom/profiles.csv has max h {hr}")
+        if not close(b, hd, 1e-5):
+            bad.append(f"t={t}: CFD-DEM crest {b} but cfd-dem/bed_profiles.csv has max h {hd}")
+if crest_rows == 0:
+    bad.append("no crest_height_m row")
+# Every value is the metric each run reported at that time (rom/summary.json output_times,
+# cfd-dem/slot_summary.json samples), at full precision.
+rom_t = {round(o["t_s"], 9): o["metrics"] for o in json.load(open(f"{d}/rom/summary.json"))["output_times"]}
+dem_t = {round(o["t_s"], 9): o for o in json.load(open(f"{d}/cfd-dem/slot_summary.json"))["samples"]}
+for r in rows:
+    k = round(r["t_s"], 9)
+    for side, table in (("rom", rom_t), ("cfd_dem", dem_t)):
+        ref = table.get(k, {}).get(r["metric"], "missing")
+        if ref == "missing":
+            bad.append(f"t={r['t_s']} {r['metric']}: no {side} output at that time")
+        elif (ref is None) != (r[side] is None) or (ref is not None and not close(ref, r[side], 1e-12)):
+            bad.append(f"t={r['t_s']} {r['metric']}: compare's {side} value {r[side]} != the run's {ref}")
+# compare.csv = compare.json to 6 significant digits
+csv_rows = list(csv.DictReader(open(f"{d}/compare.csv")))
+if len(csv_rows) != len(rows):
+    bad.append(f"compare.csv has {len(csv_rows)} rows, compare.json {len(rows)}")
+for c, j in zip(csv_rows, rows):
+    for key in ("rom", "cfd_dem", "abs_diff", "rel_diff"):
+        v = j[key]
+        if (c[key] == "") != (v is None) or (v is not None and not close(float(c[key]), v, 1e-5) and abs(v) > 1e-300):
+            bad.append(f"compare.csv {c['t_s']} {c['metric']} {key} = {c[key]!r}, compare.json {v}")
+print("\n".join(bad[:10]) if bad else f"ok: {len(rows)} rows, {crest_rows} crest rows checked")
+sys.exit(1 if bad else 0)
+PY
+) || fail "compare's values: $cmp_check"
 
 # Bad input: exit 2, key and allowed values named.
 sed 's/^time_step = .*/time_step = "5e-4 s"\nturbulence = "rans"/' "$tmp/short.toml" > "$tmp/bad.toml"
