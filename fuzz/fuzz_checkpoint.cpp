@@ -94,13 +94,16 @@ inline dem::System make_system() {
   plate.velocity = Vec3(0.01, 0, 0);
   s.add_wall(plate);
   const int group = s.add_group({1e-4});
-  // 3 x 3 x 4 grains 0.9 mm apart (radii 0.3-0.4 mm: none touch at first), the lowest layer glued.
+  // 3 x 3 x 4 grains 0.82 mm apart (radii 0.3-0.4 mm: within the skin of their neighbours, none
+  // touching), moving together at up to 0.3 m/s, so that contacts and springs form within a
+  // hundred steps; the lowest layer glued and resting on the floor.
   int k = 0;
   for (int z = 0; z < 4; ++z)
     for (int y = -1; y <= 1; ++y)
       for (int x = -1; x <= 1; ++x, ++k) {
         const double r = 0.3e-3 + 0.1e-3 * ((k * 7) % 11) / 10.0;
-        s.add_particle(Vec3(0.9e-3 * x, 0.9e-3 * y, 0.45e-3 + 0.9e-3 * z), Vec3(0.01 * x, 0.01 * y, -0.02), r, 0,
+        const double zc = z == 0 ? 0.99 * r : 0.41e-3 + 0.82e-3 * z;
+        s.add_particle(Vec3(0.82e-3 * x, 0.82e-3 * y, zc), Vec3(-0.15 * x, -0.15 * y, z == 0 ? 0.0 : -0.1), r, 0,
                        z == 0 ? group : -1);
       }
   return s;
@@ -151,7 +154,7 @@ inline void write_seeds(const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir);
   dem::System s = make_system();
   s.write_checkpoint(dir / "initial.bin", {}, record());
-  s.run(60);
+  s.run(150);
   s.write_checkpoint(dir / "stepped.bin", {}, record());
   s.add_particle(Vec3(0, 0, 0.0045), Vec3(0, 0, -0.05), 0.35e-3, 0);
   s.write_checkpoint(dir / "stale_list.bin", "{\"rows\":[[0.1,2]],\"next_out\":0.5}", record());

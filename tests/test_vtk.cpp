@@ -296,14 +296,18 @@ TEST_CASE("vtk: inconsistent inputs are programming errors naming the field", "[
   CHECK(dir.file_count() == 0);
 }
 
-TEST_CASE("vtk: an unwritable path is an InputError naming it", "[vtk]") {
+TEST_CASE("vtk: an unwritable path is a FileError naming it and the cause", "[vtk]") {
+  // (io::write_file_atomic: the error names the folder and the file, and why; nothing is left.)
   TempDir dir;
-  const fs::path file = dir.path / "no-such-folder" / "p.vtu";
-  const auto msg = error_message<InputError>([&] { propdune::io::write_vtu_points(file, {{0, 0, 0}}, {}); });
-  CHECK_THAT(msg, Catch::Contains(file.string()));
-  PvdCollection pvd(dir.path / "no-such-folder" / "s.pvd");
+  const fs::path folder = dir.path / "no-such-folder";
+  const auto msg =
+      error_message<propdune::FileError>([&] { propdune::io::write_vtu_points(folder / "p.vtu", {{0, 0, 0}}, {}); });
+  CHECK_THAT(msg, Catch::Contains(folder.string()) && Catch::Contains("p.vtu") &&
+                      Catch::Contains("No such file or directory"));
+  PvdCollection pvd(folder / "s.pvd");
   pvd.add(0, dir.path / "a.vtu");
-  CHECK_THAT(error_message<InputError>([&] { pvd.write(); }), Catch::Contains("s.pvd"));
+  CHECK_THAT(error_message<propdune::FileError>([&] { pvd.write(); }), Catch::Contains("s.pvd"));
+  CHECK(dir.file_count() == 0);
 }
 
 TEST_CASE("vtk: field names are escaped in the XML", "[vtk]") {

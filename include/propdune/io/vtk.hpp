@@ -25,8 +25,9 @@
 //   field and the entry), never written, because ParaView would draw it silently as garbage.
 // - Every file is written atomically (io::write_file_atomic: a temporary file in the same folder,
 //   then a rename), so a crash never leaves a truncated file behind for ParaView to choke on.
-//   I/O failures throw propdune::InputError with the path. The whole file is built in memory
-//   first (about 8 bytes per value: 80 MB for a million particles with ten values each).
+//   I/O failures throw propdune::FileError naming the path and the cause. The whole file is
+//   built in memory first (about 8 bytes per value: 80 MB for a million particles with ten
+//   values each).
 #include <array>
 #include <cstddef>
 #include <filesystem>
