@@ -255,3 +255,21 @@ TEST_CASE("bad case files: fuzz regressions read without a crash", "[bad_cases][
     }
   }
 }
+
+TEST_CASE("bad case files: the profile guard counts the profile of every stage end", "[bad_cases][io]") {
+  // 1001 stages of 1 s with one interval profile: the stage ends alone write 1001 profiles of
+  // 20000 cells, 2.0e7 values with t = 0 and the end: over the cap, refused before the run.
+  std::string text = "[slot]\nlength = \"1 m\"\nheight = \"0.05 m\"\naperture = \"6 mm\"\nwell = \"vertical\"\n"
+                     "[proppant]\ndensity = \"2650 kg/m3\"\ndiameter = \"0.5 mm\"\n"
+                     "[numerics]\ncells = 20000\noutput_interval = \"1001 s\"\n";
+  for (int i = 0; i < 1001; ++i) text += "[[schedule]]\nduration = \"1 s\"\nrate = \"1e-4 m3/s\"\nconcentration = 0.05\n";
+  const auto msg =
+      propdune::testing::error_message<InputError>([&] { (void)propdune::io::read_case_string(text, "stages.toml"); });
+  CHECK_THAT(msg, Catch::Contains("numerics.output_interval") && Catch::Contains("stage end") &&
+                      Catch::Contains("2e7"));
+  // With 500 stages the same file passes: the guard is not a stage limit.
+  std::string ok = text.substr(0, text.find("[[schedule]]"));
+  ok.replace(ok.find("1001 s"), 6, "500 s");
+  for (int i = 0; i < 500; ++i) ok += "[[schedule]]\nduration = \"1 s\"\nrate = \"1e-4 m3/s\"\nconcentration = 0.05\n";
+  CHECK_NOTHROW(propdune::io::read_case_string(ok, "stages.toml"));
+}

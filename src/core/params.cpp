@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <cmath>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -582,12 +583,19 @@ const std::vector<TableSpec>& case_file_spec() {
               const Case& c = s.target;
               const Numerics& n = c.numerics;
               if (c.schedule.empty()) return {};
-              const double profiles = c.total_duration() / n.output_interval;
+              // Written: t = 0, the interval grid and every stage end (upper bound: they may coincide).
+              const double stages = static_cast<double>(c.schedule.size());
+              const double profiles = std::floor(c.total_duration() / n.output_interval) + 1 + stages;
               if (profiles * n.cells <= 2e7) return {};
-              return broken(fmt::format("{} s gives {:.3g} profiles of {} cells ({:.3g} values) over the {} s "
-                                        "schedule: allowed up to 2e7 values, i.e. output_interval >= {} s",
-                                        fmt_si(n.output_interval), profiles, n.cells, profiles * n.cells,
-                                        fmt_si(c.total_duration()), fmt_si(c.total_duration() * n.cells / 2e7)));
+              const double room = 2e7 / n.cells - 1 - stages; // interval profiles left under the cap
+              return broken(fmt::format(
+                  "{} s gives {:.3g} profiles of {} cells ({:.3g} values) over the {} s schedule of {} stages (a "
+                  "profile at every interval and every stage end): allowed up to 2e7 values, i.e. {}",
+                  fmt_si(n.output_interval), profiles, n.cells, profiles * n.cells, fmt_si(c.total_duration()),
+                  c.schedule.size(),
+                  room >= 1 ? fmt::format("output_interval >= {} s", fmt_si(c.total_duration() / room))
+                            : fmt::format("fewer stages or cells ({} stages x {} cells alone exceed it)",
+                                          c.schedule.size(), n.cells)));
             }},
        }},
   };
