@@ -22,13 +22,14 @@
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <istream>
+#include <sstream>
 #include <optional>
 
 #include <fmt/format.h>
 
 #include "propdune/core/error.hpp"
+#include "propdune/io/files.hpp"
 
 namespace propdune::calib {
 namespace {
@@ -361,8 +362,8 @@ std::vector<SieveGroup> parse_sieve_csv(std::istream& in, std::string_view sourc
 }
 
 std::vector<SieveGroup> read_sieve_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("sieve CSV '{}': cannot open the file", path));
+  // A regular file of at most 1 MiB (a sieve table is a few lines): no device, FIFO or folder.
+  std::istringstream in(io::read_regular_file(path, std::size_t{1} << 20, "sieve CSV"));
   return parse_sieve_csv(in, path);
 }
 

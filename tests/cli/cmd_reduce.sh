@@ -147,6 +147,7 @@ ok="--H 0.2 --H1 0.1 --S1 0.1 --H2 0.3 --S2 0.2 --g 10"
   bad r_particles "number of particles = 0" roll --sensor-force 0.03 --plate-weight 0.6 --particles 0
   bad p_zero "run-out length L = 0 m" repose --height 0.02 --length 0
   bad s_missing "/nonexistent/groups.csv" sieve --csv /nonexistent/groups.csv
+  bad s_device "/dev/zero: the sieve CSV is not a regular file" sieve --csv /dev/zero
   bad s_sum "sum to 0.9" sieve --group 425,500,0.1 --group 500,600,0.8
   bad s_fields "expected LOWER,UPPER,FRACTION" sieve --group 425,500
   bad s_order "below the upper" sieve --group 500,425,1
