@@ -376,7 +376,9 @@ inline bool wall_contact(const WallFace& f, const Vec3& x, double r, Vec3& n, do
   }
   if (sn >= f.h_hi + r || sn <= f.h_lo - r) return false;
   const double su = d.dot(pose.u), sw = d.dot(pose.w);
-  if (std::abs(su) > w.half_u || std::abs(sw) > w.half_w) return false;
+  // (Written so that a non-finite position, of a state gone bad before check_health sees it,
+  // fails here too: the profile index below must not come from a NaN.)
+  if (!(std::abs(su) <= w.half_u && std::abs(sw) <= w.half_w && std::isfinite(su))) return false;
   // Rough face: nearest point of the piecewise-linear profile (one contact per grain and wall).
   const double ds = w.profile_spacing;
   const long m = static_cast<long>(w.profile.size());
@@ -1022,12 +1024,16 @@ private:
 };
 
 bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
+/// Finite and of a size no state reaches (velocities, forces, springs): products of such values
+/// in the force loop cannot overflow to infinity and NaN within a step.
+constexpr double kMaxMagnitude = 1e100;
+bool sane(const Vec3& v) { return finite(v) && v.cwiseAbs().maxCoeff() <= kMaxMagnitude; }
 bool within(const Vec3& v, const Vec3& lo, const Vec3& hi) {
   return v.x() >= lo.x() && v.x() <= hi.x() && v.y() >= lo.y() && v.y() <= hi.y() && v.z() >= lo.z() &&
          v.z() <= hi.z();
 }
-bool all_finite(const std::vector<Vec3>& a) {
-  return std::all_of(a.begin(), a.end(), [](const Vec3& v) { return finite(v); });
+bool all_sane(const std::vector<Vec3>& a) {
+  return std::all_of(a.begin(), a.end(), [](const Vec3& v) { return sane(v); });
 }
 /// a and b agree to a relative 1e-9 (a derived quantity stored beside what it derives from).
 bool agrees(double a, double b) { return std::abs(a - b) <= 1e-9 * std::abs(b); }
@@ -1217,10 +1223,11 @@ std::string System::read_checkpoint(const std::filesystem::path& file, const Cas
       r.fail(fmt::format("grain {} is in group {} (this system has {})", i, p.group[i], groups_.size()));
     if (p.id[i] < 0 || p.id[i] >= next_id) r.fail(fmt::format("grain {} has id {} (next id {})", i, p.id[i], next_id));
     if (!finite(p.x[i]) || !within(p.x[i], box_lo, box_hi)) r.fail(fmt::format("grain {} lies far outside the domain", i));
-    if (!finite(p.v[i]) || !finite(p.w[i]) || !finite(p.f[i]) || !finite(p.t[i]) || !finite(p.f_ext[i]))
-      r.fail(fmt::format("grain {} has a non-finite velocity or force", i));
+    if (!sane(p.v[i]) || !sane(p.w[i]) || !sane(p.f[i]) || !sane(p.t[i]) || !sane(p.f_ext[i]))
+      r.fail(fmt::format("grain {} has a non-finite or absurd velocity or force", i));
     const double rad = p.radius[i], m = p.mass[i];
-    if (!(std::isfinite(rad) && rad > 0)) r.fail(fmt::format("grain {} has radius {}", i, rad));
+    if (!(std::isfinite(rad) && rad > 0 && rad <= extent.norm()))
+      r.fail(fmt::format("grain {} has radius {} m (the domain is {:.3g} m across)", i, rad, extent.norm()));
     const double m_expected = materials_[static_cast<std::size_t>(p.material[i])].density * 4.0 / 3.0 * M_PI * rad * rad * rad;
     if (!(std::isfinite(m) && m > 0 && agrees(m, m_expected) && agrees(p.inv_mass[i], 1.0 / m) &&
           agrees(p.inv_inertia[i], 1.0 / (0.4 * m * rad * rad))))
@@ -1235,10 +1242,10 @@ std::string System::read_checkpoint(const std::filesystem::path& file, const Cas
   for (const auto& o : offsets)
     if (!(std::isfinite(o[0]) && std::isfinite(o[1]) && std::abs(o[0]) <= wall_bound && std::abs(o[1]) <= wall_bound))
       r.fail("a wall offset or its velocity out of range");
-  if (wall_force.size() != nw || !all_finite(wall_force)) r.fail("wall forces inconsistent with the walls");
+  if (wall_force.size() != nw || !all_sane(wall_force)) r.fail("wall forces inconsistent with the walls");
   if (list_flag > 1) r.fail("bad neighbour-list flag");
-  if (wall_hist_t.size() != np * nw || !all_finite(wall_hist_t)) r.fail("wall springs inconsistent with the grains");
-  if ((!wall_hist_r.empty() && wall_hist_r.size() != np * nw) || !all_finite(wall_hist_r))
+  if (wall_hist_t.size() != np * nw || !all_sane(wall_hist_t)) r.fail("wall springs inconsistent with the grains");
+  if ((!wall_hist_r.empty() && wall_hist_r.size() != np * nw) || !all_sane(wall_hist_r))
     r.fail("wall rolling springs inconsistent with the grains");
   const bool list_valid = list_flag == 1;
   if (list_valid) {
@@ -1254,8 +1261,8 @@ std::string System::read_checkpoint(const std::filesystem::path& file, const Cas
         if (list_j[k] <= static_cast<long>(i) || static_cast<std::size_t>(list_j[k]) >= np)
           r.fail(fmt::format("neighbour-list entry {} of grain {} points at grain {} ({} grains)", k, i, list_j[k], np));
     }
-    if (hist_t.size() != list_j.size() || !all_finite(hist_t)) r.fail("pair springs inconsistent with the list");
-    if ((!hist_r.empty() && hist_r.size() != list_j.size()) || !all_finite(hist_r))
+    if (hist_t.size() != list_j.size() || !all_sane(hist_t)) r.fail("pair springs inconsistent with the list");
+    if ((!hist_r.empty() && hist_r.size() != list_j.size()) || !all_sane(hist_r))
       r.fail("pair rolling springs inconsistent with the list");
   } else { // stale: the next step rebuilds the list from the grains and the stash
     x_ref.clear();
@@ -1266,7 +1273,7 @@ std::string System::read_checkpoint(const std::filesystem::path& file, const Cas
   }
   for (std::size_t k = 0; k < stash.size(); ++k) {
     const StashedSpring& sp = stash[k];
-    if (sp.a < 0 || sp.a >= sp.b || sp.b >= next_id || !finite(sp.xi) || !finite(sp.mk))
+    if (sp.a < 0 || sp.a >= sp.b || sp.b >= next_id || !sane(sp.xi) || !sane(sp.mk))
       r.fail(fmt::format("stashed spring {} between ids {} and {}", k, sp.a, sp.b));
     if (k > 0 && (stash[k - 1].a > sp.a || (stash[k - 1].a == sp.a && stash[k - 1].b >= sp.b)))
       r.fail("stashed springs out of order");
