@@ -129,5 +129,34 @@ else
   echo "note: the roll run finished or wrote no checkpoint before the kill; resume checks skipped" >&2
 fi
 
+# dem slot: --out locked and checked; a killed run resumed with another case is refused naming
+# the key; resumed with its own case it completes (summary written, checkpoint gone).
+sed 's/^\[cfd\]/[cfd]\nend_time = "0.12 s"/' "$src/examples/cfd-dem/vertical.toml" |
+  sed 's/^\[dem\]/[dem]\ncheckpoint_interval = "0.01 s"\nvtk = false/' > "$tmp/slot.toml"
+if grep -q '^\[dem\]' "$tmp/slot.toml"; then
+  "$bin" dem slot "$tmp/slot.toml" --out "$tmp/occupied" --quiet >"$tmp/d0" 2>&1; rc=$?
+  [[ $rc == 5 ]] || fail "dem slot --out on a file: exit $rc, expected 5: $(tail -2 "$tmp/d0")"
+  "$bin" dem slot "$tmp/slot.toml" --out "$tmp/slot" --quiet >/dev/null 2>&1 &
+  runner=$!
+  for _ in $(seq 1 200); do [[ -e "$tmp/slot/checkpoint.bin" ]] && break; sleep 0.05; done
+  kill -9 "$runner" 2>/dev/null; wait "$runner" 2>/dev/null
+  if [[ -e "$tmp/slot/checkpoint.bin" && ! -e "$tmp/slot/slot_summary.json" ]]; then
+    sed 's/^pp_static_friction = .*/pp_static_friction = 0.45/' "$tmp/slot.toml" > "$tmp/slot2.toml"
+    grep -q '^pp_static_friction = 0.45' "$tmp/slot2.toml" || fail "slot2.toml: no pp_static_friction to edit"
+    "$bin" dem slot "$tmp/slot2.toml" --out "$tmp/slot" --resume --quiet >"$tmp/d1" 2>&1; rc=$?
+    [[ $rc == 2 ]] || fail "dem slot resume with another case: exit $rc, expected 2: $(tail -2 "$tmp/d1")"
+    grep -q "resume refused: contacts.pp_static_friction was" "$tmp/d1" ||
+      fail "dem slot resume with another case: the key is not named: $(tail -2 "$tmp/d1")"
+    "$bin" dem slot "$tmp/slot.toml" --out "$tmp/slot" --resume --quiet >"$tmp/d2" 2>&1 ||
+      fail "dem slot resume exited $?: $(tail -2 "$tmp/d2")"
+    [[ -s "$tmp/slot/slot_summary.json" ]] || fail "dem slot resume wrote no slot_summary.json"
+    [[ -e "$tmp/slot/checkpoint.bin" ]] && fail "dem slot: a finished run left its checkpoint"
+  else
+    echo "note: the slot run finished or wrote no checkpoint before the kill; its resume checks skipped" >&2
+  fi
+else
+  fail "slot.toml: the example has no [dem] table to edit"
+fi
+
 ((fails == 0)) && echo "cmd_dem.sh: all checks passed"
 exit $((fails > 0))
