@@ -120,6 +120,13 @@ inline const std::filesystem::path& scratch_file() {
         std::filesystem::is_directory("/dev/shm", ec) ? std::filesystem::path("/dev/shm") : std::filesystem::temp_directory_path();
     return dir / ("propdune-fuzz-checkpoint-" + std::to_string(::getpid()) + ".bin");
   }();
+  static const bool cleanup = [] { // removed at exit (libFuzzer exits through exit())
+    return std::atexit([] {
+             std::error_code ec;
+             std::filesystem::remove(file, ec);
+           }) == 0;
+  }();
+  (void)cleanup;
   return file;
 }
 
