@@ -78,7 +78,9 @@ void commit_temporary(const fs::path& tmp, const fs::path& file) {
 
 void write_file_atomic(const fs::path& file, std::string_view bytes) {
   const fs::path tmp = temporary_name(folder_of(file), file.filename().string());
-  const int fd = create_exclusive(tmp);
+  // Errors name the target the user knows, not the temporary.
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0) fail(file, "cannot create the file", errno);
   const char* p = bytes.data();
   std::size_t left = bytes.size();
   while (left > 0) {
