@@ -129,7 +129,7 @@ TEST_CASE("terminal velocity: force balance and regime for 1.4 mm proppant in wa
     INFO("curve " << static_cast<int>(curve) << ": v = " << v << " m/s, Re_t = " << Re);
     // The returned v satisfies C_D(Re) Re^2 = (4/3) Ar to 1e-6 relative.
     CHECK(rel_err(drag_coefficient(Re, curve) * Re * Re, 4.0 / 3.0 * Ar) < 1e-6);
-    // A few hundred: Stokes is not the regime (DESIGN.md sec. 3).
+    // A few hundred: Stokes is not the regime (docs/design.md sec. 2.3.1).
     CHECK(Re > 100.0);
     CHECK(Re < 500.0);
   }
@@ -359,7 +359,7 @@ TEST_CASE("creep flux of Eq. 27", "[closures][bedload]") {
       std::pow(std::pow(0.8 / 0.6, 2) * std::sqrt((0.6 - 0.05) / (0.8 - 0.1)), 0.25);
   CHECK(rel_err(ratio, closed) < 1e-13);
   CHECK(std::fabs(ratio - 1.1204) < 1e-4); // the law as printed; the paper quotes 1.1236
-  CHECK(std::fabs(ratio - 1.1236) > 1e-3); // ... which it does not reproduce (DESIGN.md)
+  CHECK(std::fabs(ratio - 1.1236) > 1e-3); // ... which it does not reproduce (docs/design.md sec. 2.3.4)
 
   // No yielding layer when mu_m <= mu_d.
   CreepParams p0 = p1;

@@ -115,7 +115,7 @@ TEST_CASE("transient plateau equals the instant estimate", "[rom][equilibrium]")
 
 TEST_CASE("the paper closure set (Eq. 27 as printed, creep alone) plugs the paper slot", "[rom][equilibrium]") {
   // Eq. 27 with the aeolian weighting rho_s g and no saltation carries so little under water
-  // that no bank below the top passes the load (DESIGN.md: "taken literally for water it makes
+  // that no bank below the top passes the load (docs/design.md 2.3.4: "taken literally for water it makes
   // the dune nearly fill the slot"); the default set's bank stays below 90 % of H.
   const Case c = load_case(kPaper);
   const auto paper = closures::load_closure_set("paper");

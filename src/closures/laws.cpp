@@ -1,4 +1,4 @@
-// Closure laws of the ROM (see include/propdune/closures/laws.hpp and DESIGN.md section 3).
+// Closure laws of the ROM (see include/propdune/closures/laws.hpp and docs/design.md section 2.3).
 //
 // Every law carries a REF: comment with its source. Where a form could not be checked against
 // the original paper (only against secondary sources or not at all) the comment says so.
@@ -368,7 +368,7 @@ double wall_factor(double d_over_W, double Re_t) {
 //   f = 8 [ (8/Re)^12 + (A + B)^-1.5 ]^(1/12),
 //   A = [2.457 ln(1 / ((7/Re)^0.9 + 0.27 eps))]^16,  B = (37530/Re)^16.
 // Checked against the MOOSE thermal-hydraulics implementation (Fanning form, 1/4 of this).
-// Slot adaptation (project choice, per DESIGN.md sec. 3): the laminar term 8/Re is replaced by
+// Slot adaptation (project choice, docs/design.md sec. 2.2): the laminar term 8/Re is replaced by
 // 12/Re so the laminar limit is 8 * 12/Re = 96/Re, the parallel-plate value on D_h = 2 W.
 // Evaluated in logarithms: (12/Re)^12 and B overflow a double for Re below ~1e-25, so
 //   ln f = ln 8 + (1/12) ln[ e^{12 ln(12/Re)} + e^{-1.5 ln(A + B)} ]
@@ -464,7 +464,7 @@ double slope_factor(double slope, double tan_phi) {
 // REF: Meyer-Peter, E. & Mueller, R. (1948), "Formulas for bed-load transport", Proc. 2nd
 // Meeting IAHR, Stockholm, 39-64: q* = 8 (theta - 0.047)^1.5 with q* = q / sqrt(R g d^3); here
 // with a free prefactor K and threshold theta_c, and the ramp (theta - theta_c)_+ replaced by
-// softplus(theta - theta_c, width) so the Jacobian is continuous (DESIGN.md sec. 3).
+// softplus(theta - theta_c, width) so the Jacobian is continuous (docs/design.md sec. 2.3).
 // Wong & Parker (2006, J. Hydraul. Eng. 132(11), 1159-1168) refit K = 3.97, theta_c = 0.0495.
 double saltation_flux(double theta, double theta_c, double R, double g, double d, double K,
                       double width) {
@@ -473,8 +473,8 @@ double saltation_flux(double theta, double theta_c, double R, double g, double d
   return K * std::sqrt(R * g * d * d * d) * s * std::sqrt(s);
 }
 
-// REF: the seed paper's Eq. 27 (DESIGN.md sec. 3; derivation in shared/notes/
-// closures-literature.md): mass flux Q = rho_f^2/(2 rho_w eps g mu_m^2) sqrt((mu_m - mu_d)/(c d g))
+// REF: the seed paper's Eq. 27 (docs/design.md sec. 2.3.4, with the derivation):
+// mass flux Q = rho_f^2/(2 rho_w eps g mu_m^2) sqrt((mu_m - mu_d)/(c d g))
 // u*^4 of a sheared surface layer of thickness delta = rho_f u*^2/(mu_m rho_w eps g) with uniform
 // shear rate sqrt((mu_m - mu_d) g/(c d)) (Bagnold-type rheology mu = mu_d + c gamma_dot^2 d/g),
 // Q = rho_w eps gamma_dot delta^2 / 2; divided by rho_w for a volume flux, times K_c.

@@ -104,7 +104,7 @@ LocalTransport SlotModel::local(double h, double slope, double Q, double x) cons
   // flow can hold. The state is a layer average, so E is divided by the Rouse-profile ratio
   // r0(P) = c_b / c_mean: the balance E = D = w_s F(c) c then holds at the layer-averaged
   // equilibrium concentration c = E_s / r0, while freshly injected, well-mixed slurry still
-  // settles at w_s c (a non-equilibrium profile; see DESIGN note in model.hpp).
+  // settles at w_s c (a non-equilibrium profile; see docs/design.md sections 2.3.6 and 9).
   const double Es = cl::garcia_parker_entrainment(Z, ent_A_);
   const double r0 = rouse_profile_ ? cl::rouse_profile_factor(w_s_ / (0.41 * std::max(lt.u_star, 1e-12))) : 1.0;
   lt.entrain = a * ent_scale_ * w_s_ * Es / r0;

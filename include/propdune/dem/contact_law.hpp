@@ -1,14 +1,15 @@
 #pragma once
 // Hertz-Mindlin (no-slip) contact law with restitution damping, a Coulomb-limited tangential
 // spring and rolling resistance; the corrected forms of the seed's Eqs 12-23 (Energies 2020, 13,
-// 2099), see ../shared/DESIGN.md section 4.
+// 2099), see docs/design.md section 3.1.
 //
 //   normal      F_n = (4/3) E* sqrt(R*) d^{3/2} - eta_n v_n,   1/R* = 1/R1 + 1/R2 (Eq. 14 corrected)
 //               S_n = 2 E* sqrt(R* d),  eta_n = 2 sqrt(5/6) |beta| sqrt(S_n m*)       (Eqs 15-18)
 //               beta = ln e / sqrt(ln^2 e + pi^2)                                     (Eq. 17)
 //               The damping opposes the relative normal motion (the printed sign of Eq. 15 with
 //               beta < 0 would pull approaching grains together). With eta_n ~ d^{1/4} the
-//               restitution is independent of the impact speed and equals e (tests/test_dem_contact).
+//               restitution is independent of the impact speed and equals e (tests/test_dem_engine.cpp,
+//               "binary head-on collision returns the restitution coefficient").
 //   tangential  S_t = 8 G* sqrt(R* d), 1/G* = (2 - nu1)/G1 + (2 - nu2)/G2 (Eq. 21 corrected: nu,
 //               not nu^2), F_t = -S_t xi - eta_t v_t, eta_t = 2 sqrt(5/6)|beta| sqrt(S_t m*)
 //               (Eq. 22 corrected: S_t, not S_n); |F_t| <= mu_s F_n, the spring xi truncated to

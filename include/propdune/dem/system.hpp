@@ -15,8 +15,8 @@
 //
 // Integration (velocity Verlet, kick-drift-kick): v += a dt/2, x += v dt, forces at the new
 // positions with the half-step velocities, v += a dt/2; the same for the angular velocity of
-// the spheres. Second order for conservative forces (tests/test_dem_integrator.cpp asserts the
-// observed order).
+// the spheres. Second order for conservative forces (tests/test_dem_engine.cpp, "velocity Verlet
+// is second order", asserts the observed order).
 //
 // Threads: the sorted particles are cut into one contiguous block per thread (balanced on list
 // entries). A thread computes the pairs of its own grains and adds the partner's share in place

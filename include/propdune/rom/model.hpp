@@ -1,5 +1,5 @@
 #pragma once
-// The 1-D slot-averaged dune model (DESIGN.md section 3).
+// The 1-D slot-averaged dune model (docs/design.md section 2).
 //
 // PDEs, per unit aperture, x in [0, L], t >= 0:
 //   bed (Exner):      phi_b dh/dt = D - E - d(q_b + q_a)/dx
