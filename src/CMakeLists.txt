@@ -1,27 +1,55 @@
-# The library: one folder per module (core, closures, rom, dem, cfd, calib, io); the CLI is a thin
-# layer on top, one file per command group.
-file(GLOB PROPDUNE_LIB_SOURCES CONFIGURE_DEPENDS
-     ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/closures/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/rom/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/dem/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/cfd/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/calib/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
-add_library(propdune_lib STATIC ${PROPDUNE_LIB_SOURCES})
-target_include_directories(propdune_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_compile_definitions(propdune_lib PUBLIC
+# One static library per module (core, io, closures, rom, dem, calib, cfd, cli), each linking only
+# the modules cmake/ModuleGraph.cmake allows it. A module's sources see only the headers of the
+# modules it reaches in that graph: each library's include path is a view of include/ holding
+# those module folders alone (symbolic links under the build tree), so an include of a module it
+# may not use fails to compile, and the test module_dependencies checks the direct edges. The
+# executable is main.cpp on top of propdune::cli; propdune_lib links every module (tests,
+# benchmarks, fuzzers).
+include(${PROJECT_SOURCE_DIR}/cmake/ModuleGraph.cmake)
+
+# Third-party libraries of each module (PUBLIC where its headers use them). core carries what
+# every translation unit is built with: fmt, OpenMP, the sanitizer flags and the version macros.
+set(PROPDUNE_EXTERNAL_core fmt::fmt OpenMP::OpenMP_CXX propdune_sanitizers)
+set(PROPDUNE_EXTERNAL_io nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus Eigen3::Eigen)
+set(PROPDUNE_EXTERNAL_closures GSL::gsl tomlplusplus::tomlplusplus)
+set(PROPDUNE_EXTERNAL_rom GSL::gsl SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixband
+    SUNDIALS::sunlinsolband nlohmann_json::nlohmann_json)
+set(PROPDUNE_EXTERNAL_dem Eigen3::Eigen GSL::gsl)
+set(PROPDUNE_EXTERNAL_calib GSL::gsl nlohmann_json::nlohmann_json)
+set(PROPDUNE_EXTERNAL_cfd Eigen3::Eigen nlohmann_json::nlohmann_json)
+set(PROPDUNE_EXTERNAL_cli CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+foreach(m IN LISTS PROPDUNE_MODULES)
+  # The include view of module m: include/propdune/<d> for every module d that m reaches.
+  set(view ${PROJECT_BINARY_DIR}/module-include/${m})
+  file(REMOVE_RECURSE ${view})
+  file(MAKE_DIRECTORY ${view}/propdune)
+  foreach(d IN LISTS PROPDUNE_MODULE_CLOSURE_${m})
+    if(IS_DIRECTORY ${PROJECT_SOURCE_DIR}/include/propdune/${d})
+      file(CREATE_LINK ${PROJECT_SOURCE_DIR}/include/propdune/${d} ${view}/propdune/${d} SYMBOLIC)
+    endif()
+  endforeach()
+
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${m}/*.cpp)
+  list(FILTER sources EXCLUDE REGEX "/cli/main\\.cpp$")
+  add_library(propdune_${m} STATIC ${sources})
+  add_library(propdune::${m} ALIAS propdune_${m})
+  target_include_directories(propdune_${m} PUBLIC ${view})
+  list(TRANSFORM PROPDUNE_MODULE_DEPS_${m} PREPEND propdune_ OUTPUT_VARIABLE deps)
+  target_link_libraries(propdune_${m} PUBLIC ${deps} ${PROPDUNE_EXTERNAL_${m}} PRIVATE propdune_warnings)
+endforeach()
+target_compile_definitions(propdune_core PUBLIC
   PROPDUNE_VERSION="${PROJECT_VERSION}"
   PROPDUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(propdune_lib
-  PUBLIC fmt::fmt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json GSL::gsl
-         SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixband SUNDIALS::sunlinsolband
-         Eigen3::Eigen OpenMP::OpenMP_CXX propdune_sanitizers
-  PRIVATE propdune_warnings)
 
-file(GLOB PROPDUNE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
-add_executable(propdune ${PROPDUNE_CLI_SOURCES})
-target_link_libraries(propdune PRIVATE propdune_lib CLI11::CLI11 propdune_warnings)
+# Every module: what the tests, the benchmarks and the fuzzers link.
+add_library(propdune_lib INTERFACE)
+add_library(propdune::lib ALIAS propdune_lib)
+list(TRANSFORM PROPDUNE_MODULES PREPEND propdune_ OUTPUT_VARIABLE all_modules)
+target_link_libraries(propdune_lib INTERFACE ${all_modules})
+
+add_executable(propdune ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
+target_link_libraries(propdune PRIVATE propdune::cli propdune_warnings)
 install(TARGETS propdune)
 # The bundled closure sets beside the binary: closures_dir() finds <prefix>/share/propdune/closures
 # from /proc/self/exe (an uninstalled build falls back to the source tree's closures/).

@@ -6,6 +6,19 @@ target_compile_definitions(propdune_tests PRIVATE
   PROPDUNE_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 catch_discover_tests(propdune_tests PROPERTIES LABELS unit)
 
+# The module graph (cmake/ModuleGraph.cmake, drawn in docs/modules.md): no file of a module includes
+# a header of a module it may not use; and the check itself names such an include (a two-module
+# tree in tests/data/module-graph-bad whose lower module includes the upper one).
+add_test(NAME module_dependencies
+         COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_module_dependencies.cmake)
+add_test(NAME module_dependencies_names_a_wrong_include
+         COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/data/module-graph-bad
+                 -DGRAPH=${CMAKE_CURRENT_SOURCE_DIR}/data/module-graph-bad/graph.cmake
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_module_dependencies.cmake)
+set_tests_properties(module_dependencies_names_a_wrong_include PROPERTIES
+  PASS_REGULAR_EXPRESSION "src/low/low.cpp:2: low includes propdune/high/high.hpp: low may not use high")
+set_tests_properties(module_dependencies module_dependencies_names_a_wrong_include PROPERTIES LABELS unit)
+
 # CLI smoke tests (bash scripts in tests/cli/, label "cli"): help/version, every example and
 # validation case end to end (one simulate each), and every bad case file.
 add_test(NAME cli_help COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/help.sh $<TARGET_FILE:propdune>

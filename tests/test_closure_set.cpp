@@ -63,7 +63,7 @@ TEST_CASE("closure sets: listing, unknown names, bad values", "[closures]") {
 
 TEST_CASE("closure sets: keys are declared, documented and read by the case file's reader", "[closures]") {
   // Every declared key is in the reference; unknown keys, control characters and missing keys are refused.
-  const std::string md = case_file_reference_markdown();
+  const std::string md = closures::case_file_reference_markdown();
   for (const auto& t : closures::closure_set_spec())
     for (const auto& p : t.params) {
       INFO(std::string(t.name) + "." + std::string(p.key));

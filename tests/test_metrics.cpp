@@ -5,9 +5,9 @@
 #include <numbers>
 #include <vector>
 
-#include "propdune/rom/metrics.hpp"
+#include "propdune/core/dune_metrics.hpp"
 
-using propdune::rom::dune_metrics;
+using propdune::dune_metrics;
 
 TEST_CASE("metrics of a trapezoidal bank with a scoured inlet", "[metrics]") {
   // h = 0.01 at the inlet rising at 20 deg to 0.04 at x_up, flat to x_down, falling at 30 deg.

@@ -11,8 +11,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "propdune/calib/experiments.hpp"
 #include "propdune/core/error.hpp"
+#include "propdune/dem/case_setup.hpp"
 #include "propdune/dem/insertion.hpp"
 #include "propdune/dem/roughness.hpp"
 #include "propdune/io/files.hpp"
@@ -117,7 +117,7 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
   const auto& sz = c.proppant.sizes;
   const auto& lows = sz.lower.empty() ? sz.diameter : sz.lower;
   const double r_min = 0.5 * *std::min_element(lows.begin(), lows.end());
-  calib::EngineSetup e = calib::engine_setup(c, r_min);
+  dem::EngineSetup e = dem::engine_setup(c, r_min);
   const double dt_c = cf.time_step;
   const double dt_d0 = cf.dem_time_step > 0 ? cf.dem_time_step : e.derived.dt;
   const int nsub = std::max(1, static_cast<int>(std::ceil(dt_c / dt_d0 - 1e-9)));
@@ -242,10 +242,10 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
   const auto ck_file = opt.out_dir / "checkpoint.bin";
   const auto summary_file = opt.out_dir / "slot_summary.json";
   if (files) {
-    calib::make_folder(opt.out_dir);
+    io::make_folder(opt.out_dir);
     io::remove_file(summary_file); // the set's commit marker: until it stands again, the folder reads as unfinished
   }
-  const dem::CaseRecord record = calib::checkpoint_record(c, "slot");
+  const dem::CaseRecord record = dem::checkpoint_record(c, "slot");
   Counters k;
   std::vector<double> frame_times;
   SlotTimings tm;
@@ -299,7 +299,7 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
           std::isfinite(res.max_continuity_residual)))
       throw bad("a non-finite output time, debt or residual");
     for (std::size_t q = 0; q < res.samples.size(); ++q)
-      res.samples[q].metrics = rom::dune_metrics(res.x, res.profiles[q], H, c.proppant.packing_fraction, W,
+      res.samples[q].metrics = dune_metrics(res.x, res.profiles[q], H, c.proppant.packing_fraction, W,
                                                  c.proppant.density);
     resumed = true;
   } else if (ck_ec) {
@@ -314,7 +314,7 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
   auto write_vtk = [&](double t) {
     if (!files || !c.dem.vtk) return;
     const auto dir = opt.out_dir / "vtk";
-    calib::make_folder(dir);
+    io::make_folder(dir);
     const auto& p = s.particles();
     io::VtkField radius{"radius", 1, {}}, vel{"velocity", 3, {}}, id{"id", 1, {}}, fext{"fluid_force", 3, {}};
     for (std::size_t i = 0; i < p.size(); ++i) {
@@ -374,7 +374,7 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
     const auto h = bed_profile(s.particles(), L, H, W, bin, layer, c.proppant.packing_fraction);
     SlotSample q;
     q.t = t;
-    q.metrics = rom::dune_metrics(res.x, h, H, c.proppant.packing_fraction, W, c.proppant.density);
+    q.metrics = dune_metrics(res.x, h, H, c.proppant.packing_fraction, W, c.proppant.density);
     q.grains_in_slot = static_cast<long>(s.particles().size());
     q.inserted = k.inserted;
     q.flowed_out = k.flowed_out;

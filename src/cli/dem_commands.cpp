@@ -13,6 +13,7 @@
 #include "commands.hpp"
 #include "propdune/calib/experiments.hpp"
 #include "propdune/core/error.hpp"
+#include "propdune/dem/case_setup.hpp"
 #include "propdune/io/case_file.hpp"
 #include "propdune/io/files.hpp"
 #include "propdune/io/results.hpp"
@@ -44,7 +45,7 @@ std::unique_ptr<io::OutputDir> lock_output(const calib::ExperimentOptions& e) {
 }
 
 void print_header(const Case& c, const std::string& what, const calib::ExperimentOptions& e) {
-  const auto setup = calib::engine_setup(c, 0.5 * c.proppant.sizes.diameter.front());
+  const auto setup = dem::engine_setup(c, 0.5 * c.proppant.sizes.diameter.front());
   fmt::print("propdune {} dem {}: case '{}', proppant {}, E = {:.3g} Pa, rolling {}\n", PROPDUNE_VERSION, what,
              printable(c.name), printable(c.proppant.description), c.dem.young_modulus, c.dem.rolling_model);
   for (const auto& w : setup.derived.warnings) fmt::print(stderr, "warning: {}\n", printable(w));
@@ -190,7 +191,7 @@ int cmd_repose_sweep(const DemOptions& o) {
                         "--out");
   const std::filesystem::path& out = out_dir.path();
   out_dir.begin_set("sweep.json");
-  calib::make_folder(out / "runs");
+  io::make_folder(out / "runs");
   fmt::print("propdune {} calibrate repose-sweep: case '{}', {} pairs, output {}\n", PROPDUNE_VERSION,
              printable(base.name), pairs.size(), printable(out.string()));
   json results = json::array();

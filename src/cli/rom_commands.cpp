@@ -14,6 +14,7 @@
 #include "propdune/io/case_file.hpp"
 #include "propdune/io/results.hpp"
 #include "propdune/rom/equilibrium.hpp"
+#include "propdune/rom/results.hpp"
 #include "propdune/rom/shear_ratio.hpp"
 #include "propdune/rom/simulate.hpp"
 
@@ -52,9 +53,9 @@ int cmd_equilibrium(const std::string& file, bool as_json, std::optional<int> st
   const auto ratio = rom::paper_shear_ratio(set);
   if (as_json) {
     nlohmann::json j = {{"case", c.name},
-                        {"equilibrium", io::equilibrium_json(e)},
-                        {"model_constants", io::model_constants_json(model)},
-                        {"closure_set", io::closure_set_json(set)},
+                        {"equilibrium", rom::equilibrium_json(e)},
+                        {"model_constants", rom::model_constants_json(model)},
+                        {"closure_set", rom::closure_set_json(set)},
                         {"seed_shear_velocity_ratio_case3_case1",
                          {{"computed", ratio.computed}, {"paper", ratio.paper}, {"explanation", ratio.explanation}}},
                         {"resolved_inputs", io::resolved_json(c)}};
@@ -118,7 +119,7 @@ int cmd_simulate(const std::string& file, const std::string& out_dir, bool quiet
                  t_end, 100 * t / t_end, steps, wall, eta);
     };
   const auto r = rom::simulate(model, c, opt);
-  const auto files = io::write_simulation(out, c, set, model, est, r);
+  const auto files = rom::write_simulation(out, c, set, model, est, r);
   const auto& m = r.snapshots.back().metrics;
   fmt::print("propdune {} simulate: case '{}', closure set '{}', {} cells\n", PROPDUNE_VERSION, printable(c.name),
              printable(set.name), model.cells());
@@ -190,7 +191,7 @@ void register_rom_commands(CLI::App& app, Action& action) {
                                   "declarations.")
       ->callback([&action] {
         action = [] {
-          fmt::print("{}", case_file_reference_markdown());
+          fmt::print("{}", closures::case_file_reference_markdown());
           return 0;
         };
       });

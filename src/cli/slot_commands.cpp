@@ -17,6 +17,7 @@
 #include "propdune/io/results.hpp"
 #include "propdune/rom/equilibrium.hpp"
 #include "propdune/rom/model.hpp"
+#include "propdune/rom/results.hpp"
 #include "propdune/rom/simulate.hpp"
 
 namespace propdune::cli {
@@ -94,7 +95,7 @@ int cmd_compare(const SlotOptions& o) {
     ro.extra_output_times.push_back(t);
   ro.extra_output_times.push_back(t_end);
   const auto rr = rom::simulate(model, c, ro);
-  io::write_simulation(rom_dir, c, set, model, est, rr);
+  rom::write_simulation(rom_dir, c, set, model, est, rr);
   fmt::print("ROM: {:.3g} s wall ({} CVODE steps)\n", rr.wall_seconds, rr.stats.steps);
   // CFD-DEM
   cfd::SlotRunOptions so;

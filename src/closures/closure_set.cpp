@@ -14,7 +14,7 @@
 #include <gsl/gsl_multifit.h>
 #include <toml++/toml.h>
 
-#include "../io/param_reader.hpp"
+#include "propdune/io/param_reader.hpp"
 #include "propdune/core/error.hpp"
 #include "propdune/io/files.hpp"
 
@@ -132,6 +132,8 @@ std::string closure_set_reference_markdown() {
          "are bare (the unit is in the key's name where it has one).\n" +
          tables_markdown(closure_set_spec());
 }
+
+std::string case_file_reference_markdown() { return case_tables_reference_markdown() + closure_set_reference_markdown(); }
 
 double ClosureSet::repose_angle(const Contacts& k) const {
   const double phi_deg = repose_a0 + repose_a1 * k.pp_static_friction + repose_a2 * std::sqrt(k.pp_rolling_friction);

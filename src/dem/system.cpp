@@ -12,6 +12,7 @@
 #include <omp.h>
 
 #include "propdune/core/error.hpp"
+#include "propdune/core/rayleigh_time.hpp"
 #include "propdune/io/files.hpp"
 
 namespace propdune::dem {
@@ -36,8 +37,7 @@ PairCoefficients pair_coefficients(const Material& a, const Material& b, const C
 }
 
 double rayleigh_time(const Material& m, double radius) {
-  // REF: Li, Xu & Thornton (2005) Powder Technol. 160, 219 (Rayleigh wave speed approximation).
-  return M_PI * radius * std::sqrt(m.density / m.shear_modulus()) / (0.1631 * m.poisson_ratio + 0.8766);
+  return propdune::rayleigh_time(m.density, m.young_modulus, m.poisson_ratio, radius); // core/rayleigh_time.hpp
 }
 
 namespace {

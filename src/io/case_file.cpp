@@ -12,7 +12,7 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
-#include "param_reader.hpp"
+#include "propdune/io/param_reader.hpp"
 #include "propdune/core/error.hpp"
 #include "propdune/core/units.hpp"
 #include "propdune/io/files.hpp"

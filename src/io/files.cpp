@@ -184,4 +184,12 @@ void OutputDir::commit(std::string_view bytes) {
   write_file_atomic(dir_ / marker_, bytes);
 }
 
+void make_folder(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw FileError(fmt::format("{}: cannot create the folder: {}", printable(dir.string()), ec.message()));
+  if (!std::filesystem::is_directory(dir, ec))
+    throw FileError(fmt::format("{}: cannot create the folder: a file of that name is in the way", printable(dir.string())));
+}
+
 } // namespace propdune::io

@@ -22,36 +22,6 @@
 
 namespace propdune::calib {
 
-/// What the engine derived from the case's physical inputs.
-struct DerivedNumerics {
-  double dt = 0;            // s
-  double rayleigh_time = 0; // s, of the smallest grain
-  double skin = 0;          // m
-  int threads = 1;
-  std::vector<std::string> warnings;
-};
-
-/// Materials 0 (grains) and 1 (walls), contacts pp and pw, time step and list settings of a case.
-struct EngineSetup {
-  dem::Settings settings;
-  std::vector<dem::Material> materials;
-  dem::ContactSpec pp, pw;
-  double rolling_damping = 0.3; // eta_r of the EPSD rolling model (dem.rolling_damping)
-  DerivedNumerics derived;
-  dem::System make_system() const;
-};
-EngineSetup engine_setup(const Case& c, double smallest_radius);
-
-/// The resolved case as a checkpoint records it (dem::CaseRecord: the keys and values of
-/// Case::resolved) for the run `run` ("tilt", "roll", "bounce", "repose", "slot"): a resume is
-/// refused when any of them differs. Left out: the tables of the other experiments (they do not
-/// enter this run), and the keys a resumed run may change without changing its results
-/// (dem.threads: the thread count; dem.checkpoint_interval: when the next checkpoints are written;
-/// case.name and case.description: labels).
-dem::CaseRecord checkpoint_record(const Case& c, std::string_view run);
-
-/// `dir` and its parents created if missing; FileError naming the folder and the cause.
-void make_folder(const std::filesystem::path& dir);
 
 struct ExperimentOptions {
   std::filesystem::path out_dir;           // empty: no files

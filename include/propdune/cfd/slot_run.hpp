@@ -2,7 +2,7 @@
 // The seed's slot experiment (Energies 2020, 13, 2099, section 3.1.3, Figs 9-17) as a coupled
 // CFD-DEM run: slurry enters a 0.25 m x 6 mm x 0.05 m slot, the grains settle into a dune, and
 // the bed profile h(x, t) taken from the grains gives the same dune metrics as the ROM
-// (rom::dune_metrics).
+// (dune_metrics, core/dune_metrics.hpp).
 //
 // Geometry (x along the slot from the inlet, y across the aperture, z up): DEM plane walls at the
 // floor z = 0, the roof z = H, the inlet plane x = 0 and the two fracture faces y = 0 and y = W
@@ -34,7 +34,7 @@
 
 #include "propdune/cfd/coupling.hpp"
 #include "propdune/core/case.hpp"
-#include "propdune/rom/metrics.hpp"
+#include "propdune/core/dune_metrics.hpp"
 
 namespace propdune::cfd {
 
@@ -48,7 +48,7 @@ struct SlotRunOptions {
 /// One output time.
 struct SlotSample {
   double t = 0;                  // s
-  rom::DuneMetrics metrics{};    // of the bed profile
+  DuneMetrics metrics{};    // of the bed profile
   long grains_in_slot = 0, inserted = 0, flowed_out = 0, leaked = 0;
   double slot_mass = 0, inserted_mass = 0, out_mass = 0; // kg
   double inlet_flux = 0, outlet_flux = 0;                // m^3/s of fluid

@@ -71,6 +71,9 @@ std::filesystem::path closures_dir();
 const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec();
 /// The closure-set part of `propdune reference` (Markdown).
 std::string closure_set_reference_markdown();
+/// `propdune reference` (Markdown): the case file (case_tables_reference_markdown), then the
+/// closure-set files.
+std::string case_file_reference_markdown();
 /// Load a set by name ("default", "paper") from closures_dir(), or from a path ending in .toml
 /// (a regular file of at most 1 MiB).
 /// Throws InputError naming the file, key, value and allowed range; lists the available sets

@@ -111,8 +111,9 @@ struct ResolvedParam {
   std::string as_given;   // the file's text, or how it was derived
 };
 
-/// The reference in Markdown: the case file, then the closure-set files.
-std::string case_file_reference_markdown();
+/// The case file's part of the reference in Markdown (its title, conventions and tables); the
+/// whole reference, with the closure-set files, is closures::case_file_reference_markdown().
+std::string case_tables_reference_markdown();
 
 namespace params_detail {
 std::string kind_text(ParamKind kind, units::Dim dim, const std::vector<std::string_view>& choices);

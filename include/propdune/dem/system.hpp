@@ -136,7 +136,7 @@ struct Settings {
 };
 
 /// The resolved inputs a checkpoint was computed with, as (key, value) text pairs (the keys and
-/// values of Case::resolved, less those a resumed run may change: calib::checkpoint_record).
+/// values of Case::resolved, less those a resumed run may change: checkpoint_record, case_setup.hpp).
 using CaseRecord = std::vector<std::pair<std::string, std::string>>;
 
 /// Checkpoint file layout: 8-byte magic, u64 payload size, u64 FNV-1a of the payload, payload.

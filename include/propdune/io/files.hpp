@@ -34,6 +34,9 @@ void sync_and_close(int fd, const std::filesystem::path& path);
 /// Rename `tmp` over `file` and fsync the folder; on failure removes `tmp` and throws FileError.
 void commit_temporary(const std::filesystem::path& tmp, const std::filesystem::path& file);
 
+/// `dir` and its parents created if missing; FileError naming the folder and the cause.
+void make_folder(const std::filesystem::path& dir);
+
 /// Read a whole input file: a regular file (not a device, FIFO or folder) of at most `max_bytes`.
 /// `what` names it in errors ("case file", "closure set"); InputError on any refusal.
 std::string read_regular_file(const std::filesystem::path& file, std::size_t max_bytes, std::string_view what);

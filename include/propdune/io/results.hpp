@@ -1,35 +1,16 @@
 #pragma once
-// Result files of the ROM: JSON summaries, CSV profiles and the dune plot. Every file is written
-// atomically (io/files.hpp) and summary.json, written last, marks the set complete.
-#include <filesystem>
-#include <string>
-
+// The JSON pieces every result file shares: the resolved inputs of a case and the dune metrics of
+// a bed profile. The result sets themselves are the levels' own (rom/results.hpp for the ROM,
+// the DEM experiments and the slot run write theirs); every file is written atomically
+// (io/files.hpp).
 #include <nlohmann/json_fwd.hpp>
 
-#include "propdune/closures/closure_set.hpp"
 #include "propdune/core/case.hpp"
-#include "propdune/io/files.hpp"
-#include "propdune/rom/equilibrium.hpp"
-#include "propdune/rom/simulate.hpp"
+#include "propdune/core/dune_metrics.hpp"
 
 namespace propdune::io {
 
 nlohmann::json resolved_json(const Case& c);
-nlohmann::json closure_set_json(const closures::ClosureSet& s);
-nlohmann::json model_constants_json(const rom::SlotModel& m);
-nlohmann::json equilibrium_json(const rom::EquilibriumEstimate& e);
-nlohmann::json metrics_json(const rom::DuneMetrics& m);
-nlohmann::json simulation_json(const Case& c, const closures::ClosureSet& s, const rom::SlotModel& m,
-                               const rom::EquilibriumEstimate& e, const rom::SimulationResult& r);
-
-struct WrittenFiles {
-  std::filesystem::path profiles_csv, summary_json, plot; // plot empty if no plotter
-  std::string plot_message;                               // why there is no plot
-};
-/// profiles.csv (t, x, h, c per cell and output time), dune_profiles.dat, dune.gp, dune.svg
-/// (gnuplot, at most 12 curves), then summary.json last: the commit marker of the set.
-WrittenFiles write_simulation(OutputDir& dir, const Case& c, const closures::ClosureSet& s,
-                              const rom::SlotModel& m, const rom::EquilibriumEstimate& e,
-                              const rom::SimulationResult& r);
+nlohmann::json metrics_json(const DuneMetrics& m);
 
 } // namespace propdune::io

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "propdune/rom/equilibrium.hpp"
-#include "propdune/rom/metrics.hpp"
+#include "propdune/core/dune_metrics.hpp"
 #include "propdune/rom/model.hpp"
 
 namespace propdune::rom {

@@ -1,12 +1,12 @@
-// Dune metrics of a bed profile (definitions in metrics.hpp).
-#include "propdune/rom/metrics.hpp"
+// Dune metrics of a bed profile (definitions in core/dune_metrics.hpp).
+#include "propdune/core/dune_metrics.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
 
-namespace propdune::rom {
+namespace propdune {
 namespace {
 
 /// Least-squares slope of the points of [lo, hi) whose h is within [band_lo, band_hi].
@@ -79,4 +79,4 @@ DuneMetrics dune_metrics(std::span<const double> x, std::span<const double> h, d
   return m;
 }
 
-} // namespace propdune::rom
+} // namespace propdune

@@ -1,6 +1,7 @@
 #pragma once
 // Dune metrics: one definition, a bed profile h(x) in, numbers out; used for ROM profiles and
-// (later) for bed profiles taken from CFD-DEM particles, so both are measured the same way.
+// for bed profiles taken from CFD-DEM particles, so both are measured the same way (in core, below
+// both levels, so that neither depends on the other).
 //
 // Definitions (x from the inlet, h the bank height):
 //  - crest: h_c = max h. The crest plateau is the set of points with h >= 0.99 h_c; x_up and
@@ -20,7 +21,7 @@
 #include <optional>
 #include <span>
 
-namespace propdune::rom {
+namespace propdune {
 
 struct DuneMetrics {
   double crest_height;   // m
@@ -40,4 +41,4 @@ struct DuneMetrics {
 DuneMetrics dune_metrics(std::span<const double> x, std::span<const double> h, double slot_height,
                          double packing, double aperture, double grain_density);
 
-} // namespace propdune::rom
+} // namespace propdune

@@ -2,7 +2,7 @@
 // The one reader of declared tables (core/params.hpp), for case files and closure sets: unknown
 // keys, units, exact bounds, defaults and derivations, control characters, the binding to the
 // target's fields, the echo, and the table's cross-key rules, all from the declaration.
-// Private to the library (src/).
+// For the library's readers (io/case_file.cpp, closures/closure_set.cpp), not for users.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>

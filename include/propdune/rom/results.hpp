@@ -1,0 +1,32 @@
+#pragma once
+// Result files of the ROM: JSON summaries, CSV profiles and the dune plot. Every file is written
+// atomically (io/files.hpp) and summary.json, written last, marks the set complete.
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "propdune/closures/closure_set.hpp"
+#include "propdune/core/case.hpp"
+#include "propdune/io/files.hpp"
+#include "propdune/rom/equilibrium.hpp"
+#include "propdune/rom/simulate.hpp"
+
+namespace propdune::rom {
+
+nlohmann::json closure_set_json(const closures::ClosureSet& s);
+nlohmann::json model_constants_json(const SlotModel& m);
+nlohmann::json equilibrium_json(const EquilibriumEstimate& e);
+nlohmann::json simulation_json(const Case& c, const closures::ClosureSet& s, const SlotModel& m,
+                               const EquilibriumEstimate& e, const SimulationResult& r);
+
+struct WrittenFiles {
+  std::filesystem::path profiles_csv, summary_json, plot; // plot empty if no plotter
+  std::string plot_message;                               // why there is no plot
+};
+/// profiles.csv (t, x, h, c per cell and output time), dune_profiles.dat, dune.gp, dune.svg
+/// (gnuplot, at most 12 curves), then summary.json last: the commit marker of the set.
+WrittenFiles write_simulation(io::OutputDir& dir, const Case& c, const closures::ClosureSet& s,
+                              const SlotModel& m, const EquilibriumEstimate& e, const SimulationResult& r);
+
+} // namespace propdune::rom

@@ -1,0 +1,3 @@
+#pragma once
+#include "propdune/low/low.hpp"
+inline int high_value() { return low_value() + 1; }

@@ -1,0 +1,2 @@
+#pragma once
+inline int low_value() { return 1; }
