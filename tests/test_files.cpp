@@ -195,3 +195,36 @@ TEST_CASE("gnuplot gets the labels as data: a hostile name runs nothing", "[io][
   for (const auto& e : fs::directory_iterator(d.path))
     CHECK(e.path().filename().string().rfind(".propdune-tmp.", 0) != 0);
 }
+
+TEST_CASE("a link planted in place of a subfolder is removed, its target untouched", "[io][files]") {
+  TempDir d;
+  fs::create_directories(d.path / "victim");
+  { std::ofstream(d.path / "victim" / "frame_00000.vtu") << "precious"; }
+  fs::create_directories(d.path / "out");
+  fs::create_directory_symlink("../victim", d.path / "out" / "vtk");
+  io::make_subfolder(d.path / "out" / "vtk");
+  CHECK_FALSE(fs::is_symlink(d.path / "out" / "vtk"));
+  CHECK(fs::is_directory(d.path / "out" / "vtk"));
+  io::write_file_atomic(d.path / "out" / "vtk" / "frame_00000.vtu", "<VTKFile/>");
+  CHECK(slurp(d.path / "victim" / "frame_00000.vtu") == "precious");
+  // An existing real subfolder keeps its files.
+  io::make_subfolder(d.path / "out" / "vtk");
+  CHECK(slurp(d.path / "out" / "vtk" / "frame_00000.vtu") == "<VTKFile/>");
+}
+
+TEST_CASE("a file's head and size are read without reading the rest", "[io][files]") {
+  TempDir d;
+  const fs::path f = d.path / "big.bin";
+  { std::ofstream(f) << "HEADER01"; }
+  fs::resize_file(f, std::uint64_t{1} << 32); // 4 GiB, sparse
+  const auto h = io::read_regular_file_head(f, 8, "checkpoint");
+  CHECK(h.bytes == "HEADER01");
+  CHECK(h.size == (std::uint64_t{1} << 32));
+  CHECK(io::memory_cap_bytes() > (std::size_t{1} << 20));
+}
+
+TEST_CASE("printable escapes bidirectional overrides", "[io][printable]") {
+  CHECK(printable("abc\xe2\x80\xae" "def") == "abc\\u{202e}def"); // RIGHT-TO-LEFT OVERRIDE
+  CHECK(printable("\xe2\x81\xa6x\xe2\x81\xa9") == "\\u{2066}x\\u{2069}");
+  CHECK(printable("\xe2\x80\x94") == "\xe2\x80\x94"); // an em dash stays
+}

@@ -82,7 +82,7 @@ public:
     }
     const std::string stem = fmt::format("{}_{:05d}", name_, frames_);
     const auto dir = opt_.out_dir / "vtk";
-    make_folder(dir);
+    io::make_subfolder(dir);
     io::write_vtu_points(dir / (stem + ".vtu"), p.x, {radius, vel, ang, id});
     // Walls as rectangles (infinite ones drawn 5 cm wide), at their pose now.
     std::vector<Vec3> verts;

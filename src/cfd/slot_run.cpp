@@ -314,7 +314,7 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
   auto write_vtk = [&](double t) {
     if (!files || !c.dem.vtk) return;
     const auto dir = opt.out_dir / "vtk";
-    io::make_folder(dir);
+    io::make_subfolder(dir);
     const auto& p = s.particles();
     io::VtkField radius{"radius", 1, {}}, vel{"velocity", 3, {}}, id{"id", 1, {}}, fext{"fluid_force", 3, {}};
     for (std::size_t i = 0; i < p.size(); ++i) {

@@ -191,7 +191,7 @@ int cmd_repose_sweep(const DemOptions& o) {
                         "--out");
   const std::filesystem::path& out = out_dir.path();
   out_dir.begin_set("sweep.json");
-  io::make_folder(out / "runs");
+  io::make_subfolder(out / "runs");
   fmt::print("propdune {} calibrate repose-sweep: case '{}', {} pairs, output {}\n", PROPDUNE_VERSION,
              printable(base.name), pairs.size(), printable(out.string()));
   json results = json::array();
@@ -219,6 +219,7 @@ int cmd_repose_sweep(const DemOptions& o) {
       }
       DemOptions run_opt = o;
       run_opt.out_dir = (out / "runs" / tag).string();
+      io::make_subfolder(run_opt.out_dir); // never through a link planted in its place
       run_opt.resume = true; // a killed sweep resumes the interrupted run from its checkpoint
       auto e = experiment_options(run_opt, "repose");
       if (!o.quiet) {

@@ -30,8 +30,11 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    // --help and --version exit 0; every usage error exits 2 like any other bad input.
-    return app.exit(e) == 0 ? 0 : 2;
+    // --help and --version exit 0; every usage error exits 2 like any other bad input. CLI11's
+    // message quotes the command line: printed through printable(), like every other message.
+    if (e.get_exit_code() == 0) return app.exit(e);
+    fmt::print(stderr, "propdune: usage error: {}\nRun with --help for more information.\n", printable(e.what()));
+    return 2;
   }
   if (!action) return 0;
   try {

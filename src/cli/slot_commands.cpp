@@ -82,6 +82,8 @@ int cmd_compare(const SlotOptions& o) {
   io::OutputDir out_dir(o.out_dir.empty() ? std::filesystem::path("propdune-out") / "compare"
                                           : std::filesystem::path(o.out_dir));
   const std::filesystem::path& out = out_dir.path();
+  io::make_subfolder(out / "rom"); // a link planted in place of a subfolder is removed, not followed
+  io::make_subfolder(out / "cfd-dem");
   io::OutputDir rom_dir(out / "rom"), dem_dir(out / "cfd-dem"); // each subfolder locked too
   out_dir.begin_set("compare.json");
   fmt::print("propdune {} compare: case '{}' through the ROM and through CFD-DEM\n", PROPDUNE_VERSION, printable(c.name));

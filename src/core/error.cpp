@@ -40,6 +40,16 @@ std::string printable(std::string_view text) {
       ++i;
       continue;
     }
+    // Bidirectional overrides and isolates (U+202A..U+202E, U+2066..U+2069) reorder what the
+    // terminal shows ("Trojan Source"): written as \u{....}.
+    if (len == 3 && b == 0xe2) {
+      const auto b1 = static_cast<unsigned char>(text[i + 1]), b2 = static_cast<unsigned char>(text[i + 2]);
+      if ((b1 == 0x80 && b2 >= 0xaa && b2 <= 0xae) || (b1 == 0x81 && b2 >= 0xa6 && b2 <= 0xa9)) {
+        out += fmt::format("\\u{{{:04x}}}", (0x2 << 12) | ((b1 & 0x3f) << 6) | (b2 & 0x3f));
+        i += 3;
+        continue;
+      }
+    }
     out.append(text.substr(i, len));
     i += len;
   }

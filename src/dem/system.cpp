@@ -1124,6 +1124,25 @@ void System::write_checkpoint(const std::filesystem::path& file, const std::stri
 }
 
 std::string System::read_checkpoint(const std::filesystem::path& file, const CaseRecord& expected) {
+  // 0. The header alone first: a file whose size disagrees with the size its header declares, or
+  // one larger than half the machine's memory, is refused before the rest is read.
+  {
+    const auto head = io::read_regular_file_head(file, kCheckpointHeaderBytes, "DEM checkpoint");
+    if (head.bytes.size() == kCheckpointHeaderBytes && std::memcmp(head.bytes.data(), kMagic, sizeof kMagic) == 0) {
+      std::uint64_t declared = 0;
+      std::memcpy(&declared, head.bytes.data() + sizeof kMagic, sizeof declared);
+      const std::uint64_t have = head.size - kCheckpointHeaderBytes;
+      const auto unusable = [&](const std::string& why) {
+        return InputError(fmt::format("{}: not a usable DEM checkpoint: {}; delete it or run without --resume",
+                                      printable(file.string()), why));
+      };
+      if (declared > have) throw unusable(fmt::format("truncated: {} bytes of state, the header says {}", have, declared));
+      if (declared < have) throw unusable(fmt::format("{} bytes past the end of the state the header gives", have - declared));
+      const std::uint64_t cap = std::min<std::uint64_t>(kMaxCheckpointBytes, io::memory_cap_bytes());
+      if (head.size > cap)
+        throw unusable(fmt::format("{} bytes: more than this machine can load (up to {}, half its memory)", head.size, cap));
+    }
+  }
   Reader r(io::read_regular_file(file, kMaxCheckpointBytes, "DEM checkpoint"), printable(file.string()));
   // 1. Envelope: magic, size, checksum.
   if (r.buf.size() < 7 || std::memcmp(r.buf.data(), kMagic, 7) != 0)

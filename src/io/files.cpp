@@ -2,6 +2,7 @@
 // followed, exclusive creation, fsync of file and folder, advisory lock) are not in <filesystem>.
 #include "propdune/io/files.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -136,6 +137,36 @@ std::string read_regular_file(const fs::path& file, std::size_t max_bytes, std::
   return data;
 }
 
+FileHead read_regular_file_head(const fs::path& file, std::size_t n, std::string_view what) {
+  const std::string name = printable(file.string());
+  const int fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw InputError(fmt::format("{}: cannot open the {}: {}", name, what, std::strerror(errno)));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    throw InputError(fmt::format("{}: the {} is not a regular file", name, what));
+  }
+  FileHead h;
+  h.size = static_cast<std::uint64_t>(st.st_size);
+  h.bytes.resize(std::min<std::uint64_t>(n, h.size));
+  std::size_t got = 0;
+  while (got < h.bytes.size()) {
+    const ssize_t k = ::read(fd, h.bytes.data() + got, h.bytes.size() - got);
+    if (k < 0 && (errno == EINTR || errno == EAGAIN)) continue;
+    if (k <= 0) break;
+    got += static_cast<std::size_t>(k);
+  }
+  ::close(fd);
+  h.bytes.resize(got);
+  return h;
+}
+
+std::size_t memory_cap_bytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+  if (pages <= 0 || page <= 0) return std::size_t{1} << 32; // unknown: 4 GiB
+  return static_cast<std::size_t>(pages) / 2 * static_cast<std::size_t>(page);
+}
+
 OutputDir::OutputDir(fs::path dir, std::string_view option) : dir_(std::move(dir)) {
   const std::string name = printable(dir_.string());
   std::error_code ec;
@@ -182,6 +213,15 @@ void OutputDir::begin_set(std::string_view marker) {
 void OutputDir::commit(std::string_view bytes) {
   if (marker_.empty()) throw std::logic_error("OutputDir::commit without begin_set");
   write_file_atomic(dir_ / marker_, bytes);
+}
+
+void make_subfolder(const std::filesystem::path& dir) {
+  // A link planted in place of the subfolder is removed, never written through (its target is
+  // left alone), like a planted link in place of a file.
+  std::error_code ec;
+  if (fs::is_symlink(fs::symlink_status(dir, ec)) && ::unlink(dir.c_str()) != 0)
+    fail(dir, "cannot remove the link in place of the folder", errno);
+  make_folder(dir);
 }
 
 void make_folder(const std::filesystem::path& dir) {

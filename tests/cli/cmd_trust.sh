@@ -92,6 +92,19 @@ ls -a out-full | grep -q '^\.propdune-tmp\.' && fail "the failed run left a temp
 rc=$?
 [[ $rc -eq 2 ]] || fail "a usage error (no case file): exit $rc, expected 2"
 "$bin" --help >/dev/null 2>&1 || fail "--help exited $?"
+# The command line quoted in a usage error is escaped too.
+"$bin" check "$base" --bogus $'\e[31m' >/dev/null 2>err.txt
+rc=$?
+[[ $rc -eq 2 ]] || fail "an unknown option: exit $rc, expected 2"
+LC_ALL=C grep -q $'\x1b' err.txt && fail "a raw ESC from the command line reached the terminal"
+grep -qF '\x1b' err.txt || fail "the usage error does not show the ESC escaped: $(cat err.txt)"
+
+# 2b. A link planted in place of a subfolder (vtk/ of a DEM experiment) is removed, not followed.
+mkdir -p victimdir out-sub && echo PRECIOUS >victimdir/bounce_00000.vtu && ln -s ../victimdir out-sub/vtk
+timeout 120 "$bin" dem bounce "$src/examples/dem/calibration-plexiglass.toml" --out out-sub --quiet >/dev/null 2>err.txt ||
+  fail "dem bounce with a planted vtk link exited $?: $(cat err.txt)"
+[[ "$(cat victimdir/bounce_00000.vtu)" == PRECIOUS ]] || fail "a planted subfolder link was followed"
+[[ $(ls victimdir | wc -l) -eq 1 ]] || fail "files were written into the planted link's target"
 
 # 7. However many profiles a run writes, the plot holds at most 12 curves.
 make_case many.toml 'name = "many"' 's|^output_interval = "0.25 s"|output_interval = "0.01 s"|'

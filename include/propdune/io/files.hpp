@@ -12,6 +12,7 @@
 // --out stops at once with a clear message instead of mixing files.
 // Inputs: regular files only, with a size cap (no /dev/zero, no FIFO).
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -36,10 +37,23 @@ void commit_temporary(const std::filesystem::path& tmp, const std::filesystem::p
 
 /// `dir` and its parents created if missing; FileError naming the folder and the cause.
 void make_folder(const std::filesystem::path& dir);
+/// A subfolder the program names inside an output folder (vtk/, runs/<pair>/, rom/): a link
+/// planted in its place is removed first, so nothing is written through it. (The --out folder
+/// itself may be a link: that one is the user's choice, made with make_folder / OutputDir.)
+void make_subfolder(const std::filesystem::path& dir);
 
 /// Read a whole input file: a regular file (not a device, FIFO or folder) of at most `max_bytes`.
 /// `what` names it in errors ("case file", "closure set"); InputError on any refusal.
 std::string read_regular_file(const std::filesystem::path& file, std::size_t max_bytes, std::string_view what);
+/// The first `n` bytes of a regular file (fewer when it is shorter) and its size in bytes: lets a
+/// reader check a header's declared size against the file before reading the rest.
+struct FileHead {
+  std::string bytes;
+  std::uint64_t size = 0;
+};
+FileHead read_regular_file_head(const std::filesystem::path& file, std::size_t n, std::string_view what);
+/// Half the machine's physical memory: the most a reader may load of a file whose size it is told.
+std::size_t memory_cap_bytes();
 
 /// An output folder held by this process: created if needed, checked writable before any work,
 /// locked against a second propdune run, stale temporaries of killed runs removed.
