@@ -109,56 +109,56 @@ void remove_file(const fs::path& file) {
   if (::unlink(file.c_str()) != 0 && errno != ENOENT) fail(file, "cannot remove the file", errno);
 }
 
+namespace {
+
+/// An open regular file (not a device, FIFO or folder) and its size; closed with the object.
+struct RegularFile {
+  int fd = -1;
+  std::uint64_t size = 0;
+  RegularFile(const fs::path& file, std::string_view what) {
+    // O_NONBLOCK: opening a FIFO must not wait for a writer; the type is checked right after.
+    fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0)
+      throw InputError(fmt::format("{}: cannot open the {}: {}", printable(file.string()), what, std::strerror(errno)));
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+      ::close(fd);
+      throw InputError(fmt::format("{}: the {} is not a regular file", printable(file.string()), what));
+    }
+    size = static_cast<std::uint64_t>(st.st_size);
+  }
+  ~RegularFile() { ::close(fd); }
+  RegularFile(const RegularFile&) = delete;
+  RegularFile& operator=(const RegularFile&) = delete;
+
+  /// Up to `n` bytes from the start (fewer if the file shrank while reading).
+  std::string read(std::size_t n) const {
+    std::string data(n, '\0');
+    std::size_t got = 0;
+    while (got < n) {
+      const ssize_t k = ::read(fd, data.data() + got, n - got);
+      if (k < 0 && (errno == EINTR || errno == EAGAIN)) continue;
+      if (k <= 0) break;
+      got += static_cast<std::size_t>(k);
+    }
+    data.resize(got);
+    return data;
+  }
+};
+
+} // namespace
+
 std::string read_regular_file(const fs::path& file, std::size_t max_bytes, std::string_view what) {
-  const std::string name = printable(file.string());
-  // O_NONBLOCK: opening a FIFO must not wait for a writer; the type is checked right after.
-  const int fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) throw InputError(fmt::format("{}: cannot open the {}: {}", name, what, std::strerror(errno)));
-  struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    throw InputError(fmt::format("{}: the {} is not a regular file", name, what));
-  }
-  if (static_cast<unsigned long long>(st.st_size) > max_bytes) {
-    ::close(fd);
-    throw InputError(fmt::format("{}: the {} has {} bytes: allowed up to {}", name, what,
-                                 static_cast<long long>(st.st_size), max_bytes));
-  }
-  std::string data(static_cast<std::size_t>(st.st_size), '\0');
-  std::size_t got = 0;
-  while (got < data.size()) {
-    const ssize_t n = ::read(fd, data.data() + got, data.size() - got);
-    if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
-    if (n <= 0) break; // shrank while reading: keep what is there
-    got += static_cast<std::size_t>(n);
-  }
-  ::close(fd);
-  data.resize(got);
-  return data;
+  const RegularFile f(file, what);
+  if (f.size > max_bytes)
+    throw InputError(fmt::format("{}: the {} has {} bytes: allowed up to {}", printable(file.string()), what, f.size,
+                                 max_bytes));
+  return f.read(static_cast<std::size_t>(f.size));
 }
 
 FileHead read_regular_file_head(const fs::path& file, std::size_t n, std::string_view what) {
-  const std::string name = printable(file.string());
-  const int fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) throw InputError(fmt::format("{}: cannot open the {}: {}", name, what, std::strerror(errno)));
-  struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    throw InputError(fmt::format("{}: the {} is not a regular file", name, what));
-  }
-  FileHead h;
-  h.size = static_cast<std::uint64_t>(st.st_size);
-  h.bytes.resize(std::min<std::uint64_t>(n, h.size));
-  std::size_t got = 0;
-  while (got < h.bytes.size()) {
-    const ssize_t k = ::read(fd, h.bytes.data() + got, h.bytes.size() - got);
-    if (k < 0 && (errno == EINTR || errno == EAGAIN)) continue;
-    if (k <= 0) break;
-    got += static_cast<std::size_t>(k);
-  }
-  ::close(fd);
-  h.bytes.resize(got);
-  return h;
+  const RegularFile f(file, what);
+  return {f.read(static_cast<std::size_t>(std::min<std::uint64_t>(n, f.size))), f.size};
 }
 
 std::size_t memory_cap_bytes() {
