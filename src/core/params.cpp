@@ -532,6 +532,88 @@ const std::vector<TableSpec>& case_file_spec() {
                                         fmt_si(p.cell_length), fmt_si(2 * p.column_width)));
             }},
        }},
+      {"bedload", false, false,
+       "Periodic bedload cell (propdune dem bedload; calib/bedload.hpp): a section of the slot, periodic along x, "
+       "a bed of grains on a floor of glued grains between the two faces (slot.aperture, the grain-wall contacts), "
+       "the open gap over it up to the slot top, sheared by the column-averaged flow. Defaults grow with the grain.",
+       {
+           {"length", K::quantity, Dim::length, {}, 1e-5, 1.0, "Periodic length L along x.", {},
+            "40 x the largest grain", TO(bedload.length), DERIVE(40 * largest_diameter(c))},
+           {"bed_depth", K::quantity, Dim::length, {}, 1e-5, 0.5,
+            "Depth of the mobile bed once settled, above the glued floor layer.", {}, "6 x the mass-mean diameter",
+            TO(bedload.bed_depth), DERIVE(6 * c.proppant.sizes.mass_mean())},
+           {"gap", K::quantity, Dim::length, {}, 1e-5, 0.5,
+            "Open gap over the settled bed up to the slot top (the ROM's H - h).", {}, "5 x the mass-mean diameter",
+            TO(bedload.gap), DERIVE(5 * c.proppant.sizes.mass_mean())},
+           {"drive", K::choice, Dim::dimensionless, {}, 0, 0,
+            "What drives the flow: a flow rate per unit aperture or a pressure gradient.",
+            {"flow-rate", "pressure-gradient"}, {}, TO(bedload.drive)},
+           {"flow_rate", K::quantity, Dim::flow_rate_per_width, {}, 0.0, 1.0,
+            "Flow rate per unit aperture, m^2/s (the ROM's U (H - h) over a bank; drive = flow-rate).", {},
+            "0.3 m/s x gap (the seed's inlet velocity)", TO(bedload.flow_rate), DERIVE(0.3 * c.bedload.gap)},
+           {"pressure_gradient", K::quantity, Dim::pressure_gradient, 0.0, 0.0, 1e7,
+            "Driving pressure gradient -dp/dx (drive = pressure-gradient).", {}, {}, TO(bedload.pressure_gradient)},
+           {"settle_time", K::quantity, Dim::time, 0.3, 0.01, 100.0, "Time the rained-in bed settles with no flow.",
+            {}, {}, TO(bedload.settle_time)},
+           {"spin_up", K::quantity, Dim::time, 0.5, 0.0, 1000.0,
+            "Time with the drive on before the averaging starts (the bed adjusts).", {}, {}, TO(bedload.spin_up)},
+           {"duration", K::quantity, Dim::time, 2.0, 1e-3, 1e4, "Averaging window after the spin-up.", {}, {},
+            TO(bedload.duration)},
+           {"batches", K::integer, Dim::dimensionless, 10.0, 2.0, 1000.0,
+            "Batch means of the flux over the averaging window (its standard error).", {}, {}, TO(bedload.batches)},
+           {"coupling_interval", K::quantity, Dim::time, 2e-4, 1e-6, 1e-2,
+            "Fluid time step = coupling interval (the fluid is implicit; the grains' drag relaxes in ~1e-2 s).", {}, {},
+            TO(bedload.coupling_interval)},
+           {"cells_per_diameter", K::quantity, Dim::dimensionless, 4.0, 1.0, 20.0,
+            "Fluid cells per mass-mean diameter over the height.", {}, {}, TO(bedload.cells_per_diameter)},
+           {"cessation", K::boolean, Dim::dimensionless, 0.0, 0, 1,
+            "After the steady run, step the drive down until transport stops (the cessation threshold theta_c).", {},
+            {}, TO(bedload.cessation)},
+           {"cessation_factor", K::quantity, Dim::dimensionless, 0.85, 0.3, 0.99, "Drive multiplier per step.", {}, {},
+            TO(bedload.cessation_factor)},
+           {"cessation_step", K::quantity, Dim::time, 0.5, 0.01, 100.0,
+            "Time per step of the cessation run (its first fifth not averaged).", {}, {}, TO(bedload.cessation_step)},
+           {"cessation_flux", K::quantity, Dim::dimensionless, 1e-3, 1e-7, 1.0,
+            "q_s / sqrt(R g d^3) below which transport has stopped.", {}, {}, TO(bedload.cessation_flux)},
+           {"cessation_max_steps", K::integer, Dim::dimensionless, 30.0, 1.0, 1000.0, "Most steps of the cessation run.",
+            {}, {}, TO(bedload.cessation_max_steps)},
+       },
+       {
+           {"length >= 4 x the largest grain", "length", false,
+            [](const Scope& s) -> std::optional<Broken> {
+              const double dmax = largest_diameter(s.target);
+              const double v = s.target.bedload.length;
+              if (v >= 4 * dmax) return {};
+              return broken(fmt::format("{} m is too short for a periodic cell: allowed from 4 x the largest grain "
+                                        "({} m)", fmt_si(v), fmt_si(4 * dmax)));
+            }},
+           {"gap >= 1 largest grain", "gap", false,
+            [](const Scope& s) -> std::optional<Broken> {
+              const double dmax = largest_diameter(s.target);
+              const double v = s.target.bedload.gap;
+              if (v >= dmax) return {};
+              return broken(fmt::format("{} m leaves no open gap: allowed from the largest grain ({} m)", fmt_si(v),
+                                        fmt_si(dmax)));
+            }},
+           {"bed_depth >= 2 largest grains", "bed_depth", false,
+            [](const Scope& s) -> std::optional<Broken> {
+              const double dmax = largest_diameter(s.target);
+              const double v = s.target.bedload.bed_depth;
+              if (v >= 2 * dmax) return {};
+              return broken(fmt::format("{} m is not a bed: allowed from 2 x the largest grain ({} m)", fmt_si(v),
+                                        fmt_si(2 * dmax)));
+            }},
+           {"a drive > 0", "flow_rate", false,
+            [](const Scope& s) -> std::optional<Broken> {
+              const BedloadCell& b = s.target.bedload;
+              if (b.drive == "flow-rate" && !(b.flow_rate > 0))
+                return broken(fmt::format("{} m^2/s: drive = flow-rate needs a flow_rate > 0", fmt_si(b.flow_rate)));
+              if (b.drive == "pressure-gradient" && !(b.pressure_gradient > 0))
+                return broken(fmt::format("pressure_gradient = {} Pa/m: drive = pressure-gradient needs it > 0",
+                                          fmt_si(b.pressure_gradient)));
+              return {};
+            }},
+       }},
       {"numerics", false, false, "Discretisation and solver settings.",
        {
            {"cells", K::integer, Dim::dimensionless, 250.0, 4.0, 200000.0, "Finite volumes along x.", {}, {},

@@ -201,6 +201,8 @@ constexpr UnitDef pressure_units[] = {{"Pa", 1.0},  {"kPa", 1e3},        {"MPa",
 constexpr UnitDef angle_units[] = {{"rad", 1.0}, {"deg", units::degree}};
 constexpr UnitDef mass_units[] = {{"kg", 1.0}, {"g", 1e-3}, {"lb", units::pound}};
 constexpr UnitDef acceleration_units[] = {{"m/s2", 1.0}, {"ft/s2", units::foot}, {"g0", units::g_standard}};
+constexpr UnitDef flow_rate_per_width_units[] = {{"m2/s", 1.0}, {"cm2/s", 1e-4}, {"mm2/s", 1e-6}, {"L/s/m", 1e-3}};
+constexpr UnitDef pressure_gradient_units[] = {{"Pa/m", 1.0}, {"kPa/m", 1e3}, {"MPa/m", 1e6}, {"psi/ft", units::psi / units::foot}};
 
 // Forces (parse_force): not a Dim, so neither the case-insensitive step nor the "is a unit of"
 // hints apply; gram-force and pound-force with standard gravity.
@@ -210,7 +212,8 @@ constexpr UnitDef force_units[] = {{"N", 1.0},   {"mN", 1e-3}, {"uN", 1e-6},
 
 constexpr Dim all_dims[] = {Dim::dimensionless, Dim::length,    Dim::time,    Dim::velocity,
                             Dim::flow_rate,     Dim::viscosity, Dim::density, Dim::pressure,
-                            Dim::angle,         Dim::mass,      Dim::acceleration};
+                            Dim::angle,         Dim::mass,      Dim::acceleration,
+                            Dim::flow_rate_per_width, Dim::pressure_gradient};
 
 std::span<const UnitDef> table(Dim dim) {
   switch (dim) {
@@ -225,6 +228,8 @@ std::span<const UnitDef> table(Dim dim) {
   case Dim::angle: return angle_units;
   case Dim::mass: return mass_units;
   case Dim::acceleration: return acceleration_units;
+  case Dim::flow_rate_per_width: return flow_rate_per_width_units;
+  case Dim::pressure_gradient: return pressure_gradient_units;
   }
   throw InputError("internal: unknown unit dimension");
 }
@@ -243,6 +248,8 @@ std::string_view dim_phrase(Dim dim) {
   case Dim::angle: return "an angle";
   case Dim::mass: return "a mass";
   case Dim::acceleration: return "an acceleration";
+  case Dim::flow_rate_per_width: return "a flow rate per unit width";
+  case Dim::pressure_gradient: return "a pressure gradient";
   }
   return "a quantity";
 }
@@ -332,6 +339,8 @@ std::string_view si_unit(Dim dim) {
   case Dim::angle: return "rad";
   case Dim::mass: return "kg";
   case Dim::acceleration: return "m/s^2";
+  case Dim::flow_rate_per_width: return "m^2/s";
+  case Dim::pressure_gradient: return "Pa/m";
   }
   return "?";
 }
@@ -349,6 +358,8 @@ std::string_view dim_name(Dim dim) {
   case Dim::angle: return "angle";
   case Dim::mass: return "mass";
   case Dim::acceleration: return "acceleration";
+  case Dim::flow_rate_per_width: return "flow rate per unit width";
+  case Dim::pressure_gradient: return "pressure gradient";
   }
   return "?";
 }

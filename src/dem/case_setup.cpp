@@ -54,7 +54,7 @@ CaseRecord checkpoint_record(const Case& c, std::string_view run) {
   // the case's name and description are labels).
   static constexpr std::string_view may_differ[] = {"dem.threads", "dem.checkpoint_interval", "case.name",
                                                     "case.description"};
-  static constexpr std::string_view experiments[] = {"tilt", "roll", "bounce", "repose"};
+  static constexpr std::string_view experiments[] = {"tilt", "roll", "bounce", "repose", "bedload"};
   CaseRecord r;
   for (const auto& p : c.resolved) {
     const std::string_view key = p.key;

@@ -103,6 +103,27 @@ struct ReposeTest {
   double solid_fraction;                                       // -
 };
 
+/// The periodic bedload cell (case table [bedload]; calib/bedload.hpp).
+struct BedloadCell {
+  double length;            // m, periodic length L along x
+  double bed_depth;         // m, mobile bed above the glued floor layer (settled)
+  double gap;               // m, open gap over the settled bed up to the slot top
+  std::string drive;        // flow-rate or pressure-gradient
+  double flow_rate;         // m^2/s per unit aperture (drive = flow-rate)
+  double pressure_gradient; // Pa/m, -dp/dx (drive = pressure-gradient)
+  double settle_time;       // s, the bed settles with no flow
+  double spin_up;           // s, the drive on, not averaged
+  double duration;          // s, averaged
+  int batches;              // batch means of the flux
+  double coupling_interval; // s, fluid step = coupling interval
+  double cells_per_diameter; // fluid cells per mass-mean diameter
+  bool cessation;           // run the stepped-down cessation run after the steady one
+  double cessation_factor;  // drive multiplier per step, < 1
+  double cessation_step;    // s per step (the first fifth not averaged)
+  double cessation_flux;    // q_s / sqrt(R g d^3) below which transport has stopped
+  int cessation_max_steps;
+};
+
 /// A pump-schedule stage: constant rate and concentration for a duration.
 struct Stage {
   std::string name;
@@ -138,6 +159,7 @@ struct Case {
   RollTest roll;
   BounceTest bounce;
   ReposeTest repose;
+  BedloadCell bedload;
   std::vector<ResolvedParam> resolved; // every parameter with its source, for the echo
 
   double total_duration() const {

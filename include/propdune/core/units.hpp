@@ -26,6 +26,8 @@ enum class Dim {
   angle,         // rad
   mass,          // kg
   acceleration,  // m/s^2
+  flow_rate_per_width, // m^2/s (a flow rate per unit aperture)
+  pressure_gradient,   // Pa/m
 };
 
 /// SI unit symbol of a dimension ("m", "m^3/s", "Pa s", ...).
