@@ -9,7 +9,7 @@ set(PROPDUNE_MODULE_DEPS_io core)                      # files, the table reader
 set(PROPDUNE_MODULE_DEPS_closures core io)             # closure laws and closure sets
 set(PROPDUNE_MODULE_DEPS_rom closures io core)         # the reduced-order dune model and its results
 set(PROPDUNE_MODULE_DEPS_dem io core)                  # the DEM engine, insertion, roughness
-set(PROPDUNE_MODULE_DEPS_calib dem io core)            # the seed's calibration tests, lab reduction
+set(PROPDUNE_MODULE_DEPS_calib cfd rom closures dem io core) # the calibration tests, the bedload cell, the closure fit
 set(PROPDUNE_MODULE_DEPS_cfd dem closures io core)     # the CFD-DEM slot
 set(PROPDUNE_MODULE_DEPS_compare rom cfd closures io core) # the ROM beside the CFD-DEM: one case, both runs
 set(PROPDUNE_MODULE_DEPS_cli compare calib cfd rom closures dem io core) # the commands
