@@ -33,6 +33,10 @@ constexpr double deg = std::numbers::pi / 180.0;
 /// between 0.09 and 1.7 and spans, with margin, the repose angles of sands and proppants (seed
 /// Table 5: 15.6..24.4 deg in DEM, 24.2 deg in the lab).
 constexpr double kMinFrictionAngleDeg = 5.0, kMaxFrictionAngleDeg = 60.0;
+/// The Shields curve's reference angle only scales the threshold by 1 / tan(reference): up to 85 deg
+/// (tan 11.4) it stays finite and positive, which a DEM fit of the threshold may need (the fit's
+/// transform keeps it in (5, 85) deg, calib/closure_fit.hpp).
+constexpr double kMaxReferenceAngleDeg = 85.0;
 /// A closure set is a small file: larger ones are refused before they are parsed.
 constexpr std::size_t kMaxSetBytes = std::size_t{1} << 20;
 
@@ -75,6 +79,90 @@ Table table(std::string_view name, std::string_view doc, std::vector<Spec> param
   return t;
 }
 
+// The tables of a set fitted from DEM runs ([fit], [range], [provenance]; calib/closure_fit.hpp):
+// optional, so the literature sets load unchanged; once given, their `required` keys are.
+Table optional_table(std::string_view name, std::string_view doc, std::vector<Spec> params,
+                     std::vector<std::string_view> required) {
+  Table t{name, false, false, doc, std::move(params), {}};
+  t.rules.push_back({"the keys without '(optional)' are required", "", true,
+                     [required](const SetScope& s) -> std::optional<BasicRule<ClosureSet>::Broken> {
+                       for (auto k : required)
+                         if (!s.given(k)) return BasicRule<ClosureSet>::Broken{std::string(k), "missing required key"};
+                       return {};
+                     }});
+  return t;
+}
+/// A key that may be absent (no default, not derived): a coefficient the fit left alone.
+Spec optional_number(std::string_view key, double lo, double hi, std::string_view doc,
+                     std::function<void(ClosureSet&, std::size_t, const ParamValue&)> bind) {
+  Spec p = number(key, lo, hi, doc, std::move(bind));
+  p.default_text = "(optional) absent: not fitted";
+  p.derive = [](const SetScope&) { return std::optional<ParamValue>{}; };
+  return p;
+}
+/// A key read by the set's own code (an array): a [min, max] pair or a list of run ids.
+Spec special(std::string_view key, double lo, double hi, std::string_view doc) {
+  return Spec{key, K::special, units::Dim::dimensionless, {}, lo, hi, doc, {}, "required", {}};
+}
+
+#define SET_FIT(field) [](ClosureSet& s, std::size_t, const ParamValue& v) { s.fit->field = v.si; }
+#define SET_FIT_INT(field) [](ClosureSet& s, std::size_t, const ParamValue& v) { s.fit->field = static_cast<int>(v.si); }
+#define SET_PROV(field) [](ClosureSet& s, std::size_t, const ParamValue& v) { s.fit_provenance->field = v.text; }
+
+Spec integer(std::string_view key, double lo, double hi, std::string_view doc,
+             std::function<void(ClosureSet&, std::size_t, const ParamValue&)> bind) {
+  return Spec{key, K::integer, units::Dim::dimensionless, {}, lo, hi, doc, {}, "required", std::move(bind)};
+}
+
+/// The [min, max] fields of [range], by key.
+InputRange* range_field(SetInputRange& r, std::string_view key) {
+  if (key == "gap_diameters") return &r.gap_diameters;
+  if (key == "flow_rate_m2_per_s") return &r.flow_rate;
+  if (key == "rom_shields") return &r.rom_shields;
+  if (key == "density_ratio") return &r.density_ratio;
+  if (key == "diameter_aperture_ratio") return &r.diameter_aperture;
+  if (key == "pp_static_friction") return &r.pp_static_friction;
+  if (key == "pp_rolling_friction") return &r.pp_rolling_friction;
+  if (key == "pp_restitution") return &r.pp_restitution;
+  if (key == "pw_static_friction") return &r.pw_static_friction;
+  if (key == "pw_rolling_friction") return &r.pw_rolling_friction;
+  if (key == "pw_restitution") return &r.pw_restitution;
+  return nullptr;
+}
+
+/// The array keys of the fitted tables: [range]'s [min, max] pairs, [fit]'s run ids.
+void read_array_key(const Spec& p, io::detail::ParamReader<ClosureSet>& r) {
+  const toml::node* n = r.node(p.key);
+  if (!n) return; // a required one is named by the table's rule
+  ClosureSet& s = r.target();
+  const toml::array* a = n->as_array();
+  if (p.key == "run_ids" || p.key == "held_out_ids") {
+    if (!a) r.fail(p.key, "expected an array of run ids (strings)");
+    auto& ids = p.key == "run_ids" ? s.fit->run_ids : s.fit->held_out_ids;
+    for (const auto& e : *a) {
+      if (!e.is_string()) r.fail(p.key, fmt::format("expected strings, got {}", io::detail::text_of(e)));
+      ids.push_back(r.string_of(p.key, e));
+    }
+    return;
+  }
+  InputRange* field = range_field(*s.range, p.key);
+  if (!field) return;
+  if (!a || a->size() != 2)
+    r.fail(p.key, fmt::format("expected [min, max] (two numbers in {} .. {}), got {}", io::detail::fmt_si(p.min),
+                              io::detail::fmt_si(p.max), io::detail::text_of(*n)));
+  double v[2];
+  for (std::size_t i = 0; i < 2; ++i) {
+    const toml::node& e = *a->get(i);
+    auto d = e.value<double>();
+    if (!d || e.is_boolean() || e.is_string() || !io::detail::in_bounds(*d, p.min, p.max))
+      r.fail(p.key, fmt::format("{} = {} is not a number in {} .. {}", i == 0 ? "min" : "max", io::detail::text_of(e),
+                                io::detail::fmt_si(p.min), io::detail::fmt_si(p.max)));
+    v[i] = *d;
+  }
+  if (v[0] > v[1]) r.fail(p.key, fmt::format("min {} is above max {}", v[0], v[1]));
+  *field = InputRange{v[0], v[1]};
+}
+
 } // namespace
 
 const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
@@ -92,7 +180,7 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
              flag("wall_factor", "Hindrance of a sphere between the two fracture faces.",
                   [](ClosureSet& s, std::size_t, const ParamValue& v) { s.wall_factor = v.si != 0; })}),
       table("shields", "Threshold of motion: Soulsby-Whitehouse scaled by tan(repose) / tan(reference).",
-            {number("reference_friction_angle_deg", kMinFrictionAngleDeg, kMaxFrictionAngleDeg,
+            {number("reference_friction_angle_deg", kMinFrictionAngleDeg, kMaxReferenceAngleDeg,
                     "Friction angle (deg) of the sand of the Shields curve.",
                     SET_DEG(shields_reference_angle)),
              number("softplus_width", 1e-5, 0.2, "Width of the smooth threshold, Shields units.", SET(shields_width))}),
@@ -127,9 +215,68 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
             {number("availability_diameters", 0.1, 100,
                     "Transport fades out as the bank thins below this many grain diameters.",
                     SET(availability_diameters))}),
+      optional_table(
+          "fit",
+          "A set fitted from DEM runs (propdune calibrate closures): the fitted coefficients' standard errors and "
+          "how well the fit did (optional table; the literature sets have none).",
+          {optional_number("saltation_K_stderr", 0, 1e6, "(optional) Standard error of saltation.K.",
+                           SET_FIT(saltation_K)),
+           optional_number("creep_K_stderr", 0, 1e6, "(optional) Standard error of creep.K.", SET_FIT(creep_K)),
+           optional_number("reference_friction_angle_deg_stderr", 0, 90,
+                           "(optional) Standard error of shields.reference_friction_angle_deg (deg).",
+                           SET_FIT(reference_friction_angle_deg)),
+           optional_number("repose_a0_deg_stderr", 0, 1e3, "(optional) Standard error of repose.a0_deg.",
+                           SET_FIT(repose_a0_deg)),
+           optional_number("repose_a1_deg_stderr", 0, 1e3, "(optional) Standard error of repose.a1_deg.",
+                           SET_FIT(repose_a1_deg)),
+           optional_number("repose_a2_deg_stderr", 0, 1e3, "(optional) Standard error of repose.a2_deg.",
+                           SET_FIT(repose_a2_deg)),
+           number("rms_residual_m2_per_s", 0, 1, "Root mean square flux residual of the fitted runs (m^2/s).",
+                  SET_FIT(rms_residual)),
+           number("chi2_per_dof", 0, 1e12, "Weighted chi^2 per degree of freedom.", SET_FIT(chi2_per_dof)),
+           number("hold_out_rms_m2_per_s", 0, 1, "Root mean square flux error on the held-out runs (m^2/s; 0: none).",
+                  SET_FIT(hold_out_rms)),
+           number("hold_out_max_relative", 0, 1e12, "Largest relative flux error on the held-out runs.",
+                  SET_FIT(hold_out_max_relative)),
+           integer("runs_fitted", 1, 1e6, "Runs fitted.", SET_FIT_INT(runs_fitted)),
+           integer("runs_held_out", 0, 1e6, "Runs held out (not fitted; their error is hold_out_*).",
+                   SET_FIT_INT(runs_held_out)),
+           special("run_ids", 0, 0, "Ids of the fitted runs (an array of strings)."),
+           special("held_out_ids", 0, 0, "Ids of the held-out runs (an array of strings).")},
+          {"rms_residual_m2_per_s", "chi2_per_dof", "hold_out_rms_m2_per_s", "hold_out_max_relative", "runs_fitted",
+           "runs_held_out", "run_ids", "held_out_ids"}),
+      optional_table(
+          "range",
+          "The range of each input the fitted set's DEM runs covered, each [min, max]; the ROM warns for a case "
+          "outside it (optional table).",
+          {special("gap_diameters", 0, 1e6, "Open gap over the bed / d."),
+           special("flow_rate_m2_per_s", 0, 1, "Flow rate per unit aperture (m^2/s)."),
+           special("rom_shields", 0, 1e6, "The ROM's Shields number at the runs' conditions."),
+           special("density_ratio", 1, 1e4, "rho_s / rho_f."),
+           special("diameter_aperture_ratio", 0, 1, "d / W."),
+           special("pp_static_friction", 0, 10, "contacts.pp_static_friction."),
+           special("pp_rolling_friction", 0, 10, "contacts.pp_rolling_friction."),
+           special("pp_restitution", 0, 1, "contacts.pp_restitution."),
+           special("pw_static_friction", 0, 10, "contacts.pw_static_friction."),
+           special("pw_rolling_friction", 0, 10, "contacts.pw_rolling_friction."),
+           special("pw_restitution", 0, 1, "contacts.pw_restitution.")},
+          {"gap_diameters", "flow_rate_m2_per_s", "rom_shields", "density_ratio", "diameter_aperture_ratio",
+           "pp_static_friction", "pp_rolling_friction", "pp_restitution", "pw_static_friction", "pw_rolling_friction",
+           "pw_restitution"}),
+      optional_table("provenance", "What made a fitted set (optional table).",
+                     {text("version", "propdune version of the fit.", SET_PROV(version)),
+                      text("git_commit", "Git commit of the build that fitted it (\"unknown\" outside a git tree).",
+                           SET_PROV(git_commit)),
+                      text("matrix", "The matrix file fitted.", SET_PROV(matrix)),
+                      text("date", "When it was fitted (UTC, ISO 8601).", SET_PROV(date))},
+                     {"version", "git_commit", "matrix", "date"}),
   };
   return spec;
 }
+
+#undef SET_FIT
+#undef SET_FIT_INT
+#undef SET_PROV
 
 #undef SET
 #undef SET_DEG
@@ -230,11 +377,50 @@ ClosureSet load_closure_set(std::string_view name_or_path) {
   io::detail::check_unknown_tables(root, closure_set_spec(), origin);
   for (const auto& t : closure_set_spec()) {
     const toml::table* tt = io::detail::sub_table(root, t.name, origin);
-    if (!tt) throw InputError(fmt::format("{}: missing required table [{}]", origin, t.name));
+    if (!tt) {
+      if (t.required) throw InputError(fmt::format("{}: missing required table [{}]", origin, t.name));
+      continue;
+    }
+    if (t.name == "fit") s.fit.emplace();
+    if (t.name == "range") s.range.emplace();
+    if (t.name == "provenance") s.fit_provenance.emplace();
     io::detail::ParamReader<ClosureSet> r(t, tt, std::string(t.name), s, 0, origin, nullptr, {});
-    r.read_all();
+    r.read_all(read_array_key);
   }
   return s;
+}
+
+bool InputRange::contains(double v) const {
+  return io::detail::in_bounds(v, min, max);
+}
+
+std::vector<std::string> range_warnings(const ClosureSet& set, const Case& c, const InSlotConditions& at) {
+  std::vector<std::string> out;
+  if (!set.range) return out;
+  const SetInputRange& r = *set.range;
+  auto check = [&](std::string_view what, double v, const InputRange& range) {
+    if (range.contains(v)) return;
+    out.push_back(fmt::format("{} = {:.4g} is outside the range the closure set '{}' was fitted on ({:.4g} .. {:.4g}): "
+                              "its laws are extrapolated here",
+                              what, v, printable(set.name), range.min, range.max));
+  };
+  const double d = c.proppant.diameter();
+  check("density ratio rho_s / rho_f", c.proppant.density / c.fluid.density, r.density_ratio);
+  if (c.slot.aperture > 0) check("d / W", d / c.slot.aperture, r.diameter_aperture);
+  check("contacts.pp_static_friction", c.contacts.pp_static_friction, r.pp_static_friction);
+  check("contacts.pp_rolling_friction", c.contacts.pp_rolling_friction, r.pp_rolling_friction);
+  check("contacts.pp_restitution", c.contacts.pp_restitution, r.pp_restitution);
+  check("contacts.pw_static_friction", c.contacts.pw_static_friction, r.pw_static_friction);
+  check("contacts.pw_rolling_friction", c.contacts.pw_rolling_friction, r.pw_rolling_friction);
+  check("contacts.pw_restitution", c.contacts.pw_restitution, r.pw_restitution);
+  // The flow per unit aperture, Q / W, is the cell's flow_rate (it does not depend on the bank).
+  for (std::size_t k = 0; k < c.schedule.size(); ++k)
+    if (c.schedule[k].rate > 0 && c.slot.aperture > 0)
+      check(fmt::format("stage {} flow rate per unit aperture Q/W (m^2/s)", k + 1), c.schedule[k].rate / c.slot.aperture,
+            r.flow_rate);
+  if (at.gap) check("open gap over the bank / d at the equilibrium height", *at.gap / d, r.gap_diameters);
+  if (at.shields) check("the ROM's Shields number at the equilibrium height", *at.shields, r.rom_shields);
+  return out;
 }
 
 ReposeFit fit_repose(const std::vector<double>& mu_s, const std::vector<double>& mu_r,

@@ -2,6 +2,7 @@
 // A closure set: the coefficients and law choices of the ROM, loaded by name from the top-level
 // closures/ folder (one TOML file per set, with its provenance). Every result names its set.
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -15,6 +16,45 @@ namespace propdune::closures {
 enum class CreepWeight {
   submerged, // the layer weighs (rho_s - rho_f) g: physically right under water
   paper,     // the seed's Eq. 27 as printed: rho_s g (an aeolian law)
+};
+
+/// A closed interval of one input, [min, max].
+struct InputRange {
+  double min = 0, max = 0;
+  bool contains(double v) const; // with a relative slack of 1e-9 (a value written and read back)
+};
+
+/// [fit] of a set fitted from DEM runs (calib/closure_fit.hpp): how well the fit did.
+struct SetFitRecord {
+  // Standard errors of the fitted coefficients (absent: not fitted), in the coefficients' units.
+  std::optional<double> saltation_K, creep_K, reference_friction_angle_deg;
+  std::optional<double> repose_a0_deg, repose_a1_deg, repose_a2_deg;
+  double rms_residual = 0;         // m^2/s, of the fitted runs' flux
+  double chi2_per_dof = 0;         // weighted
+  double hold_out_rms = 0;         // m^2/s, on the held-out runs (0 when none)
+  double hold_out_max_relative = 0; // max |q - q_pred| / |q| on them
+  int runs_fitted = 0, runs_held_out = 0;
+  std::vector<std::string> run_ids;  // fitted runs
+  std::vector<std::string> held_out_ids;
+};
+
+/// [range] of a fitted set: the range of each input its matrix covered. The ROM warns outside it.
+struct SetInputRange {
+  InputRange gap_diameters;      // open gap over the bed / d
+  InputRange flow_rate;          // m^2/s per unit aperture
+  InputRange rom_shields;        // the ROM's theta at the cells' conditions
+  InputRange density_ratio;      // rho_s / rho_f
+  InputRange diameter_aperture;  // d / W
+  InputRange pp_static_friction, pp_rolling_friction, pp_restitution;
+  InputRange pw_static_friction, pw_rolling_friction, pw_restitution;
+};
+
+/// [provenance] of a fitted set: what made it.
+struct SetProvenance {
+  std::string version;    // PROPDUNE_VERSION
+  std::string git_commit; // of the build ("unknown" outside a git tree)
+  std::string matrix;     // the matrix file fitted
+  std::string date;       // UTC, ISO 8601
 };
 
 struct ClosureSet {
@@ -58,6 +98,11 @@ struct ClosureSet {
   // bed availability: transport vanishes smoothly as the bed thins below a few grains
   double availability_diameters;
 
+  // A set fitted from DEM runs carries these (optional tables; the literature sets have none).
+  std::optional<SetFitRecord> fit;
+  std::optional<SetInputRange> range;
+  std::optional<SetProvenance> fit_provenance;
+
   /// Angle of repose (rad) for the proppant-proppant contact parameters.
   double repose_angle(const Contacts& k) const;
   /// Creep-law parameters for a case.
@@ -80,6 +125,16 @@ std::string case_file_reference_markdown();
 /// when the name is unknown.
 ClosureSet load_closure_set(std::string_view name_or_path);
 std::vector<std::string> available_closure_sets();
+
+/// Warnings for a case outside the [range] a fitted set covers (none for a set without one): one
+/// line per input out of range, naming it, the case's value and the range. The in-slot quantities
+/// (the open gap over the bank, the ROM's theta) are checked where given, at the equilibrium
+/// height (rom::range_warnings); the flow rate per unit aperture of every pumping stage is.
+struct InSlotConditions {
+  std::optional<double> gap;    // m, H - h
+  std::optional<double> shields; // the ROM's theta there
+};
+std::vector<std::string> range_warnings(const ClosureSet& set, const Case& c, const InSlotConditions& at = {});
 
 /// Least-squares fit of the repose law phi = a0 + a1 mu_s + a2 sqrt(mu_r) (deg) to DEM
 /// collapse results (GSL multifit). Returns {a0, a1, a2, rms residual in deg}.
