@@ -43,6 +43,22 @@ target_compile_definitions(propdune_core PUBLIC
   PROPDUNE_VERSION="${PROJECT_VERSION}"
   PROPDUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# The build's git commit, for the provenance of a fitted closure set (calib/closure_fit.cpp alone
+# sees it, so a new commit recompiles one file): read at configure time, "unknown" outside a git tree.
+find_package(Git QUIET)
+set(PROPDUNE_GIT_COMMIT unknown)
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                  OUTPUT_VARIABLE _commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
+  if(_rc EQUAL 0 AND _commit MATCHES "^[0-9a-f]+$")
+    set(PROPDUNE_GIT_COMMIT ${_commit})
+  endif()
+  unset(_commit)
+  unset(_rc)
+endif()
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/calib/closure_fit.cpp PROPERTIES
+  COMPILE_DEFINITIONS "PROPDUNE_GIT_COMMIT=\"${PROPDUNE_GIT_COMMIT}\"")
+
 # Every module: what the tests, the benchmarks and the fuzzers link.
 add_library(propdune_lib INTERFACE)
 add_library(propdune::lib ALIAS propdune_lib)

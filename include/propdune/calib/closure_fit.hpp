@@ -1,0 +1,168 @@
+#pragma once
+// The ROM's closures fitted to periodic bedload cells (docs/design.md section 6), in the ROM's own
+// variables: for each cell, the ROM case of the cell's conditions (slot height = the cell's height
+// H, bank height h = the cell's bed surface, so the ROM's open gap H - h is the cell's gap;
+// aperture W; flow Q = flow_rate W; the run's proppant, fluid and contacts) and the ROM's own
+// rom::SlotModel::local(h, 0, Q, x) with a closure set whose free coefficients are the fit's
+// parameters, so the ROM's friction law, its theta and its threshold are part of what is fitted:
+//     q_pred = (q_salt + q_creep) / a(h)
+// a(h) the ROM's bed availability, divided out: the cell's bed (glued floor + a settled bed
+// deeper than the mobile layer) is the ROM's deep bank, a = 1, while the ROM's a(h) describes a
+// bank thinning to a bare floor.
+//
+// Free coefficients (all three by default; a matrix may name a subset):
+//   saltation.K                           fitted as ln K (K > 0)
+//   creep.K                               fitted as ln K (K > 0)
+//   shields.reference_friction_angle_deg  fitted as t = logit((phi - 5)/80): phi in (5, 85) deg;
+//       it scales theta_c = theta_SW(D*) tan(phi_r(mu)) / tan(phi_ref), so the contact
+//       parameters reach the threshold through the repose law phi_r(mu_s, mu_r).
+// Standard errors: from the covariance of the transformed parameters (calib/least_squares.hpp),
+// carried to the coefficients by the delta method (dK = K dt; dphi = 80 s (1 - s) dt).
+// Weights: sigma_i = max(sqrt(stderr_i^2 + (f q_i)^2), q*_0 sqrt(R g d^3)): the cell's batch-mean
+// standard error with a relative floor f (default 5 %: what batch means of a correlated series
+// and the cell's finite size leave unmeasured) and an absolute one at the no-transport resolution
+// q*_0 (1e-4). Cells where transport never started (q* < q*_0) stay in the fit as observations
+// of about 0 with that sigma: the threshold is fitted there.
+// Repose law (optional): phi_r = a0 + a1 mu_s + a2 sqrt(mu_r) (deg) fitted to a repose sweep's
+// runs at rest with standard errors (the scatter estimated from the residuals), before the
+// transport fit, which then sees the new phi_r.
+#include <cstddef>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "propdune/calib/bedload.hpp"
+#include "propdune/calib/least_squares.hpp"
+#include "propdune/closures/closure_set.hpp"
+#include "propdune/core/case.hpp"
+#include "propdune/rom/model.hpp"
+
+namespace propdune::calib {
+
+/// The coefficients the fit may free, by their keys in a closure-set file.
+inline constexpr std::string_view kFitSaltationK = "saltation.K";
+inline constexpr std::string_view kFitCreepK = "creep.K";
+inline constexpr std::string_view kFitReferenceAngle = "shields.reference_friction_angle_deg";
+std::vector<std::string> default_free_coefficients();
+
+/// One run of a matrix as the fit sees it.
+struct CellObservation {
+  std::string id;
+  Case c;          // the run's case (proppant, fluid, contacts, slot)
+  BedloadResult r; // what the cell measured
+};
+
+/// The ROM case of a cell's conditions: slot height the cell's height, aperture its W, length its L,
+/// one finite volume, a vertical well, the run's fluid, proppant, contacts, wall roughness and
+/// gravity, no schedule. InputError when the result lacks the geometry (height, aperture, a bed
+/// surface below the top).
+Case rom_case_of_cell(const Case& c, const BedloadResult& r);
+
+/// The ROM at a cell's conditions (see the header).
+struct CellPrediction {
+  rom::LocalTransport local; // SlotModel::local(h, 0, Q, L)
+  double bank_height = 0;    // m, h = the cell's bed surface
+  double flow = 0;           // m^3/s, Q = flow_rate W
+  double availability = 0;   // a(h), divided out
+  double flux = 0;           // m^2/s, q_pred = (q_salt + q_creep) / a(h)
+};
+CellPrediction predict_cell(const Case& c, const BedloadResult& r, const closures::ClosureSet& set);
+
+/// The set with one free coefficient set to `value` (its file's units: deg for the angle).
+void set_coefficient(closures::ClosureSet& set, std::string_view name, double value);
+double coefficient(const closures::ClosureSet& set, std::string_view name);
+
+/// One run of a repose sweep.
+struct ReposeObservation {
+  double mu_s = 0, mu_r = 0, angle_deg = 0;
+};
+/// The runs at rest of a sweep.json (calib/repose_sweep.hpp), their Eq. 5 angle; `excluded` counts
+/// those not at rest. InputError naming the file and the fault.
+struct ReposeSweepData {
+  std::vector<ReposeObservation> runs;
+  std::size_t excluded = 0;
+  std::string file;
+};
+ReposeSweepData read_repose_sweep_runs(const std::filesystem::path& sweep_json);
+
+/// phi_r = a0 + a1 mu_s + a2 sqrt(mu_r) (deg) by calib::fit_least_squares, with standard errors.
+struct ReposeLawFit {
+  double a0 = 0, a1 = 0, a2 = 0;          // deg
+  double a0_se = 0, a1_se = 0, a2_se = 0; // deg
+  double rms_deg = 0;
+  std::size_t runs = 0, excluded = 0;
+  std::string source; // the sweep file
+};
+ReposeLawFit fit_repose_law(const ReposeSweepData& data);
+
+struct ClosureFitOptions {
+  std::vector<std::string> free{};        // empty: default_free_coefficients()
+  double relative_floor = 0.05;           // f of the weights, in [0, 1)
+  double no_transport_flux_star = 1e-4;   // q*_0
+  HoldOut hold_out{};                     // runs held out, by their index in the matrix
+  std::optional<ReposeLawFit> repose{};   // applied to the set before the transport fit
+};
+
+struct FittedCoefficient {
+  std::string name;   // the set's key
+  double value = 0, standard_error = 0, start = 0; // in the key's units
+};
+
+/// One run at the fitted coefficients.
+struct CellFitRow {
+  std::string id;
+  bool held_out = false;
+  bool no_transport = false;   // q* < q*_0
+  double gap_diameters = 0;    // cell gap / d
+  double flow_rate = 0;        // m^2/s
+  double shields_cell = 0;     // the cell's theta
+  double u_star_cell = 0;      // m/s, the cell's
+  double flux = 0, flux_stderr = 0, flux_star = 0; // m^2/s, m^2/s, -
+  double sigma = 0;            // m^2/s, the weight's standard error
+  double rom_shields = 0, rom_critical_shields = 0, rom_u_star = 0; // the ROM's theta, theta_c, u* (m/s)
+  double predicted = 0;        // m^2/s, q_pred
+  double residual = 0;         // m^2/s, q - q_pred
+};
+
+struct ClosureFit {
+  closures::ClosureSet set;     // the base set with the fitted values (and the repose law when fitted)
+  std::string base_set;         // the base set's name
+  std::vector<FittedCoefficient> coefficients;
+  std::optional<ReposeLawFit> repose;
+  std::vector<CellFitRow> rows; // every run, in the matrix's order
+  double rms = 0;               // m^2/s, fitted runs
+  double chi2 = 0, chi2_per_dof = 0;
+  std::size_t dof = 0;
+  int iterations = 0;
+  double hold_out_rms = 0, hold_out_max_relative = 0;
+  std::vector<std::string> fitted_ids, held_ids;
+  closures::SetInputRange range; // of every run (fitted and held out)
+  double relative_floor = 0, no_transport_flux_star = 0;
+};
+
+/// Fits the free coefficients of `base` to the cells (see the header). InputError for a bad free
+/// coefficient name, a floor out of range, too few runs kept for the coefficients; SolverError when
+/// the fit fails or a fitted value lies outside what a closure set may hold.
+ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<CellObservation>& cells,
+                        const ClosureFitOptions& opt = {});
+
+/// [provenance] of a set fitted now from `matrix`: PROPDUNE_VERSION, the build's git commit, the
+/// matrix file, the date (UTC).
+closures::SetProvenance fit_provenance(const std::filesystem::path& matrix);
+
+/// The fitted set's file: the base set's file `base_text` with the fitted values replaced, [set]
+/// named `name` with `description` and a provenance that says what was fitted from what, and the
+/// tables [fit], [range], [provenance]. Serialised by toml++ (the base file's comments are not kept).
+std::string fitted_set_toml(const ClosureFit& fit, std::string_view base_text, const closures::SetProvenance& prov,
+                            std::string_view name, std::string_view description);
+/// Write `text` to `file` atomically, then load it back (closures::load_closure_set): a file that
+/// does not load is a SolverError (and is removed). Returns the loaded set.
+closures::ClosureSet write_fitted_set(const std::filesystem::path& file, std::string_view text);
+
+nlohmann::json closure_fit_json(const ClosureFit& fit);
+
+} // namespace propdune::calib

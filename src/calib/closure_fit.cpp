@@ -1,0 +1,483 @@
+// The ROM's closures fitted to periodic bedload cells in the ROM's own variables
+// (calib/closure_fit.hpp; docs/design.md section 6).
+#include "propdune/calib/closure_fit.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include "propdune/core/error.hpp"
+#include "propdune/io/files.hpp"
+
+#ifndef PROPDUNE_GIT_COMMIT
+#define PROPDUNE_GIT_COMMIT "unknown"
+#endif
+
+namespace propdune::calib {
+
+using nlohmann::json;
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+// The reference angle's transform: phi = lo + span s(t), s the logistic function.
+constexpr double kAngleLo = 5.0, kAngleSpan = 80.0; // deg: (5, 85)
+// A sweep.json is a small file (12 to a few hundred runs with the resolved inputs).
+constexpr std::size_t kMaxSweepBytes = std::size_t{16} << 20;
+// Starts where the base set has no such law (K = 0, e.g. the "paper" set): the literature values
+// of default.toml (Meyer-Peter & Mueller 1948; seed Eq. 27).
+constexpr double kStartSaltationK = 8.0, kStartCreepK = 1.0;
+
+double logistic(double t) { return 1.0 / (1.0 + std::exp(-t)); }
+
+bool known_free(std::string_view n) { return n == kFitSaltationK || n == kFitCreepK || n == kFitReferenceAngle; }
+
+/// The fit's parameter t of a coefficient value, and back.
+double to_parameter(std::string_view name, double v) {
+  if (name == kFitReferenceAngle) {
+    const double s = (v - kAngleLo) / kAngleSpan;
+    return std::log(s / (1.0 - s));
+  }
+  return std::log(v);
+}
+double from_parameter(std::string_view name, double t) {
+  if (name == kFitReferenceAngle) return kAngleLo + kAngleSpan * logistic(t);
+  return std::exp(t);
+}
+/// d(value)/dt, for the delta method.
+double derivative(std::string_view name, double t) {
+  if (name == kFitReferenceAngle) {
+    const double s = logistic(t);
+    return kAngleSpan * s * (1.0 - s);
+  }
+  return std::exp(t);
+}
+
+/// The declared bounds of a coefficient in a closure-set file (closure_set_spec()).
+std::pair<double, double> declared_bounds(std::string_view name) {
+  const auto dot = name.find('.');
+  const auto table = name.substr(0, dot), key = name.substr(dot + 1);
+  for (const auto& t : closures::closure_set_spec())
+    if (t.name == table)
+      for (const auto& p : t.params)
+        if (p.key == key) return {p.min, p.max};
+  return {-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+}
+
+double sqrt_rgd3(const CellObservation& o) {
+  const double d = o.c.proppant.diameter();
+  const double R = o.c.proppant.density / o.c.fluid.density - 1.0;
+  return std::sqrt(R * o.c.numerics.gravity * d * d * d);
+}
+
+closures::InputRange widen(const closures::InputRange& r, double v, bool first) {
+  return first ? closures::InputRange{v, v} : closures::InputRange{std::min(r.min, v), std::max(r.max, v)};
+}
+
+} // namespace
+
+std::vector<std::string> default_free_coefficients() {
+  return {std::string(kFitSaltationK), std::string(kFitCreepK), std::string(kFitReferenceAngle)};
+}
+
+void set_coefficient(closures::ClosureSet& set, std::string_view name, double v) {
+  if (name == kFitSaltationK) set.saltation_K = v;
+  else if (name == kFitCreepK) set.creep_K = v;
+  else if (name == kFitReferenceAngle) set.shields_reference_angle = v * kDeg;
+  else throw InputError(fmt::format("closure fit: '{}' is not a coefficient the fit may free ({}, {}, {})",
+                                    printable(name), kFitSaltationK, kFitCreepK, kFitReferenceAngle));
+}
+
+double coefficient(const closures::ClosureSet& set, std::string_view name) {
+  if (name == kFitSaltationK) return set.saltation_K;
+  if (name == kFitCreepK) return set.creep_K;
+  if (name == kFitReferenceAngle) return set.shields_reference_angle / kDeg;
+  throw InputError(fmt::format("closure fit: '{}' is not a coefficient the fit may free ({}, {}, {})", printable(name),
+                               kFitSaltationK, kFitCreepK, kFitReferenceAngle));
+}
+
+Case rom_case_of_cell(const Case& c, const BedloadResult& r) {
+  if (!(r.height > 0 && r.aperture > 0 && r.length > 0 && std::isfinite(r.bed_surface) && r.bed_surface >= 0 &&
+        r.bed_surface < r.height && r.flow_rate >= 0 && std::isfinite(r.flow_rate)))
+    throw InputError(fmt::format("closure fit: a bedload result without the cell's geometry (height {} m, aperture "
+                                 "{} m, length {} m, bed surface {} m, flow rate {} m^2/s): allowed a bed surface in "
+                                 "[0, height), positive sizes and a flow rate >= 0",
+                                 r.height, r.aperture, r.length, r.bed_surface, r.flow_rate));
+  Case rc = c;
+  rc.slot.height = r.height;
+  rc.slot.aperture = r.aperture;
+  rc.slot.length = r.length;
+  rc.slot.well = WellType::vertical; // no jet: the cell is far from any perforation
+  rc.schedule.clear();
+  rc.numerics.cells = 1; // local() only; the model's grid is not used
+  return rc;
+}
+
+CellPrediction predict_cell(const Case& c, const BedloadResult& r, const closures::ClosureSet& set) {
+  const Case rc = rom_case_of_cell(c, r);
+  const rom::SlotModel model(rc, set);
+  CellPrediction p;
+  p.bank_height = r.bed_surface;
+  p.flow = r.flow_rate * r.aperture;
+  p.local = model.local(p.bank_height, 0.0, p.flow, rc.slot.length);
+  p.availability = model.availability(p.bank_height);
+  if (!(p.availability > 0))
+    throw InputError(fmt::format("closure fit: a bed surface of {} m gives the ROM no bed (availability 0)",
+                                 r.bed_surface));
+  p.flux = (p.local.q_salt + p.local.q_creep) / p.availability;
+  return p;
+}
+
+ReposeSweepData read_repose_sweep_runs(const std::filesystem::path& file) {
+  ReposeSweepData d;
+  d.file = file.string();
+  const std::string name = printable(file.string());
+  json j;
+  try {
+    j = json::parse(io::read_regular_file(file, kMaxSweepBytes, "repose sweep"));
+  } catch (const json::exception& e) {
+    throw InputError(fmt::format("{}: not a repose sweep's sweep.json ({})", name, e.what()));
+  }
+  if (!j.is_object() || !j.contains("runs") || !j.at("runs").is_array())
+    throw InputError(fmt::format("{}: no 'runs' array: not the sweep.json of propdune calibrate repose-sweep", name));
+  const json& runs = j.at("runs");
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const json& r = runs[i];
+    auto number = [&](const char* key) {
+      if (!r.is_object() || !r.contains(key) || !r.at(key).is_number() || !std::isfinite(r.at(key).get<double>()))
+        throw InputError(fmt::format("{}: runs[{}]: '{}' is missing or not a finite number", name, i, key));
+      return r.at(key).get<double>();
+    };
+    ReposeObservation o{number("mu_s"), number("mu_r"), number("angle_eq5_deg")};
+    if (!r.contains("at_rest") || !r.at("at_rest").is_boolean())
+      throw InputError(fmt::format("{}: runs[{}]: 'at_rest' is missing or not true or false", name, i));
+    if (o.mu_r < 0) throw InputError(fmt::format("{}: runs[{}]: mu_r = {} is negative", name, i, o.mu_r));
+    if (r.at("at_rest").get<bool>()) d.runs.push_back(o);
+    else ++d.excluded; // a pile still moving has no angle of repose
+  }
+  return d;
+}
+
+ReposeLawFit fit_repose_law(const ReposeSweepData& data) {
+  if (data.runs.size() < 4)
+    throw InputError(fmt::format("{}: {} runs at rest ({} not): the repose law's 3 coefficients and their errors need "
+                                 "at least 4",
+                                 printable(data.file), data.runs.size(), data.excluded));
+  LeastSquaresProblem pr;
+  pr.names = {"repose.a0_deg", "repose.a1_deg", "repose.a2_deg"};
+  pr.initial = {20.0, 0.0, 0.0}; // linear in the coefficients: any start converges
+  for (const auto& r : data.runs) pr.observed.push_back(r.angle_deg);
+  pr.model = [&data](const std::vector<double>& p, std::size_t i) {
+    return p[0] + p[1] * data.runs[i].mu_s + p[2] * std::sqrt(data.runs[i].mu_r);
+  };
+  // The sweep's angles have no stated error: the scatter is estimated from the residuals.
+  const auto f = fit_least_squares(pr);
+  ReposeLawFit out;
+  out.a0 = f.value[0], out.a1 = f.value[1], out.a2 = f.value[2];
+  out.a0_se = f.standard_error[0], out.a1_se = f.standard_error[1], out.a2_se = f.standard_error[2];
+  out.rms_deg = f.rms;
+  out.runs = data.runs.size();
+  out.excluded = data.excluded;
+  out.source = data.file;
+  return out;
+}
+
+ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<CellObservation>& cells,
+                        const ClosureFitOptions& opt) {
+  const std::vector<std::string> free = opt.free.empty() ? default_free_coefficients() : opt.free;
+  for (std::size_t j = 0; j < free.size(); ++j) {
+    if (!known_free(free[j]))
+      throw InputError(fmt::format("fit.free: '{}' is not a coefficient the fit may free; allowed: {}, {}, {}",
+                                   printable(free[j]), kFitSaltationK, kFitCreepK, kFitReferenceAngle));
+    if (std::count(free.begin(), free.end(), free[j]) > 1)
+      throw InputError(fmt::format("fit.free: '{}' is named twice", printable(free[j])));
+  }
+  if (!(opt.relative_floor >= 0 && opt.relative_floor < 1))
+    throw InputError(fmt::format("fit.relative_floor: {} is out of range: allowed 0 .. 1 (exclusive)",
+                                 opt.relative_floor));
+  if (!(opt.no_transport_flux_star > 0 && opt.no_transport_flux_star < 1))
+    throw InputError(fmt::format("closure fit: no-transport resolution q*_0 = {}: allowed 0 .. 1 (exclusive)",
+                                 opt.no_transport_flux_star));
+  if (cells.empty()) throw InputError("closure fit: no runs to fit");
+
+  ClosureFit out;
+  out.base_set = base.name;
+  out.relative_floor = opt.relative_floor;
+  out.no_transport_flux_star = opt.no_transport_flux_star;
+  closures::ClosureSet set = base;
+  if (opt.repose) {
+    set.repose_a0 = opt.repose->a0;
+    set.repose_a1 = opt.repose->a1;
+    set.repose_a2 = opt.repose->a2;
+    out.repose = opt.repose;
+  }
+
+  // Observations and their weights.
+  LeastSquaresProblem pr;
+  std::vector<double> sigma;
+  for (const auto& o : cells) {
+    const BedloadResult& r = o.r;
+    if (!std::isfinite(r.flux) || !(r.flux_stderr >= 0) || !std::isfinite(r.flux_stderr))
+      throw InputError(fmt::format("closure fit: run {}: flux {} m^2/s, standard error {} m^2/s: not a measurement",
+                                   printable(o.id), r.flux, r.flux_stderr));
+    const double floor_abs = opt.no_transport_flux_star * sqrt_rgd3(o);
+    const double s = std::max(std::hypot(r.flux_stderr, opt.relative_floor * r.flux), floor_abs);
+    pr.observed.push_back(r.flux);
+    sigma.push_back(s);
+  }
+  pr.sigma = sigma;
+  for (const auto& n : free) {
+    pr.names.push_back(n);
+    double start = coefficient(set, n);
+    if (n == kFitSaltationK && !(start > 0)) start = kStartSaltationK;
+    if (n == kFitCreepK && !(start > 0)) start = kStartCreepK;
+    if (n == kFitReferenceAngle) start = std::clamp(start, kAngleLo + 1.0, kAngleLo + kAngleSpan - 1.0);
+    pr.initial.push_back(to_parameter(n, start));
+  }
+  // The model: the ROM's own local transport with the set's free coefficients at p.
+  pr.model = [&](const std::vector<double>& p, std::size_t i) {
+    closures::ClosureSet s = set;
+    for (std::size_t j = 0; j < free.size(); ++j) set_coefficient(s, free[j], from_parameter(free[j], p[j]));
+    return predict_cell(cells[i].c, cells[i].r, s).flux;
+  };
+
+  const HoldOutFit hf = fit_with_hold_out(pr, opt.hold_out);
+  const LeastSquaresFit& f = hf.fit;
+  for (std::size_t j = 0; j < free.size(); ++j) {
+    const double v = from_parameter(free[j], f.value[j]);
+    const double se = std::abs(derivative(free[j], f.value[j])) * f.standard_error[j];
+    const auto [lo, hi] = declared_bounds(free[j]);
+    if (!(v >= lo && v <= hi))
+      throw SolverError(fmt::format("closure fit: {} = {:.6g} (+- {:.3g}) lies outside what a closure set may hold "
+                                    "({} .. {}): the matrix does not support the ROM's law there",
+                                    free[j], v, se, lo, hi));
+    set_coefficient(set, free[j], v);
+    out.coefficients.push_back({free[j], v, se, from_parameter(free[j], pr.initial[j])});
+  }
+  out.set = set;
+  out.rms = f.rms;
+  out.chi2 = f.chi2;
+  out.dof = f.dof;
+  out.chi2_per_dof = f.dof > 0 ? f.chi2 / static_cast<double>(f.dof) : 0.0;
+  out.iterations = f.iterations;
+  out.hold_out_rms = hf.held_rms;
+  out.hold_out_max_relative = hf.held_max_relative;
+  for (std::size_t i : hf.kept) out.fitted_ids.push_back(cells[i].id);
+  for (std::size_t i : hf.held) out.held_ids.push_back(cells[i].id);
+
+  // Every run at the fitted coefficients, and the range the runs cover.
+  closures::SetInputRange& rg = out.range;
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    const auto& o = cells[i];
+    const auto p = predict_cell(o.c, o.r, set);
+    const double d = o.c.proppant.diameter();
+    CellFitRow row;
+    row.id = o.id;
+    row.held_out = opt.hold_out.held_out(i);
+    row.flux = o.r.flux;
+    row.flux_stderr = o.r.flux_stderr;
+    row.flux_star = o.r.flux / sqrt_rgd3(o);
+    row.no_transport = row.flux_star < opt.no_transport_flux_star;
+    row.gap_diameters = o.r.gap / d;
+    row.flow_rate = o.r.flow_rate;
+    row.shields_cell = o.r.shields;
+    row.u_star_cell = o.r.u_star;
+    row.sigma = sigma[i];
+    row.rom_shields = p.local.theta;
+    row.rom_critical_shields = p.local.theta_c;
+    row.rom_u_star = p.local.u_star;
+    row.predicted = p.flux;
+    row.residual = o.r.flux - p.flux;
+    out.rows.push_back(row);
+    const bool first = i == 0;
+    const Contacts& k = o.c.contacts;
+    rg.gap_diameters = widen(rg.gap_diameters, row.gap_diameters, first);
+    rg.flow_rate = widen(rg.flow_rate, row.flow_rate, first);
+    rg.rom_shields = widen(rg.rom_shields, row.rom_shields, first);
+    rg.density_ratio = widen(rg.density_ratio, o.c.proppant.density / o.c.fluid.density, first);
+    rg.diameter_aperture = widen(rg.diameter_aperture, d / o.r.aperture, first);
+    rg.pp_static_friction = widen(rg.pp_static_friction, k.pp_static_friction, first);
+    rg.pp_rolling_friction = widen(rg.pp_rolling_friction, k.pp_rolling_friction, first);
+    rg.pp_restitution = widen(rg.pp_restitution, k.pp_restitution, first);
+    rg.pw_static_friction = widen(rg.pw_static_friction, k.pw_static_friction, first);
+    rg.pw_rolling_friction = widen(rg.pw_rolling_friction, k.pw_rolling_friction, first);
+    rg.pw_restitution = widen(rg.pw_restitution, k.pw_restitution, first);
+  }
+  return out;
+}
+
+closures::SetProvenance fit_provenance(const std::filesystem::path& matrix) {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char date[32];
+  std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return {PROPDUNE_VERSION, PROPDUNE_GIT_COMMIT, matrix.string(), date};
+}
+
+namespace {
+
+toml::table& table_of(toml::table& root, std::string_view name) {
+  if (toml::table* t = root[name].as_table()) return *t;
+  root.insert_or_assign(name, toml::table{});
+  return *root[name].as_table();
+}
+
+toml::array range_array(const closures::InputRange& r) { return toml::array{r.min, r.max}; }
+
+toml::array id_array(const std::vector<std::string>& ids) {
+  toml::array a;
+  for (const auto& id : ids) a.push_back(id);
+  return a;
+}
+
+} // namespace
+
+std::string fitted_set_toml(const ClosureFit& fit, std::string_view base_text, const closures::SetProvenance& prov,
+                            std::string_view name, std::string_view description) {
+  toml::table root;
+  try {
+    root = toml::parse(base_text, std::string_view("base closure set"));
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("base closure set: malformed TOML at line {}: {}", e.source().begin.line,
+                                 printable(e.description())));
+  }
+  // Fitted values replace the base's; the rest is the base set's as it stands.
+  std::string fitted;
+  for (const auto& c : fit.coefficients) {
+    const auto dot = c.name.find('.');
+    table_of(root, c.name.substr(0, dot)).insert_or_assign(c.name.substr(dot + 1), c.value);
+    fitted += fmt::format("{}{} = {:.6g} +- {:.2g}", fitted.empty() ? "" : ", ", c.name, c.value, c.standard_error);
+  }
+  toml::table& repose = table_of(root, "repose");
+  std::string repose_words = fmt::format("repose law from the base set '{}'", fit.base_set);
+  if (fit.repose) {
+    repose.insert_or_assign("a0_deg", fit.repose->a0);
+    repose.insert_or_assign("a1_deg", fit.repose->a1);
+    repose.insert_or_assign("a2_deg", fit.repose->a2);
+    repose_words = fmt::format("repose law fitted to {} collapse runs at rest of {} (rms {:.2g} deg)", fit.repose->runs,
+                               fit.repose->source, fit.repose->rms_deg);
+  }
+  toml::table& set = table_of(root, "set");
+  set.insert_or_assign("name", std::string(name));
+  set.insert_or_assign("description", std::string(description));
+  set.insert_or_assign(
+      "provenance",
+      fmt::format("propdune {} (commit {}) calibrate closures {} on {}: {} fitted by weighted least squares in the "
+                  "ROM's variables to {} periodic bedload cell runs ({} held out: rms {:.3g} m^2/s, max relative "
+                  "{:.3g}); {}; every other coefficient from the base set '{}'",
+                  prov.version, prov.git_commit, prov.matrix, prov.date, fitted, fit.fitted_ids.size(),
+                  fit.held_ids.size(), fit.hold_out_rms, fit.hold_out_max_relative, repose_words, fit.base_set));
+
+  toml::table ft;
+  for (const auto& c : fit.coefficients) {
+    const std::string key = c.name == kFitSaltationK ? "saltation_K_stderr"
+                            : c.name == kFitCreepK   ? "creep_K_stderr"
+                                                     : "reference_friction_angle_deg_stderr";
+    ft.insert_or_assign(key, c.standard_error);
+  }
+  if (fit.repose) {
+    ft.insert_or_assign("repose_a0_deg_stderr", fit.repose->a0_se);
+    ft.insert_or_assign("repose_a1_deg_stderr", fit.repose->a1_se);
+    ft.insert_or_assign("repose_a2_deg_stderr", fit.repose->a2_se);
+  }
+  ft.insert_or_assign("rms_residual_m2_per_s", fit.rms);
+  ft.insert_or_assign("chi2_per_dof", fit.chi2_per_dof);
+  ft.insert_or_assign("hold_out_rms_m2_per_s", fit.hold_out_rms);
+  ft.insert_or_assign("hold_out_max_relative", fit.hold_out_max_relative);
+  ft.insert_or_assign("runs_fitted", static_cast<int64_t>(fit.fitted_ids.size()));
+  ft.insert_or_assign("runs_held_out", static_cast<int64_t>(fit.held_ids.size()));
+  ft.insert_or_assign("run_ids", id_array(fit.fitted_ids));
+  ft.insert_or_assign("held_out_ids", id_array(fit.held_ids));
+  root.insert_or_assign("fit", std::move(ft));
+
+  const auto& r = fit.range;
+  root.insert_or_assign("range", toml::table{{"gap_diameters", range_array(r.gap_diameters)},
+                                             {"flow_rate_m2_per_s", range_array(r.flow_rate)},
+                                             {"rom_shields", range_array(r.rom_shields)},
+                                             {"density_ratio", range_array(r.density_ratio)},
+                                             {"diameter_aperture_ratio", range_array(r.diameter_aperture)},
+                                             {"pp_static_friction", range_array(r.pp_static_friction)},
+                                             {"pp_rolling_friction", range_array(r.pp_rolling_friction)},
+                                             {"pp_restitution", range_array(r.pp_restitution)},
+                                             {"pw_static_friction", range_array(r.pw_static_friction)},
+                                             {"pw_rolling_friction", range_array(r.pw_rolling_friction)},
+                                             {"pw_restitution", range_array(r.pw_restitution)}});
+  root.insert_or_assign("provenance", toml::table{{"version", prov.version},
+                                                  {"git_commit", prov.git_commit},
+                                                  {"matrix", prov.matrix},
+                                                  {"date", prov.date}});
+  std::ostringstream os;
+  os << "# propdune closure set \"" << name << "\": written by `propdune calibrate closures` (see [set].provenance and\n"
+     << "# [fit]); the base set's comments are not kept: closures/" << fit.base_set << ".toml explains its keys.\n\n"
+     << toml::toml_formatter{root};
+  return os.str() + "\n";
+}
+
+closures::ClosureSet write_fitted_set(const std::filesystem::path& file, std::string_view text) {
+  io::write_file_atomic(file, text);
+  try {
+    return closures::load_closure_set(file.string());
+  } catch (const InputError& e) {
+    io::remove_file(file);
+    throw SolverError(fmt::format("the fitted closure set {} does not load back ({}): not kept",
+                                  printable(file.string()), e.what()));
+  }
+}
+
+json closure_fit_json(const ClosureFit& fit) {
+  json coeffs = json::array();
+  for (const auto& c : fit.coefficients)
+    coeffs.push_back({{"name", c.name}, {"value", c.value}, {"standard_error", c.standard_error}, {"start", c.start}});
+  json rows = json::array();
+  for (const auto& r : fit.rows)
+    rows.push_back({{"id", r.id},
+                    {"held_out", r.held_out},
+                    {"no_transport", r.no_transport},
+                    {"gap_diameters", r.gap_diameters},
+                    {"flow_rate_m2_per_s", r.flow_rate},
+                    {"shields_cell", r.shields_cell},
+                    {"u_star_cell_m_per_s", r.u_star_cell},
+                    {"flux_m2_per_s", r.flux},
+                    {"flux_stderr_m2_per_s", r.flux_stderr},
+                    {"flux_star", r.flux_star},
+                    {"sigma_m2_per_s", r.sigma},
+                    {"rom_shields", r.rom_shields},
+                    {"rom_critical_shields", r.rom_critical_shields},
+                    {"rom_u_star_m_per_s", r.rom_u_star},
+                    {"predicted_flux_m2_per_s", r.predicted},
+                    {"residual_m2_per_s", r.residual}});
+  json j = {{"base_set", fit.base_set},
+            {"model", "q_pred = (q_salt + q_creep) / a(h) from rom::SlotModel::local(h = bed surface, slope 0, "
+                      "Q = flow_rate W) at the cell's height, aperture, fluid, proppant and contacts"},
+            {"weights", {{"relative_floor", fit.relative_floor}, {"no_transport_flux_star", fit.no_transport_flux_star}}},
+            {"coefficients", coeffs},
+            {"rms_residual_m2_per_s", fit.rms},
+            {"chi2", fit.chi2},
+            {"dof", fit.dof},
+            {"chi2_per_dof", fit.chi2_per_dof},
+            {"iterations", fit.iterations},
+            {"hold_out_rms_m2_per_s", fit.hold_out_rms},
+            {"hold_out_max_relative", fit.hold_out_max_relative},
+            {"fitted_ids", fit.fitted_ids},
+            {"held_out_ids", fit.held_ids},
+            {"runs", rows}};
+  if (fit.repose)
+    j["repose"] = {{"a0_deg", fit.repose->a0},       {"a1_deg", fit.repose->a1},       {"a2_deg", fit.repose->a2},
+                   {"a0_deg_stderr", fit.repose->a0_se}, {"a1_deg_stderr", fit.repose->a1_se},
+                   {"a2_deg_stderr", fit.repose->a2_se}, {"rms_deg", fit.repose->rms_deg},
+                   {"runs", fit.repose->runs},       {"excluded_not_at_rest", fit.repose->excluded},
+                   {"sweep", fit.repose->source}};
+  else
+    j["repose"] = nullptr;
+  return j;
+}
+
+} // namespace propdune::calib
