@@ -3,7 +3,7 @@
 # modules it reaches in that graph: each library's include path is a view of include/ holding
 # those module folders alone (symbolic links under the build tree), so an include of a module it
 # may not use fails to compile, and the test module_dependencies checks the direct edges. The
-# executable is main.cpp on top of propdune::cli; propdune_lib links every module (tests,
+# executable is main.cpp on top of propdune::cli; propdune_lib links every module but cli (tests,
 # benchmarks, fuzzers).
 include(${PROJECT_SOURCE_DIR}/cmake/ModuleGraph.cmake)
 
@@ -59,10 +59,14 @@ endif()
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/calib/closure_fit.cpp PROPERTIES
   COMPILE_DEFINITIONS "PROPDUNE_GIT_COMMIT=\"${PROPDUNE_GIT_COMMIT}\"")
 
-# Every module: what the tests, the benchmarks and the fuzzers link.
+# Every module but cli: what the tests, the benchmarks and the fuzzers link. The commands are the
+# executable's alone (none of them is tested through the library), and leaving them out keeps a
+# command's inline and template code from pulling its object file, and all it calls, into a test.
 add_library(propdune_lib INTERFACE)
 add_library(propdune::lib ALIAS propdune_lib)
-list(TRANSFORM PROPDUNE_MODULES PREPEND propdune_ OUTPUT_VARIABLE all_modules)
+set(library_modules ${PROPDUNE_MODULES})
+list(REMOVE_ITEM library_modules cli)
+list(TRANSFORM library_modules PREPEND propdune_ OUTPUT_VARIABLE all_modules)
 target_link_libraries(propdune_lib INTERFACE ${all_modules})
 
 add_executable(propdune ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)

@@ -458,13 +458,18 @@ std::vector<MatrixRunResult> run_closure_matrix(io::OutputDir& out, const Closur
     step.index = run.index;
     step.count = m.runs.size();
     step.id = run.id;
-    if (opt.resume && std::filesystem::exists(saved, ec)) { // finished before: not redone
-      res.push_back(read_saved_matrix_run(saved, run));
-      step.done_before = true;
-      if (opt.step) opt.step(step);
-      continue;
+    if (opt.resume) {
+      ec.clear();
+      const bool finished = std::filesystem::exists(saved, ec);
+      if (ec)
+        throw FileError(fmt::format("{}: cannot look for the saved run: {}", printable(saved.string()), ec.message()));
+      if (finished) { // finished before: not redone
+        res.push_back(read_saved_matrix_run(saved, run));
+        step.done_before = true;
+        if (opt.step) opt.step(step);
+        continue;
+      }
     }
-    if (ec) throw FileError(fmt::format("{}: cannot look for the saved run: {}", printable(saved.string()), ec.message()));
     ExperimentOptions e;
     e.out_dir = runs_dir / run.id;
     io::make_subfolder(e.out_dir); // never through a link planted in its place
@@ -488,7 +493,17 @@ ClosureCalibration calibrate_closures(io::OutputDir& out, const ClosureMatrix& m
                                       const std::filesystem::path& set_file) {
   const auto start = std::chrono::steady_clock::now();
   ClosureCalibration cal;
-  // The base set and the repose sweep first: a bad one stops the matrix before any run.
+  cal.set_file = set_file.empty() ? out.path() / "dem.toml" : set_file;
+  // What can fail after the runs is checked before them: the set's file name and folder, the base
+  // set, the repose sweep.
+  if (cal.set_file.extension() != ".toml")
+    throw InputError(fmt::format("--write-set: '{}' must end in .toml (a closure set is loaded by such a path)",
+                                 printable(cal.set_file.string())));
+  std::error_code ec;
+  const auto set_folder = cal.set_file.parent_path().empty() ? std::filesystem::path(".") : cal.set_file.parent_path();
+  if (!std::filesystem::is_directory(set_folder, ec))
+    throw FileError(fmt::format("--write-set: the folder {} of {} does not exist", printable(set_folder.string()),
+                                printable(cal.set_file.string())));
   const closures::ClosureSet base_set = closures::load_closure_set(m.base.numerics.closure_set);
   std::optional<ReposeLawFit> repose;
   if (m.repose_sweep) repose = fit_repose_law(read_repose_sweep_runs(*m.repose_sweep));
@@ -501,7 +516,6 @@ ClosureCalibration calibrate_closures(io::OutputDir& out, const ClosureMatrix& m
   fo.hold_out = m.hold_out;
   fo.repose = repose;
   cal.fit = fit_closures(base_set, cells, fo);
-  cal.set_file = set_file.empty() ? out.path() / "dem.toml" : set_file;
   const std::string description =
       fmt::format("Closures fitted to the periodic bedload cell (DEM) runs of the matrix '{}'{}{}", m.name,
                   m.description.empty() ? "" : ": ", m.description);

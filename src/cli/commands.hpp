@@ -38,6 +38,9 @@ void register_rom_commands(CLI::App& app, Action& action);
 void register_reduce_commands(CLI::App& app, Action& action);
 /// DEM experiments and calibration sweeps: dem ..., calibrate ... (dem_commands.cpp).
 void register_dem_commands(CLI::App& app, Action& action);
+/// The closure fit of a bedload-cell matrix: calibrate closures (calibrate_commands.cpp; after
+/// register_dem_commands, which makes the calibrate group).
+void register_calibrate_commands(CLI::App& app, Action& action);
 /// CFD-DEM slot runs: dem slot, compare (slot_commands.cpp; after register_dem_commands).
 void register_slot_commands(CLI::App& app, Action& action);
 

@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   cli::register_rom_commands(app, action);
   cli::register_reduce_commands(app, action);
   cli::register_dem_commands(app, action);
+  cli::register_calibrate_commands(app, action);
   cli::register_slot_commands(app, action);
 
   try {

@@ -51,9 +51,11 @@ int cmd_equilibrium(const std::string& file, bool as_json, std::optional<int> st
   const rom::SlotModel model(c, set);
   const auto e = rom::estimate_equilibrium(model, c, stage ? std::optional<int>(*stage - 1) : std::nullopt);
   const auto ratio = rom::paper_shear_ratio(set);
+  const auto warnings = rom::range_warnings(set, c, e);
   if (as_json) {
     nlohmann::json j = {{"case", c.name},
                         {"equilibrium", rom::equilibrium_json(e)},
+                        {"warnings", warnings},
                         {"model_constants", rom::model_constants_json(model)},
                         {"closure_set", rom::closure_set_json(set)},
                         {"seed_shear_velocity_ratio_case3_case1",
@@ -66,6 +68,7 @@ int cmd_equilibrium(const std::string& file, bool as_json, std::optional<int> st
   const Stage& s = c.schedule[e.stage];
   fmt::print("propdune {} equilibrium: case '{}', closure set '{}'\n", PROPDUNE_VERSION, printable(c.name),
              printable(set.name));
+  for (const auto& w : warnings) fmt::print("warning: {}\n", printable(w));
   fmt::print("stage {} '{}': rate {:.4g} m^3/s, concentration {:.4g} (volume fraction), proppant {} "
              "(d = {:.4g} mm)\n\n",
              e.stage + 1, printable(s.name), s.rate, s.concentration, printable(c.proppant.description),
@@ -124,6 +127,7 @@ int cmd_simulate(const std::string& file, const std::string& out_dir, bool quiet
   const auto& m = r.snapshots.back().metrics;
   fmt::print("propdune {} simulate: case '{}', closure set '{}', {} cells\n", PROPDUNE_VERSION, printable(c.name),
              printable(set.name), model.cells());
+  for (const auto& w : rom::range_warnings(set, c, est)) fmt::print("warning: {}\n", printable(w));
   fmt::print("status {} at t = {:.4g} s ({:.3g} s wall, {} CVODE steps)\n", r.status, r.end_time, r.wall_seconds,
              r.stats.steps);
   for (const auto& ev : r.events)

@@ -27,6 +27,10 @@ json closure_set_json(const closures::ClosureSet& s) {
   return {{"name", s.name}, {"file", s.path}, {"description", s.description}, {"provenance", s.provenance}};
 }
 
+std::vector<std::string> range_warnings(const closures::ClosureSet& s, const Case& c, const EquilibriumEstimate& e) {
+  return closures::range_warnings(s, c, {c.slot.height - e.height, e.shields});
+}
+
 json model_constants_json(const SlotModel& m) {
   return {{"terminal_velocity_m_per_s", m.terminal_velocity()},
           {"terminal_reynolds", m.terminal_reynolds()},
@@ -99,6 +103,7 @@ json simulation_json(const Case& c, const closures::ClosureSet& s, const SlotMod
             {"last_step_s", st.last_step}}},
           {"wall_seconds", r.wall_seconds},
           {"equilibrium_estimate", equilibrium_json(e)},
+          {"warnings", range_warnings(s, c, e)},
           {"model_constants", model_constants_json(m)},
           {"closure_set", closure_set_json(s)},
           {"resolved_inputs", io::resolved_json(c)}};

@@ -3,6 +3,7 @@
 // atomically (io/files.hpp) and summary.json, written last, marks the set complete.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -15,8 +16,13 @@
 namespace propdune::rom {
 
 nlohmann::json closure_set_json(const closures::ClosureSet& s);
+/// The case against the [range] of a set fitted from DEM runs (closures::range_warnings), the
+/// in-slot gap and theta taken at the equilibrium height of `e`: one line per input outside it
+/// (none for a set without [range]). Printed by `equilibrium` and `simulate`, and in their JSON.
+std::vector<std::string> range_warnings(const closures::ClosureSet& s, const Case& c, const EquilibriumEstimate& e);
 nlohmann::json model_constants_json(const SlotModel& m);
 nlohmann::json equilibrium_json(const EquilibriumEstimate& e);
+/// summary.json of a run (with its "warnings": range_warnings).
 nlohmann::json simulation_json(const Case& c, const closures::ClosureSet& s, const SlotModel& m,
                                const EquilibriumEstimate& e, const SimulationResult& r);
 

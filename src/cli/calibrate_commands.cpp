@@ -1,0 +1,92 @@
+// `propdune calibrate closures MATRIX.toml`: a matrix of periodic bedload cells fitted into a ROM
+// closure set (calib/closure_matrix.hpp, calib/closure_fit.hpp). Registered under the `calibrate`
+// group that dem_commands.cpp makes (after register_dem_commands).
+#include <cstdio>
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "commands.hpp"
+#include "propdune/calib/bedload.hpp"
+#include "propdune/calib/closure_matrix.hpp"
+#include "propdune/core/error.hpp"
+#include "propdune/io/files.hpp"
+
+namespace propdune::cli {
+namespace {
+
+struct CalibrateOptions {
+  std::string matrix, out_dir, write_set;
+  bool resume = false, quiet = false;
+};
+
+int cmd_closures(const CalibrateOptions& o) {
+  const auto m = calib::read_closure_matrix(o.matrix); // every run's case checked before any work
+  // The matrix's folder, locked for the run and checked writable before any work.
+  io::OutputDir out(o.out_dir.empty() ? std::filesystem::path("propdune-out/closures") : std::filesystem::path(o.out_dir),
+                    "--out");
+  fmt::print("propdune {} calibrate closures: matrix '{}' ({}), base case {}, {} runs (every {} held out from {}), "
+             "output {}\n",
+             PROPDUNE_VERSION, printable(m.name), printable(m.file.string()), printable(m.base_file.string()),
+             m.runs.size(), m.hold_out.every, m.hold_out.offset, printable(out.path().string()));
+  calib::ClosureMatrixOptions opt;
+  opt.runner = [](const Case& c, const calib::ExperimentOptions& e) { return calib::run_bedload(c, e); };
+  opt.resume = o.resume;
+  opt.run_progress = [quiet = o.quiet] { return progress_printer(quiet, 5.0); };
+  if (!o.quiet)
+    opt.step = [](const calib::ClosureMatrixStep& s) {
+      if (s.done_before) fmt::print(stderr, "[{}/{}] {}: done before\n", s.index + 1, s.count, printable(s.id));
+      else
+        fmt::print(stderr, "[{}/{}] {}: running{}\n", s.index + 1, s.count, printable(s.id),
+                   s.eta_seconds ? fmt::format(" (matrix ETA {:.0f} s)", *s.eta_seconds) : "");
+    };
+  const auto cal = calib::calibrate_closures(out, m, opt, o.write_set);
+  const auto& f = cal.fit;
+
+  fmt::print("\n{:<4} {:<44} {:>8} {:>10} {:>11} {:>11} {:>11} {:>9}\n", "", "run", "gap/d", "flow m2/s", "ROM theta",
+             "q_s m2/s", "q_pred", "resid/sd");
+  for (const auto& r : f.rows)
+    fmt::print("{:<4} {:<44} {:>8.3g} {:>10.3g} {:>11.3g} {:>11.3g} {:>11.3g} {:>9.2f}\n",
+               r.held_out ? "out" : (r.no_transport ? "zero" : ""), printable(r.id), r.gap_diameters, r.flow_rate,
+               r.rom_shields, r.flux, r.predicted, r.residual / r.sigma);
+  fmt::print("\n{:<40} {:>12} {:>12} {:>12}\n", "coefficient", "fitted", "std. error", "base");
+  for (const auto& c : f.coefficients)
+    fmt::print("{:<40} {:>12.5g} {:>12.3g} {:>12.5g}\n", c.name, c.value, c.standard_error, c.start);
+  if (f.repose)
+    fmt::print("{:<40} {:>12.5g} {:>12.3g}\n{:<40} {:>12.5g} {:>12.3g}\n{:<40} {:>12.5g} {:>12.3g}\n"
+               "  (repose law from {} runs at rest of {}; rms {:.3g} deg)\n",
+               "repose.a0_deg", f.repose->a0, f.repose->a0_se, "repose.a1_deg", f.repose->a1, f.repose->a1_se,
+               "repose.a2_deg", f.repose->a2, f.repose->a2_se, f.repose->runs, printable(f.repose->source),
+               f.repose->rms_deg);
+  else
+    fmt::print("  (repose law kept from the base set '{}')\n", printable(f.base_set));
+  fmt::print("\nfitted {} runs: rms residual {:.3g} m^2/s, chi2/dof {:.3g} ({} dof)\n", f.fitted_ids.size(), f.rms,
+             f.chi2_per_dof, f.dof);
+  if (f.held_ids.empty()) fmt::print("hold-out: none (hold_out_every = 0): no error on unseen runs\n");
+  else
+    fmt::print("hold-out ({} runs, not fitted): rms error {:.3g} m^2/s, max relative error {:.3g}\n", f.held_ids.size(),
+               f.hold_out_rms, f.hold_out_max_relative);
+  fmt::print("wrote {}, {}, {}\n", printable((out.path() / "matrix.csv").string()),
+             printable(cal.set_file.string()), printable((out.path() / "matrix.json").string()));
+  return 0;
+}
+
+} // namespace
+
+void register_calibrate_commands(CLI::App& app, Action& action) {
+  static CalibrateOptions o;
+  CLI::App* cal = app.get_subcommand("calibrate");
+  auto* sub = cal->add_subcommand(
+      "closures", "Fit the ROM's closures (saltation.K, creep.K, the Shields reference angle; the repose law from a "
+                  "repose sweep) to a matrix of periodic bedload cells (MATRIX.toml: base case, axes, runs); each "
+                  "finished run is saved at once and --resume continues a killed matrix. Writes matrix.csv, "
+                  "matrix.json and the fitted set dem.toml.");
+  sub->add_option("matrix", o.matrix, "Matrix file (TOML)")->required()->check(CLI::ExistingFile);
+  sub->add_option("--out", o.out_dir, "Output folder (default propdune-out/closures)");
+  sub->add_flag("--resume", o.resume, "Continue the matrix in --out: finished runs are read, an interrupted one resumes");
+  sub->add_option("--write-set", o.write_set, "Fitted closure set file (default OUT/dem.toml)");
+  sub->add_flag("--quiet", o.quiet, "No progress on stderr");
+  sub->callback([&action] { action = [] { return cmd_closures(o); }; });
+}
+
+} // namespace propdune::cli
