@@ -345,6 +345,19 @@ TEST_CASE("closure matrix: the product, then the explicit runs, read into checke
   CHECK(echoed);
 }
 
+TEST_CASE("closure matrix: the example matrices read", "[closurefit]") {
+  const fs::path dir = fs::path(PROPDUNE_SOURCE_DIR) / "validation" / "bedload";
+  const auto full = calib::read_closure_matrix(dir / "matrix.toml");
+  CHECK(full.runs.size() == 33);
+  CHECK(full.free.size() == 3);
+  const auto ci = calib::read_closure_matrix(dir / "matrix-ci.toml");
+  REQUIRE(ci.runs.size() == 4);
+  CHECK(ci.runs[3].c.bedload.duration == Approx(0.3));
+  CHECK(ci.runs[3].c.bedload.batches == 4);
+  CHECK(ci.runs[3].id == "003-gap=7_mm+flow_rate=1.2e-2_m2_s"); // the one-value axes are every run's
+  CHECK(ci.free == std::vector<std::string>{"saltation.K"});
+}
+
 TEST_CASE("closure matrix: an unknown key and a value out of range are named", "[closurefit]") {
   TempDir tmp;
   write(tmp.path / "base.toml", kBase);

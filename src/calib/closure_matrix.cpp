@@ -323,7 +323,7 @@ ClosureMatrix read_closure_matrix(const std::filesystem::path& file) {
       axis_values.push_back(std::move(vals));
     }
   }
-  std::vector<std::vector<MatrixOverride>> sets;
+  std::vector<std::vector<MatrixOverride>> sets, tags; // every run's overrides, and those its id names
   if (!axis_values.empty()) {
     std::size_t total = 1;
     for (const auto& v : axis_values) {
@@ -337,7 +337,12 @@ ClosureMatrix read_closure_matrix(const std::filesystem::path& file) {
         ov[a] = axis_values[a][rest % axis_values[a].size()];
         rest /= axis_values[a].size();
       }
+      // An axis of one value is common to every product run: the id names the ones that vary.
+      std::vector<MatrixOverride> tag;
+      for (std::size_t a = 0; a < ov.size(); ++a)
+        if (axis_values[a].size() > 1) tag.push_back(ov[a]);
       sets.push_back(std::move(ov));
+      tags.push_back(std::move(tag));
     }
   }
   if (const toml::node* rn = root.get("run")) {
@@ -347,6 +352,7 @@ ClosureMatrix read_closure_matrix(const std::filesystem::path& file) {
       std::vector<MatrixOverride> ov;
       flatten(rd, *arr->get(i)->as_table(), "", fmt::format("run {}", i + 1), ov);
       if (ov.empty()) rd.fail(fmt::format("run {}: no overrides (the base case is a run only once, as an axis value)", i + 1));
+      tags.push_back(ov);
       sets.push_back(std::move(ov));
     }
   }
@@ -370,7 +376,7 @@ ClosureMatrix read_closure_matrix(const std::filesystem::path& file) {
     MatrixRun r;
     r.index = k;
     r.overrides = sets[k];
-    r.id = matrix_run_id(k, r.overrides);
+    r.id = matrix_run_id(k, tags[k]);
     const std::string origin = fmt::format("{}: run {} ({} with {})", rd.origin, r.id,
                                            printable(m.base_file.filename().string()), describe(r.overrides));
     r.c = case_with(base_root, r.overrides, origin, m.base_file);

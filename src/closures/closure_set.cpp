@@ -96,7 +96,7 @@ Table optional_table(std::string_view name, std::string_view doc, std::vector<Sp
 Spec optional_number(std::string_view key, double lo, double hi, std::string_view doc,
                      std::function<void(ClosureSet&, std::size_t, const ParamValue&)> bind) {
   Spec p = number(key, lo, hi, doc, std::move(bind));
-  p.default_text = "(optional) absent: not fitted";
+  p.default_text = "absent: not fitted";
   p.derive = [](const SetScope&) { return std::optional<ParamValue>{}; };
   return p;
 }

@@ -74,7 +74,8 @@ struct ClosureMatrix {
 ClosureMatrix read_closure_matrix(const std::filesystem::path& file);
 
 /// The run id of index `index` with `overrides`: the index (3 digits) and the overrides' short tag,
-/// only [A-Za-z0-9._=+-] (at most 80 characters).
+/// only [A-Za-z0-9._=+-] (at most 80 characters). A matrix names a product run by the axes that
+/// vary (an axis of one value is every run's), an explicit run by all its overrides.
 std::string matrix_run_id(std::size_t index, const std::vector<MatrixOverride>& overrides);
 
 /// The cell's runner; calib::run_bedload for the DEM cell (the CLI's), a fake in the tests.
