@@ -10,6 +10,7 @@
 
 #include "propdune/cfd/column_coupling.hpp"
 #include "propdune/cfd/column_flow.hpp"
+#include "propdune/closures/laws.hpp"
 #include "propdune/core/error.hpp"
 
 using namespace propdune;
@@ -29,12 +30,12 @@ void march(cfd::ColumnFlow& f, double dt, const cfd::ColumnDrive& drive, int max
 
 /// Hele-Shaw between the faces, no slip at floor and top: mu u'' - 12 mu / W^2 u + G = 0,
 /// u = G W^2 / (12 mu) (1 - cosh(a (z - H/2)) / cosh(a H / 2)), a = sqrt(12) / W.
-double laminar_error(int cells) {
+double laminar_error(int cells, bool turbulence_model = false) {
   cfd::ColumnFlowSettings s;
   s.height = 0.02;
   s.cells = cells;
   s.aperture = 6e-3;
-  s.turbulent = false;
+  s.turbulent = turbulence_model;
   const double G = 2.0, mu = s.viscosity;
   cfd::ColumnFlow f(s);
   march(f, 0.5, {cfd::ColumnDrive::Kind::pressure_gradient, G}, 20000, 1e-15);
@@ -57,6 +58,19 @@ TEST_CASE("column flow: the laminar profile between the faces and the floor, sec
   CHECK(e40 < 0.02);
   CHECK(std::log2(e80 / e160) > 1.8);
   CHECK(std::log2(e40 / e80) > 1.8);
+}
+
+TEST_CASE("column flow: with the turbulence model on, a laminar Reynolds number keeps the laminar profile",
+          "[cfd][column]") {
+  // The same Hele-Shaw channel (Re on D_h about 50): the eddy viscosity is weighted by Churchill's
+  // turbulent share, ~0 here; without that weight the mixing length would sustain itself.
+  CHECK(laminar_error(80, true) < 0.01);
+  CHECK(laminar_error(80, true) == Approx(laminar_error(80, false)).epsilon(1e-6));
+  // The share itself: laminar below Re ~ 2000, turbulent above ~ 4000 (smooth faces).
+  CHECK(closures::slot_turbulent_share(1000, 0) < 1e-6);
+  CHECK(closures::slot_turbulent_share(2000, 0) < 0.01);
+  CHECK(closures::slot_turbulent_share(4000, 0) > 0.99);
+  CHECK(closures::slot_turbulent_share(1e5, 0) > 0.999999);
 }
 
 TEST_CASE("column flow: the law of the wall in a turbulent channel", "[cfd][column]") {

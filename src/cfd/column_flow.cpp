@@ -75,6 +75,14 @@ void ColumnFlow::set_drag(std::vector<double> K, std::vector<double> KV) {
   KV_ = std::move(KV);
 }
 
+void ColumnFlow::set_velocity(std::vector<double> u) {
+  if (u.size() != u_.size())
+    throw InputError(fmt::format("column flow: {} velocities for {} cells", u.size(), u_.size()));
+  for (double v : u)
+    if (!std::isfinite(v)) throw InputError("column flow: a velocity to restore is not finite");
+  u_ = std::move(u);
+}
+
 double ColumnFlow::face_friction_rate(double speed) const {
   if (!s_.face_friction) return 0.0;
   return cfd::face_friction_rate(speed, s_.aperture, nu_, s_.face_roughness, !s_.turbulent);
@@ -106,12 +114,25 @@ void ColumnFlow::update_eddy_viscosity() {
   auto damped = [this](double y, double u_tau) {
     return closures::von_karman * y * (1 - std::exp(-y * u_tau / (nu_ * kVanDriestA)));
   };
+  // The regime of the open channel over the bed: Churchill's turbulent share on its hydraulic
+  // diameter, the same transition as the ROM's friction law (closures::slot_turbulent_share), so
+  // the cell is laminar where the ROM's slot is. The open height is Li & Sawamoto's integral over
+  // the whole column (the bed's pores add nothing).
+  double open_height = 0;
+  for (double p : phi_) open_height += std::max(0.0, 1 - p / s_.max_solid_fraction) * dz_;
+  if (open_height > 0) {
+    const double Dh = s_.face_friction ? 2 * s_.aperture * open_height / (s_.aperture + open_height) : 2 * open_height;
+    const double Re = std::abs(flow_rate()) / open_height * Dh / nu_;
+    turbulent_share_ = closures::slot_turbulent_share(Re, s_.face_roughness / Dh);
+  } else {
+    turbulent_share_ = 0;
+  }
   double open_depth = 0; // Li & Sawamoto's integral of (1 - phi/phi_max) from the floor
   for (int f = 1; f < n_; ++f) {
     const auto F = static_cast<std::size_t>(f);
     open_depth += std::max(0.0, 1 - phi_[F - 1] / s_.max_solid_fraction) * dz_;
     const double l = std::min(damped(open_depth, u_tau_b), damped(s_.height - f * dz_, u_tau_t));
-    nu_t_[F] = l * l * std::abs(u_[F] - u_[F - 1]) / dz_;
+    nu_t_[F] = turbulent_share_ * l * l * std::abs(u_[F] - u_[F - 1]) / dz_;
   }
 }
 

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
+#include "propdune/calib/bedload.hpp"
 #include "propdune/calib/experiments.hpp"
 #include "propdune/calib/repose_sweep.hpp"
 #include "propdune/core/error.hpp"
@@ -113,6 +114,34 @@ int cmd_repose(const DemOptions& o) {
   return 0;
 }
 
+int cmd_bedload(const DemOptions& o) {
+  const Case c = io::read_case(o.case_file, io::CaseUse::dem);
+  const auto e = experiment_options(o, "bedload");
+  const auto out = lock_output(e);
+  print_header(c, "bedload", e);
+  const auto r = calib::run_bedload(c, e);
+  fmt::print("{} mobile grains on {} glued ones, cell {:.4g} x {:.4g} x {:.4g} m (L x W x H); {} steps, {:.1f} s wall\n",
+             r.mobile_grains, r.floor_grains, r.length, r.aperture, r.height, r.steps, r.wall_seconds);
+  fmt::print("flow rate {:.4g} m^2/s per unit aperture, -dp/dx {:.4g} Pa/m; bed surface {:.4g} m, open gap {:.4g} m "
+             "({:.2f} d)\n",
+             r.flow_rate, r.pressure_gradient, r.bed_surface, r.gap, r.gap / r.grain_diameter);
+  fmt::print("bed shear {:.4g} Pa (drag on all grains {:.4g} Pa), u* = {:.4g} m/s, Shields theta = {:.4g}\n", r.bed_shear,
+             r.total_drag_shear, r.u_star, r.shields);
+  fmt::print("grain flux q_s = {:.4g} +- {:.2g} m^2/s (q* = {:.4g}; halves {:.4g} / {:.4g}); transport layer {:.4g} m "
+             "({:.2f} d)\n",
+             r.flux, r.flux_stderr, r.flux_star, r.flux_first_half, r.flux_second_half, r.transport_layer,
+             r.transport_layer / r.grain_diameter);
+  if (!r.cessation.empty()) {
+    for (const auto& k : r.cessation)
+      fmt::print("  cessation: drive {:.4g}  theta {:.4g}  q* {:.4g}\n", k.drive, k.shields, k.flux_star);
+    if (r.cessation_reached)
+      fmt::print("cessation threshold theta_c = {:.4g} +- {:.2g}\n", r.theta_c, r.theta_c_uncertainty);
+    else
+      fmt::print("transport did not stop within bedload.cessation_max_steps steps: no theta_c\n");
+  }
+  return 0;
+}
+
 /// A CLI check: every value a finite number in [lo, hi] (CLI::Range lets NaN through).
 CLI::Validator finite_range(double lo, double hi) {
   return CLI::Validator(
@@ -194,6 +223,9 @@ void register_dem_commands(CLI::App& app, Action& action) {
   add("bounce", "Bounce test (seed Fig. 4): drop on a 45 deg plate, landing points -> e by Eqs 2-4.", cmd_bounce);
   add("repose", "Collapse test (seed Fig. 5): column behind a gate -> angle of repose by Eq. 5 and a line fit.",
       cmd_repose);
+  add("bedload", "Periodic bedload cell: a bed between the faces sheared by the flow -> grain flux q_s, Shields "
+                 "number, profiles, and with bedload.cessation the cessation threshold theta_c.",
+      cmd_bedload);
 
   auto* cal = app.add_subcommand("calibrate", "Calibration sweeps over DEM experiments.");
   cal->require_subcommand(1);

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 #include <limits>
 
@@ -340,6 +341,24 @@ double wall_factor(double d_over_W, double Re_t) {
 //   ln f = ln 8 + (1/12) ln[ e^{12 ln(12/Re)} + e^{-1.5 ln(A + B)} ]
 // is finite for any Re >= 1e-100 (smaller Re, and Re <= 0, are clamped there: f = 96/Re huge but
 // finite). eps < 0 is clamped to 0.
+namespace {
+/// Churchill's two terms in logarithms (they span hundreds of decades): ln (12/Re)^12, the slot's
+/// laminar term, and ln (A + B)^-1.5, the turbulent one.
+std::pair<double, double> churchill_log_terms(double Re, double eps) {
+  const double ln_Re = std::log(Re);
+  const double ln_lam = 12.0 * (std::log(12.0) - ln_Re);
+  const double a = 2.457 * std::log(1.0 / (std::pow(7.0 / Re, 0.9) + 0.27 * eps));
+  const double ln_A = (a == 0.0) ? -kInf : 16.0 * std::log(std::fabs(a)); // even power
+  const double ln_B = 16.0 * (std::log(37530.0) - ln_Re);
+  return {ln_lam, -1.5 * log_add_exp(ln_A, ln_B)};
+}
+} // namespace
+
+double slot_turbulent_share(double Re, double rel_roughness) {
+  const auto [ln_lam, ln_turb] = churchill_log_terms(std::max(Re, kReFloor), std::max(rel_roughness, 0.0));
+  return std::exp(ln_turb - log_add_exp(ln_lam, ln_turb));
+}
+
 double darcy_friction_slot(double Re, double rel_roughness) {
   Re = std::max(Re, kReFloor);
   const double eps = std::max(rel_roughness, 0.0);
@@ -356,14 +375,7 @@ double darcy_friction_slot(double Re, double rel_roughness) {
     const double turb = 1.0 / (AB * std::sqrt(AB));
     return 8.0 * std::exp(std::log(lam + turb) * (1.0 / 12.0));
   }
-  const double ln_Re = std::log(Re);
-
-  const double ln_lam = 12.0 * (std::log(12.0) - ln_Re); // ln (12/Re)^12
-  const double a = 2.457 * std::log(1.0 / (std::pow(7.0 / Re, 0.9) + 0.27 * eps));
-  const double ln_A = (a == 0.0) ? -kInf : 16.0 * std::log(std::fabs(a)); // even power
-  const double ln_B = 16.0 * (std::log(37530.0) - ln_Re);
-  const double ln_turb = -1.5 * log_add_exp(ln_A, ln_B); // ln (A + B)^-1.5
-
+  const auto [ln_lam, ln_turb] = churchill_log_terms(Re, eps);
   return 8.0 * std::exp(log_add_exp(ln_lam, ln_turb) / 12.0);
 }
 

@@ -26,10 +26,16 @@
 //   z_b                             the bed surface: the height where the time-mean solid
 //                                   fraction falls below half the bed's own (its mean between
 //                                   two grains above the floor and two below the settled top);
-//   tau_b                           the fluid's shear stress at z_b (ColumnFlow::shear_stress),
-//                                   u* = sqrt(tau_b / rho_f), theta = tau_b / ((rho_s - rho_f) g d);
+//   tau_b                           the total shear stress at z_b: the fluid's own
+//                                   (ColumnFlow::shear_stress) plus the fluid's x force (drag and
+//                                   pressure gradient) on the grains above z_b per plan area, which
+//                                   they pass to the bed (Durán et al. 2012); u* = sqrt(tau_b / rho_f),
+//                                   theta = tau_b / ((rho_s - rho_f) g d), d the Sauter mean (the ROM's);
 //   tau_total                       the drag on all the grains per plan area: the shear the bed
 //                                   takes from the fluid in all (steady state);
+//   h = V_grains / (L W phi_b)       the bank height the ROM would give this cell (its state is the
+//                                   bank's grain volume at the packing phi_b): robust where the
+//                                   sheared bed dilates and z_b rises;
 //   transport layer                 the heights below which 5 % and 95 % of the flux travels.
 // Optionally a cessation run: after the steady run, the drive steps down by cessation_factor
 // every cessation_step until the mean flux of a step falls below cessation_flux (in units of
@@ -70,8 +76,11 @@ struct BedloadResult {
   double pressure_gradient = 0; // Pa/m, -dp/dx, time mean
   double bed_surface = 0;      // m, z_b
   double gap = 0;              // m, H - z_b: the open gap over the bed
+  double packed_height = 0;    // m, h: the grains' volume (floor and bed) / (L W phi_b), the ROM's bank height
+  double packed_gap = 0;       // m, H - h: the ROM's open gap for this cell (the fit uses it)
   // The bed shear.
-  double bed_shear = 0;        // Pa, tau_b: the fluid's shear at z_b
+  double bed_shear = 0;        // Pa, tau_b: the total shear at z_b (fluid + the fluid's force on the grains above)
+  double bed_fluid_shear = 0;  // Pa: the fluid's own shear stress at z_b
   double total_drag_shear = 0; // Pa, the drag on all grains per plan area
   double u_star = 0;           // m/s, sqrt(tau_b / rho_f)
   double shields = 0;          // theta from tau_b

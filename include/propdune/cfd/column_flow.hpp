@@ -17,7 +17,12 @@
 // phi the solid fraction, kappa von Karman's constant; the same from the top wall,
 // l_t = kappa (H - z); l = min(l_b, l_t), each damped by van Driest's factor
 // 1 - exp(-y+/A+), A+ = 26 (van Driest 1956), y+ from the local shear stress, so the viscous
-// sublayer of a smooth wall is resolved. Laminar flow sets nu_t = 0.
+// sublayer of a smooth wall is resolved. Laminar flow sets nu_t = 0. The transition: nu_t is
+// weighted by the turbulent share of Churchill's friction blend (closures::slot_turbulent_share)
+// at the Reynolds number of the open channel over the bed, U D_h / nu with U = q / h_open,
+// h_open = int (1 - phi/phi_max) dz and D_h = 2 W h_open / (W + h_open) (2 h_open without faces):
+// ~0 below Re ~ 2000, ~1 above ~ 4000, the same transition as the ROM's slot friction. Without it
+// a mixing length sustains itself at any Re (its own shear makes y+ large).
 //
 // Drag. The caller gives per cell the drag coefficient K (kg/(m^3 s)) and K V (V the grains'
 // velocity there), both sums over the grains with the volume weights of sphere_slices(), so that
@@ -83,6 +88,10 @@ public:
   /// Drag coefficient K and K V per cell (see the header); empty vectors: no grains.
   void set_drag(std::vector<double> K, std::vector<double> KV);
 
+  /// Restores the velocity profile (a resumed run: the profile is the column's whole state; the
+  /// eddy viscosity follows from it and the solid fraction at the next step).
+  void set_velocity(std::vector<double> u);
+
   /// Advances by dt (s) at `drive`; returns the pressure gradient G (Pa/m) it used.
   double step(double dt, const ColumnDrive& drive);
 
@@ -104,6 +113,8 @@ public:
   const ColumnBalance& balance() const { return balance_; }
   const ColumnFlowSettings& settings() const { return s_; }
   double pressure_gradient() const { return G_; }
+  /// The weight of the eddy viscosity at the last step (see the header), 0..1.
+  double turbulent_share() const { return turbulent_share_; }
 
 private:
   void update_eddy_viscosity();
@@ -117,6 +128,7 @@ private:
   // The symmetric tridiagonal system of the step (diagonal, off-diagonal), built once per step.
   std::vector<double> diag_, off_;
   double G_ = 0;
+  double turbulent_share_ = 0;
   ColumnBalance balance_;
 };
 

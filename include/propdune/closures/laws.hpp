@@ -48,6 +48,10 @@ double wall_factor(double d_over_W, double Re_t);
 /// Churchill (1977) with its laminar term rescaled to the slot's 96/Re. Re on the hydraulic
 /// diameter D_h, rel_roughness = k_s / D_h.
 double darcy_friction_slot(double Re, double rel_roughness);
+/// The turbulent share of darcy_friction_slot's blend, T / (L + T) with L = (12/Re)^12 its laminar
+/// and T = (A + B)^-1.5 its turbulent term: ~0 below Re ~ 2000, ~1 above ~ 4000 (Churchill's
+/// transition). The bedload cell weights its eddy viscosity by it (cfd/column_flow.hpp).
+double slot_turbulent_share(double Re, double rel_roughness);
 /// Laminar slot flow: 96 / Re.
 double darcy_laminar_slot(double Re);
 /// Blasius, smooth turbulent: 0.316 Re^-0.25 (4e3 < Re < 1e5).
