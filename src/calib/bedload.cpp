@@ -196,6 +196,13 @@ BedloadResult run_bedload(const Case& c, const ExperimentOptions& opt) {
   if (!(c.slot.aperture > 0))
     throw InputError(fmt::format("{}: dem bedload needs the slot's aperture: give [slot] aperture (the cell lies "
                                  "between the two fracture faces)", printable(c.source_file)));
+  if (b.drive == "flow-rate" && !(b.flow_rate > 0))
+    throw InputError(fmt::format("{}: bedload.flow_rate = {} m^2/s: drive = flow-rate needs a flow rate > 0 (give "
+                                 "bedload.flow_rate, or [slot] height for its default)",
+                                 printable(c.source_file), b.flow_rate));
+  if (b.drive == "pressure-gradient" && !(b.pressure_gradient > 0))
+    throw InputError(fmt::format("{}: bedload.pressure_gradient = {} Pa/m: drive = pressure-gradient needs it > 0",
+                                 printable(c.source_file), b.pressure_gradient));
   const double W = c.slot.aperture, L = b.length;
   const double d = c.proppant.diameter();            // the ROM's diameter (Sauter mean)
   const double d_max = c.proppant.sizes.largest_diameter();

@@ -548,7 +548,7 @@ const std::vector<TableSpec>& case_file_spec() {
            {"drive", K::choice, Dim::dimensionless, {}, 0, 0,
             "What drives the flow: a flow rate per unit aperture or a pressure gradient.",
             {"flow-rate", "pressure-gradient"}, {}, TO(bedload.drive)},
-           {"flow_rate", K::quantity, Dim::flow_rate_per_width, {}, 0.0, 1.0,
+           {"flow_rate", K::quantity, Dim::flow_rate_per_width, {}, 0.0, 100.0,
             "Flow rate per unit aperture, m^2/s (the ROM's U (H - h) over a bank; drive = flow-rate).", {},
             "0.3 m/s x slot.height (the seed's slot flow, Table 7, squeezed over the bank)", TO(bedload.flow_rate),
             DERIVE(0.3 * c.slot.height)},
@@ -603,16 +603,6 @@ const std::vector<TableSpec>& case_file_spec() {
               if (v >= 2 * dmax) return {};
               return broken(fmt::format("{} m is not a bed: allowed from 2 x the largest grain ({} m)", fmt_si(v),
                                         fmt_si(2 * dmax)));
-            }},
-           {"a drive > 0", "flow_rate", false,
-            [](const Scope& s) -> std::optional<Broken> {
-              const BedloadCell& b = s.target.bedload;
-              if (b.drive == "flow-rate" && !(b.flow_rate > 0))
-                return broken(fmt::format("{} m^2/s: drive = flow-rate needs a flow_rate > 0", fmt_si(b.flow_rate)));
-              if (b.drive == "pressure-gradient" && !(b.pressure_gradient > 0))
-                return broken(fmt::format("pressure_gradient = {} Pa/m: drive = pressure-gradient needs it > 0",
-                                          fmt_si(b.pressure_gradient)));
-              return {};
             }},
        }},
       {"numerics", false, false, "Discretisation and solver settings.",
