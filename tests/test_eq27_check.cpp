@@ -1,0 +1,74 @@
+// The Eq. 27 check (calib/eq27_check.hpp) recovers the exponents of synthetic cells: Eq. 27's own
+// u*^4 F(mu) with noise, and a u*^3 law without friction dependence.
+#include "propdune/calib/eq27_check.hpp"
+#include "propdune/closures/closure_set.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "rom_fixtures.hpp"
+
+using namespace propdune;
+
+namespace {
+
+struct Synthetic {
+  std::vector<Case> cases;
+  std::vector<calib::BedloadResult> runs;
+  std::vector<std::string> ids;
+};
+
+/// Cells at u* 0.05..0.15 m/s and three (mu_s, mu_r) pairs, q = law(u*, case) x (1 + 3 % noise).
+template <class Law> Synthetic synthetic(const closures::ClosureSet& set, Law law, unsigned seed) {
+  Synthetic s;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.03);
+  const Case base = test::load_case("validation/table8-case1.toml");
+  for (auto [mu_s, mu_r] : {std::pair{0.3, 0.005}, std::pair{0.6, 0.05}, std::pair{0.8, 0.1}})
+    for (double u : {0.05, 0.07, 0.09, 0.11, 0.13, 0.15}) {
+      Case c = base;
+      c.contacts.pp_static_friction = mu_s;
+      c.contacts.pp_rolling_friction = mu_r;
+      calib::BedloadResult r;
+      r.u_star = u;
+      r.grain_diameter = c.proppant.diameter();
+      r.density_ratio = c.proppant.density / c.fluid.density;
+      r.flux = law(u, c, set) * (1 + noise(rng));
+      r.flux_stderr = 0.03 * r.flux;
+      r.flux_star = 1.0; // transporting
+      s.ids.push_back(std::to_string(s.ids.size()));
+      s.cases.push_back(c);
+      s.runs.push_back(r);
+    }
+  return s;
+}
+
+} // namespace
+
+TEST_CASE("Eq. 27 check: Eq. 27's own flux gives n = 4 and m = 1 within their errors", "[eq27]") {
+  const auto set = closures::load_closure_set("default");
+  const auto s = synthetic(set, [](double u, const Case& c, const closures::ClosureSet& cs) {
+    return closures::creep_flux(u, cs.creep_params(c));
+  }, 7);
+  const auto e = calib::check_eq27(s.cases, s.runs, s.ids, set);
+  INFO("n = " << e.exponent << " +- " << e.exponent_stderr << ", m = " << e.friction_power << " +- "
+              << e.friction_power_stderr);
+  CHECK(e.fitted == 18);
+  CHECK(e.friction_varied);
+  CHECK(std::abs(e.exponent - 4) < 3 * e.exponent_stderr);
+  CHECK(std::abs(e.friction_power - 1) < 3 * e.friction_power_stderr);
+  CHECK(e.exponent_stderr < 0.1);
+  CHECK(e.median_ratio == Approx(1).epsilon(0.05));
+}
+
+TEST_CASE("Eq. 27 check: a u*^3 law with no friction dependence is told apart", "[eq27]") {
+  const auto set = closures::load_closure_set("default");
+  const auto s = synthetic(set, [](double u, const Case&, const closures::ClosureSet&) { return 0.5 * u * u * u; }, 11);
+  const auto e = calib::check_eq27(s.cases, s.runs, s.ids, set);
+  CHECK(std::abs(e.exponent - 3) < 3 * e.exponent_stderr);
+  CHECK(std::abs(e.exponent - 4) > 10 * e.exponent_stderr);
+  CHECK(std::abs(e.friction_power) < 3 * e.friction_power_stderr);
+}
