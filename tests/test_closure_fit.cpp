@@ -101,6 +101,8 @@ calib::BedloadResult synthetic_result(const Case& c, const closures::ClosureSet&
   r.bed_surface = d + c.bedload.bed_depth;
   r.gap = c.bedload.gap;
   r.height = r.bed_surface + r.gap;
+  r.packed_height = r.bed_surface; // an undilated bed
+  r.packed_gap = r.gap;
   r.flow_rate = c.bedload.flow_rate;
   const double q = calib::predict_cell(c, r, truth).flux;
   const double R = r.density_ratio - 1.0;
@@ -156,7 +158,7 @@ TEST_CASE("closure fit: the ROM's coefficients recovered from cells of its own l
   // no-transport resolution.
   auto still = cells.front();
   still.id = "still";
-  still.c.bedload.flow_rate = still.r.flow_rate = 0.02 * still.r.gap;
+  still.c.bedload.flow_rate = still.r.flow_rate = 0.02 * still.r.packed_gap;
   still.r.flux = still.r.flux_stderr = still.r.flux_star = 0;
   cells.push_back(still);
   const auto base = closures::load_closure_set("default");
@@ -580,7 +582,8 @@ TEST_CASE("bedload result: JSON round trip of every field", "[closurefit]") {
   calib::BedloadResult r;
   double v = 1.0;
   for (double* f : {&r.length, &r.aperture, &r.height, &r.grain_diameter, &r.density_ratio, &r.flow_rate,
-                    &r.pressure_gradient, &r.bed_surface, &r.gap, &r.bed_shear, &r.total_drag_shear, &r.u_star,
+                    &r.pressure_gradient, &r.bed_surface, &r.gap, &r.packed_height, &r.packed_gap, &r.bed_shear,
+                    &r.bed_fluid_shear, &r.total_drag_shear, &r.u_star,
                     &r.shields, &r.flux, &r.flux_stderr, &r.flux_star, &r.flux_first_half, &r.flux_second_half,
                     &r.transport_layer_bottom, &r.transport_layer_top, &r.transport_layer, &r.averaging_time,
                     &r.theta_c, &r.theta_c_uncertainty, &r.wall_seconds})
@@ -602,6 +605,9 @@ TEST_CASE("bedload result: JSON round trip of every field", "[closurefit]") {
   CHECK(back.height == r.height);
   CHECK(back.pressure_gradient == r.pressure_gradient);
   CHECK(back.bed_surface == r.bed_surface);
+  CHECK(back.packed_height == r.packed_height);
+  CHECK(back.packed_gap == r.packed_gap);
+  CHECK(back.bed_fluid_shear == r.bed_fluid_shear);
   CHECK(back.total_drag_shear == r.total_drag_shear);
   CHECK(back.flux == r.flux);
   CHECK(back.flux_stderr == r.flux_stderr);

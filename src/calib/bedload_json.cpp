@@ -18,7 +18,7 @@ using nlohmann::json;
 namespace {
 
 // The scalar fields, SI; the unit is in the key.
-constexpr std::array<std::pair<const char*, double BedloadResult::*>, 25> kScalars{{
+constexpr std::array<std::pair<const char*, double BedloadResult::*>, 28> kScalars{{
     {"length_m", &BedloadResult::length},
     {"aperture_m", &BedloadResult::aperture},
     {"height_m", &BedloadResult::height},
@@ -28,7 +28,10 @@ constexpr std::array<std::pair<const char*, double BedloadResult::*>, 25> kScala
     {"pressure_gradient_pa_per_m", &BedloadResult::pressure_gradient},
     {"bed_surface_m", &BedloadResult::bed_surface},
     {"gap_m", &BedloadResult::gap},
+    {"packed_height_m", &BedloadResult::packed_height},
+    {"packed_gap_m", &BedloadResult::packed_gap},
     {"bed_shear_pa", &BedloadResult::bed_shear},
+    {"bed_fluid_shear_pa", &BedloadResult::bed_fluid_shear},
     {"total_drag_shear_pa", &BedloadResult::total_drag_shear},
     {"u_star_m_per_s", &BedloadResult::u_star},
     {"shields", &BedloadResult::shields},

@@ -104,12 +104,12 @@ double coefficient(const closures::ClosureSet& set, std::string_view name) {
 }
 
 Case rom_case_of_cell(const Case& c, const BedloadResult& r) {
-  if (!(r.height > 0 && r.aperture > 0 && r.length > 0 && std::isfinite(r.bed_surface) && r.bed_surface >= 0 &&
-        r.bed_surface < r.height && r.flow_rate >= 0 && std::isfinite(r.flow_rate)))
+  if (!(r.height > 0 && r.aperture > 0 && r.length > 0 && r.packed_height > 0 && r.packed_height < r.height &&
+        r.flow_rate >= 0 && std::isfinite(r.flow_rate)))
     throw InputError(fmt::format("closure fit: a bedload result without the cell's geometry (height {} m, aperture "
-                                 "{} m, length {} m, bed surface {} m, flow rate {} m^2/s): allowed a bed surface in "
-                                 "[0, height), positive sizes and a flow rate >= 0",
-                                 r.height, r.aperture, r.length, r.bed_surface, r.flow_rate));
+                                 "{} m, length {} m, packed height {} m, flow rate {} m^2/s): allowed a packed height "
+                                 "in (0, height), positive sizes and a flow rate >= 0",
+                                 r.height, r.aperture, r.length, r.packed_height, r.flow_rate));
   Case rc = c;
   rc.slot.height = r.height;
   rc.slot.aperture = r.aperture;
@@ -124,13 +124,13 @@ CellPrediction predict_cell(const Case& c, const BedloadResult& r, const closure
   const Case rc = rom_case_of_cell(c, r);
   const rom::SlotModel model(rc, set);
   CellPrediction p;
-  p.bank_height = r.bed_surface;
+  p.bank_height = r.packed_height;
   p.flow = r.flow_rate * r.aperture;
   p.local = model.local(p.bank_height, 0.0, p.flow, rc.slot.length);
   p.availability = model.availability(p.bank_height);
   if (!(p.availability > 0))
-    throw InputError(fmt::format("closure fit: a bed surface of {} m gives the ROM no bed (availability 0)",
-                                 r.bed_surface));
+    throw InputError(fmt::format("closure fit: a packed height of {} m gives the ROM no bed (availability 0)",
+                                 r.packed_height));
   p.flux = (p.local.q_salt + p.local.q_creep) / p.availability;
   return p;
 }
@@ -285,7 +285,7 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     row.flux_stderr = o.r.flux_stderr;
     row.flux_star = o.r.flux / sqrt_rgd3(o);
     row.no_transport = row.flux_star < opt.no_transport_flux_star;
-    row.gap_diameters = o.r.gap / d;
+    row.gap_diameters = o.r.packed_gap / d; // the ROM's open gap H - h
     row.flow_rate = o.r.flow_rate;
     row.shields_cell = o.r.shields;
     row.u_star_cell = o.r.u_star;
@@ -455,7 +455,7 @@ json closure_fit_json(const ClosureFit& fit) {
                     {"predicted_flux_m2_per_s", r.predicted},
                     {"residual_m2_per_s", r.residual}});
   json j = {{"base_set", fit.base_set},
-            {"model", "q_pred = (q_salt + q_creep) / a(h) from rom::SlotModel::local(h = bed surface, slope 0, "
+            {"model", "q_pred = (q_salt + q_creep) / a(h) from rom::SlotModel::local(h = packed height, slope 0, "
                       "Q = flow_rate W) at the cell's height, aperture, fluid, proppant and contacts"},
             {"weights", {{"relative_floor", fit.relative_floor}, {"no_transport_flux_star", fit.no_transport_flux_star}}},
             {"coefficients", coeffs},

@@ -545,7 +545,7 @@ std::string closure_matrix_csv(const ClosureMatrix& m, const ClosureCalibration&
     csv += ',';
     csv += csv_field(k);
   }
-  csv += ",gap_m,gap_diameters,flow_rate_m2_per_s,theta_cell,u_star_m_per_s,q_s_m2_per_s,q_s_stderr_m2_per_s,q_star,"
+  csv += ",packed_gap_m,gap_diameters,flow_rate_m2_per_s,theta_cell,u_star_m_per_s,q_s_m2_per_s,q_s_stderr_m2_per_s,q_star,"
          "sigma_m2_per_s,rom_theta,rom_theta_c,rom_u_star_m_per_s,q_pred_m2_per_s,residual_m2_per_s,no_transport\n";
   for (std::size_t i = 0; i < cal.runs.size() && i < cal.fit.rows.size(); ++i) {
     const auto& run = cal.runs[i];
@@ -561,7 +561,7 @@ std::string closure_matrix_csv(const ClosureMatrix& m, const ClosureCalibration&
     }
     csv += fmt::format(",{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},"
                        "{}\n",
-                       run.result.gap, row.gap_diameters, row.flow_rate, row.shields_cell, row.u_star_cell, row.flux,
+                       run.result.packed_gap, row.gap_diameters, row.flow_rate, row.shields_cell, row.u_star_cell, row.flux,
                        row.flux_stderr, row.flux_star, row.sigma, row.rom_shields, row.rom_critical_shields,
                        row.rom_u_star, row.predicted, row.residual, row.no_transport ? 1 : 0);
   }

@@ -1,8 +1,10 @@
 #pragma once
 // The ROM's closures fitted to periodic bedload cells (docs/design.md section 6), in the ROM's own
 // variables: for each cell, the ROM case of the cell's conditions (slot height = the cell's height
-// H, bank height h = the cell's bed surface, so the ROM's open gap H - h is the cell's gap;
-// aperture W; flow Q = flow_rate W; the run's proppant, fluid and contacts) and the ROM's own
+// H; bank height h = the cell's packed height, its grains' volume / (L W phi_b): the ROM's bank
+// holding the same grains, so the ROM's open gap H - h is the cell's packed gap, robust where the
+// sheared bed dilates; aperture W; flow Q = flow_rate W; the run's proppant, fluid and contacts)
+// and the ROM's own
 // rom::SlotModel::local(h, 0, Q, x) with a closure set whose free coefficients are the fit's
 // parameters, so the ROM's friction law, its theta and its threshold are part of what is fitted:
 //     q_pred = (q_salt + q_creep) / a(h)
@@ -58,14 +60,14 @@ struct CellObservation {
 
 /// The ROM case of a cell's conditions: slot height the cell's height, aperture its W, length its L,
 /// one finite volume, a vertical well, the run's fluid, proppant, contacts, wall roughness and
-/// gravity, no schedule. InputError when the result lacks the geometry (height, aperture, a bed
-/// surface below the top).
+/// gravity, no schedule. InputError when the result lacks the geometry (height, aperture, a packed
+/// height below the top).
 Case rom_case_of_cell(const Case& c, const BedloadResult& r);
 
 /// The ROM at a cell's conditions (see the header).
 struct CellPrediction {
   rom::LocalTransport local; // SlotModel::local(h, 0, Q, L)
-  double bank_height = 0;    // m, h = the cell's bed surface
+  double bank_height = 0;    // m, h = the cell's packed height
   double flow = 0;           // m^3/s, Q = flow_rate W
   double availability = 0;   // a(h), divided out
   double flux = 0;           // m^2/s, q_pred = (q_salt + q_creep) / a(h)
@@ -117,7 +119,7 @@ struct CellFitRow {
   std::string id;
   bool held_out = false;
   bool no_transport = false;   // q* < q*_0
-  double gap_diameters = 0;    // cell gap / d
+  double gap_diameters = 0;    // the cell's packed gap H - h (the ROM's open gap) / d
   double flow_rate = 0;        // m^2/s
   double shields_cell = 0;     // the cell's theta
   double u_star_cell = 0;      // m/s, the cell's
