@@ -59,6 +59,11 @@ set_tests_properties(validation_rom_table8 PROPERTIES LABELS validation)
 add_test(NAME validation_dem_calibration
          COMMAND bash ${PROJECT_SOURCE_DIR}/validation/run_dem_validation.sh $<TARGET_FILE:propdune>)
 set_tests_properties(validation_dem_calibration PROPERTIES LABELS validation TIMEOUT 1200)
+# The closure fit from bedload cells: the bounded matrix validation/bedload/matrix-ci.toml end to end
+# (label validation; about 15 s; PROPDUNE_VALIDATION_FULL=1 runs the 33-cell calibration matrix).
+add_test(NAME validation_bedload_closures
+         COMMAND bash ${PROJECT_SOURCE_DIR}/validation/run_bedload_validation.sh $<TARGET_FILE:propdune>)
+set_tests_properties(validation_bedload_closures PROPERTIES LABELS validation TIMEOUT 1200)
 # CFD-DEM validation: Table 8 cases 1-3, rough faces, polydisperse (label validation; bounded to
 # 0.5 s of injection, about 3 minutes; PROPDUNE_VALIDATION_FULL=1 runs the seed's 2 s and checks
 # the seed's trends).
