@@ -319,7 +319,7 @@ closures::SetProvenance fit_provenance(const std::filesystem::path& matrix) {
   gmtime_r(&now, &utc);
   char date[32];
   std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", &utc);
-  return {PROPDUNE_VERSION, PROPDUNE_GIT_COMMIT, matrix.string(), date};
+  return {PROPDUNE_VERSION, PROPDUNE_GIT_COMMIT, std::filesystem::absolute(matrix).lexically_normal().string(), date};
 }
 
 namespace {
