@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <set>
+#include <regex>
 #include <sstream>
 #include <system_error>
 
@@ -187,7 +187,14 @@ Case case_with(const toml::table& base_root, const std::vector<MatrixOverride>& 
   }
   std::ostringstream os;
   os << toml::toml_formatter{root};
-  Case c = io::read_case_string(os.str(), origin, io::CaseUse::dem);
+  Case c;
+  try {
+    c = io::read_case_string(os.str(), origin, io::CaseUse::dem);
+  } catch (const InputError& e) {
+    // The reader's line numbers are those of the serialised tree, in no file the user has: dropped.
+    static const std::regex line(R"( \(line [0-9]+(, column [0-9]+)?\))");
+    throw InputError(std::regex_replace(std::string(e.what()), line, ""));
+  }
   c.source_file = base_file.string();
   // As io::read_case: a closure set given as a path is found from the base case's folder.
   std::filesystem::path set(c.numerics.closure_set);
