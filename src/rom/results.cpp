@@ -24,7 +24,13 @@ std::string_view regime_name(EquilibriumRegime r) {
 } // namespace
 
 json closure_set_json(const closures::ClosureSet& s) {
-  return {{"name", s.name}, {"file", s.path}, {"description", s.description}, {"provenance", s.provenance}};
+  json j = {{"name", s.name}, {"file", s.path}, {"description", s.description}, {"provenance", s.provenance}};
+  if (s.fit_provenance) // a set fitted from DEM runs: what made it
+    j["fitted"] = {{"version", s.fit_provenance->version},
+                   {"git_commit", s.fit_provenance->git_commit},
+                   {"matrix", s.fit_provenance->matrix},
+                   {"date", s.fit_provenance->date}};
+  return j;
 }
 
 std::vector<std::string> range_warnings(const closures::ClosureSet& s, const Case& c, const EquilibriumEstimate& e) {
