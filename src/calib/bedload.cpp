@@ -1,6 +1,7 @@
 // The periodic bedload cell (see include/propdune/calib/bedload.hpp for the model and what is
 // measured; docs/design.md section 6).
 #include "propdune/calib/bedload.hpp"
+#include "propdune/calib/bedload_json.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -177,16 +178,6 @@ std::pair<double, double> flux_quantiles(const std::vector<double>& flux, double
   return {at(lo), at(hi)};
 }
 
-json bedload_summary_json(const BedloadResult& r) {
-  return {{"flux_m2_s", r.flux},           {"flux_stderr_m2_s", r.flux_stderr}, {"flux_star", r.flux_star},
-          {"shields", r.shields},          {"u_star_m_s", r.u_star},            {"bed_shear_Pa", r.bed_shear},
-          {"bed_fluid_shear_Pa", r.bed_fluid_shear},
-          {"total_drag_shear_Pa", r.total_drag_shear}, {"bed_surface_m", r.bed_surface}, {"gap_m", r.gap}, {"packed_gap_m", r.packed_gap},
-          {"flow_rate_m2_s", r.flow_rate}, {"pressure_gradient_Pa_m", r.pressure_gradient},
-          {"transport_layer_m", r.transport_layer}, {"theta_c", r.theta_c},
-          {"mobile_grains", r.mobile_grains}, {"floor_grains", r.floor_grains}, {"steps", r.steps},
-          {"wall_seconds", r.wall_seconds}};
-}
 
 } // namespace
 
@@ -482,7 +473,7 @@ BedloadResult run_bedload(const Case& c, const ExperimentOptions& opt) {
                          res.profiles.grain_velocity[k], res.profiles.fluid_velocity[k], res.profiles.flux_density[k]);
     io::write_file_atomic(opt.out_dir / "bedload_profiles.csv", csv);
     json j = base_summary(c, e, "bedload");
-    j["result"] = bedload_summary_json(res);
+    j["result"] = bedload_result_to_json(res);
     rec.summary(j);
   }
   return res;
