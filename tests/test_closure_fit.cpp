@@ -7,6 +7,7 @@
 // runner returns synthetic results.
 #include "propdune/calib/bedload_json.hpp"
 #include "propdune/calib/closure_fit.hpp"
+#include "propdune/calib/closure_report.hpp"
 #include "propdune/calib/closure_matrix.hpp"
 #include "propdune/closures/closure_set.hpp"
 #include "propdune/core/error.hpp"
@@ -350,7 +351,8 @@ TEST_CASE("closure matrix: the product, then the explicit runs, read into checke
 TEST_CASE("closure matrix: the example matrices read", "[closurefit]") {
   const fs::path dir = fs::path(PROPDUNE_SOURCE_DIR) / "validation" / "bedload";
   const auto full = calib::read_closure_matrix(dir / "matrix.toml");
-  CHECK(full.runs.size() == 33);
+  CHECK(full.runs.size() == 35);
+  CHECK(full.report_cases.size() == 3); // seed Table 8 cases 1-3
   CHECK(full.free.size() == 3);
   const auto ci = calib::read_closure_matrix(dir / "matrix-ci.toml");
   REQUIRE(ci.runs.size() == 4);
@@ -648,4 +650,25 @@ TEST_CASE("bedload result: JSON round trip of every field", "[closurefit]") {
   // A failed measurement (NaN) is written as null and refused on reading, by name.
   r.u_star = std::nan("");
   CHECK_THROWS_WITH(calib::bedload_result_from_json(calib::bedload_result_to_json(r)), Catch::Contains("u_star_m_per_s"));
+}
+
+TEST_CASE("closure report: the delta method on a linear and a product function, with correlation", "[closurefit]") {
+  calib::ClosureFit fit;
+  fit.set = closures::load_closure_set("default");
+  calib::set_coefficient(fit.set, calib::kFitSaltationK, 8.0);
+  calib::set_coefficient(fit.set, calib::kFitCreepK, 2.0);
+  fit.coefficients = {{std::string(calib::kFitSaltationK), 8.0, 0.5, 8.0}, {std::string(calib::kFitCreepK), 2.0, 0.2, 1.0}};
+  const double rho = -0.6; // correlated errors: var(a + b) = s_a^2 + s_b^2 + 2 rho s_a s_b
+  fit.covariance = {{0.25, rho * 0.5 * 0.2}, {rho * 0.5 * 0.2, 0.04}};
+  auto K = [](const closures::ClosureSet& s) { return calib::coefficient(s, calib::kFitSaltationK); };
+  auto C = [](const closures::ClosureSet& s) { return calib::coefficient(s, calib::kFitCreepK); };
+  const auto lin = calib::propagate(fit, [&](const closures::ClosureSet& s) { return 3 * K(s); });
+  CHECK(lin.value == Approx(24.0));
+  CHECK(lin.standard_error == Approx(1.5).epsilon(1e-9));
+  const auto sum = calib::propagate(fit, [&](const closures::ClosureSet& s) { return K(s) + C(s); });
+  CHECK(sum.standard_error == Approx(std::sqrt(0.25 + 0.04 + 2 * rho * 0.1)).epsilon(1e-9));
+  // A product: d(K C) = C dK + K dC at the fitted point (central differences exact for a bilinear f).
+  const auto prod = calib::propagate(fit, [&](const closures::ClosureSet& s) { return K(s) * C(s); });
+  const double var = 4 * 0.25 + 64 * 0.04 + 2 * 2 * 8 * rho * 0.1;
+  CHECK(prod.standard_error == Approx(std::sqrt(var)).epsilon(1e-9));
 }

@@ -261,6 +261,10 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     set_coefficient(set, free[j], v);
     out.coefficients.push_back({free[j], v, se, from_parameter(free[j], pr.initial[j])});
   }
+  out.covariance.assign(free.size(), std::vector<double>(free.size(), 0.0));
+  for (std::size_t j = 0; j < free.size(); ++j)
+    for (std::size_t k = 0; k < free.size(); ++k)
+      out.covariance[j][k] = derivative(free[j], f.value[j]) * derivative(free[k], f.value[k]) * f.covariance[j][k];
   out.set = set;
   out.rms = f.rms;
   out.chi2 = f.chi2;

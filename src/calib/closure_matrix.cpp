@@ -255,8 +255,9 @@ ClosureMatrix read_closure_matrix(const std::filesystem::path& file) {
     rd.fail(fmt::format("malformed TOML at line {}: {}", e.source().begin.line, printable(e.description())));
   }
   for (auto&& [k, v] : root)
-    if (k.str() != "matrix" && k.str() != "axis" && k.str() != "run" && k.str() != "repose" && k.str() != "fit")
-      rd.fail(fmt::format("unknown table or key '{}'{}; tables: matrix, axis, run, repose, fit", printable(k.str()),
+    if (k.str() != "matrix" && k.str() != "axis" && k.str() != "run" && k.str() != "repose" && k.str() != "fit" &&
+        k.str() != "report")
+      rd.fail(fmt::format("unknown table or key '{}'{}; tables: matrix, axis, run, repose, fit, report", printable(k.str()),
                           where(v)));
   ClosureMatrix m;
   m.file = file;
@@ -278,6 +279,21 @@ ClosureMatrix read_closure_matrix(const std::filesystem::path& file) {
     rd.keys(*t, "repose", {"sweep"});
     const std::filesystem::path s = rd.text(*t, "repose", "sweep", true);
     m.repose_sweep = s.is_relative() ? folder / s : s;
+  }
+  if (const toml::node* rn = root.get("report")) {
+    // ROM cases whose equilibrium heights the fitted set reports, with the fit's errors.
+    const toml::table* t = rn->as_table();
+    if (!t) rd.fail("[report] must be a table (cases = [\"case1.toml\", ...])");
+    rd.keys(*t, "report", {"cases"});
+    const toml::array* a = t->get("cases") ? t->get("cases")->as_array() : nullptr;
+    if (!a || a->empty()) rd.fail("report.cases: expected a non-empty array of case files (paths relative to the matrix)");
+    for (const auto& e : *a) {
+      auto s = e.value_exact<std::string>();
+      if (!s) rd.fail(fmt::format("report.cases{}: expected strings, got {}", where(e), text_of(e)));
+      const std::filesystem::path p = std::filesystem::path(*s).is_relative() ? folder / *s : std::filesystem::path(*s);
+      m.report_files.push_back(p);
+      m.report_cases.push_back(io::read_case(p));
+    }
   }
   if (const toml::node* fn = root.get("fit")) {
     const toml::table* t = fn->as_table();
@@ -535,6 +551,19 @@ ClosureCalibration calibrate_closures(io::OutputDir& out, const ClosureMatrix& m
   const std::string text = fitted_set_toml(cal.fit, io::read_regular_file(base_set.path, kMaxCaseBytes, "closure set"),
                                            fit_provenance(m.file), "dem", description);
   cal.written = write_fitted_set(cal.set_file, text);
+  cal.report = report_equilibrium(cal.fit, base_set, m.report_cases);
+  {
+    std::vector<Case> cs;
+    std::vector<BedloadResult> rs;
+    std::vector<std::string> ids;
+    for (const auto& r : cal.runs) {
+      cs.push_back(r.run.c);
+      rs.push_back(r.result);
+      ids.push_back(r.run.id);
+    }
+    cal.eq27 = check_eq27(cs, rs, ids, base_set);
+    cal.eq27_plot_message = write_eq27_check(out.path(), cal.eq27, base_set.name);
+  }
   cal.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   io::write_file_atomic(out.path() / "matrix.csv", closure_matrix_csv(m, cal));
   out.commit(closure_matrix_json(m, cal).dump(2) + "\n");
@@ -575,6 +604,25 @@ std::string closure_matrix_csv(const ClosureMatrix& m, const ClosureCalibration&
   return csv;
 }
 
+namespace {
+json report_json(const ClosureMatrix& m, const ClosureCalibration& cal) {
+  json out = json::array();
+  for (std::size_t i = 0; i < cal.report.size(); ++i) {
+    const auto& h = cal.report[i];
+    out.push_back({{"case", h.name},
+                   {"file", i < m.report_files.size() ? m.report_files[i].string() : std::string()},
+                   {"equilibrium_height_m", h.fitted.value},
+                   {"equilibrium_height_stderr_m", h.fitted.standard_error},
+                   {"difference_from_first_m", h.difference.value},
+                   {"difference_from_first_stderr_m", h.difference.standard_error},
+                   {"base_set_height_m", h.base},
+                   {"base_set_difference_m", h.base_difference},
+                   {"slot_height_m", h.slot_height}});
+  }
+  return out;
+}
+} // namespace
+
 json closure_matrix_json(const ClosureMatrix& m, const ClosureCalibration& cal) {
   json runs = json::array();
   for (const auto& r : cal.runs) {
@@ -596,6 +644,11 @@ json closure_matrix_json(const ClosureMatrix& m, const ClosureCalibration& cal) 
           {"repose_sweep", m.repose_sweep ? json(m.repose_sweep->string()) : json(nullptr)},
           {"runs", runs},
           {"fit", closure_fit_json(cal.fit)},
+          {"report", report_json(m, cal)},
+          {"eq27", {{"exponent_n", cal.eq27.exponent}, {"exponent_n_stderr", cal.eq27.exponent_stderr},
+                    {"friction_power_m", cal.eq27.friction_power}, {"friction_power_m_stderr", cal.eq27.friction_power_stderr},
+                    {"fitted_runs", cal.eq27.fitted}, {"median_ratio_cell_over_eq27", cal.eq27.median_ratio},
+                    {"files", {"eq27.csv", "eq27.json", "eq27.svg"}}}},
           {"closure_set", {{"file", cal.set_file.string()}, {"name", cal.written.name}}},
           {"resolved_inputs", io::resolved_json(m.base)},
           {"wall_seconds", cal.wall_seconds}};

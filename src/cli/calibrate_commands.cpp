@@ -66,6 +66,24 @@ int cmd_closures(const CalibrateOptions& o) {
   else
     fmt::print("hold-out ({} runs, not fitted): rms error {:.3g} m^2/s, max relative error {:.3g}\n", f.held_ids.size(),
                f.hold_out_rms, f.hold_out_max_relative);
+  const auto& e = cal.eq27;
+  fmt::print("\nseed Eq. 27 against the cells ({} transporting runs; eq27.csv, eq27.svg): q ~ u*^n with n = {:.3g} +- "
+             "{:.2g} (Eq. 27: 4)",
+             e.fitted, e.exponent, e.exponent_stderr);
+  if (e.friction_varied)
+    fmt::print(", ~ F(mu)^m with m = {:.3g} +- {:.2g} (Eq. 27: 1)", e.friction_power, e.friction_power_stderr);
+  fmt::print("; median cell / Eq. 27 = {:.3g}\n", e.median_ratio);
+  if (!cal.eq27_plot_message.empty()) fmt::print("  (no eq27.svg: {})\n", printable(cal.eq27_plot_message));
+  if (!cal.report.empty()) {
+    fmt::print("\nROM equilibrium height at the fitted set (+- from the fit's covariance) and at the base set '{}':\n",
+               printable(f.base_set));
+    fmt::print("{:<28} {:>22} {:>26} {:>12} {:>14}\n", "case", "h_eq (mm)", "minus the first (mm)", "base (mm)",
+               "base diff (mm)");
+    for (const auto& h : cal.report)
+      fmt::print("{:<28} {:>14.2f} +- {:<5.2f} {:>18.3f} +- {:<5.3f} {:>12.2f} {:>14.3f}\n", printable(h.name),
+                 1e3 * h.fitted.value, 1e3 * h.fitted.standard_error, 1e3 * h.difference.value,
+                 1e3 * h.difference.standard_error, 1e3 * h.base, 1e3 * h.base_difference);
+  }
   fmt::print("wrote {}, {}, {}\n", printable((out.path() / "matrix.csv").string()),
              printable(cal.set_file.string()), printable((out.path() / "matrix.json").string()));
   return 0;

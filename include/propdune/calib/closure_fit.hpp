@@ -134,6 +134,10 @@ struct ClosureFit {
   closures::ClosureSet set;     // the base set with the fitted values (and the repose law when fitted)
   std::string base_set;         // the base set's name
   std::vector<FittedCoefficient> coefficients;
+  /// Covariance of the coefficients (their units), by the delta method from the transformed
+  /// parameters' (J^T W J)^-1: C_jk = (dc_j/dt_j) (dc_k/dt_k) C_t,jk. For propagating the fit's
+  /// uncertainty into ROM results (calib/closure_report.hpp).
+  std::vector<std::vector<double>> covariance;
   std::optional<ReposeLawFit> repose;
   std::vector<CellFitRow> rows; // every run, in the matrix's order
   double rms = 0;               // m^2/s, fitted runs

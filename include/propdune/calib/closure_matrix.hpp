@@ -13,6 +13,8 @@
 //   [[run]]   "bedload.flow_rate" = "2e-3 m2/s", ...  explicit override sets, after the product
 //   [repose]  sweep = "sweep.json"       (optional) a repose-sweep's output: the repose law is
 //                                        refitted from it, else the base set's is kept
+//   [report]  cases = ["case1.toml", ...]  (optional) ROM cases whose equilibrium heights the fitted
+//                                        set reports with the fit's errors (calib/closure_report.hpp)
 //   [fit]     free = ["saltation.K", ...] (optional) the coefficients fitted; all three by default
 //             relative_floor = 0.05      (optional) the weights' relative floor
 // Each override sets a key the case file declares (core/params.hpp) in the base case's parsed TOML,
@@ -36,6 +38,8 @@
 
 #include "propdune/calib/bedload.hpp"
 #include "propdune/calib/closure_fit.hpp"
+#include "propdune/calib/closure_report.hpp"
+#include "propdune/calib/eq27_check.hpp"
 #include "propdune/calib/experiments.hpp"
 #include "propdune/calib/least_squares.hpp"
 #include "propdune/core/case.hpp"
@@ -63,6 +67,8 @@ struct ClosureMatrix {
   HoldOut hold_out{};
   std::vector<MatrixRun> runs; // the product, then the explicit runs
   std::optional<std::filesystem::path> repose_sweep;
+  std::vector<std::filesystem::path> report_files; // [report] cases: ROM cases reported at the fitted set
+  std::vector<Case> report_cases;
   std::vector<std::string> free; // empty: default_free_coefficients()
   double relative_floor = 0.05;
   Case base;
@@ -117,6 +123,9 @@ MatrixRunResult read_saved_matrix_run(const std::filesystem::path& file, const M
 struct ClosureCalibration {
   std::vector<MatrixRunResult> runs;
   ClosureFit fit;
+  std::vector<CaseHeight> report; // the [report] cases at the fitted set
+  Eq27Check eq27;                 // the seed's Eq. 27 against the cells (eq27.* in the folder)
+  std::string eq27_plot_message;  // "" or why there is no eq27.svg
   closures::ClosureSet written; // the set as loaded back from its file
   std::filesystem::path set_file;
   double wall_seconds = 0;
