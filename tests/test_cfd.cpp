@@ -66,21 +66,7 @@ Case slot_case(const std::string& extra, const std::string& well = "well = \"ver
 length = "0.1 m"
 height = "0.03 m"
 aperture = "6 mm"
-)" + well + R"(
-[fluid]
-density = "1000 kg/m3"
-viscosity = "1 mPa.s"
-[proppant]
-density = "3223 kg/m3"
-diameter = "1.4 mm"
-packing_fraction = 0.6
-[contacts]
-pp_restitution = 0.21
-pp_static_friction = 0.6
-pp_rolling_friction = 0.05
-pw_restitution = 0.24
-pw_static_friction = 0.19
-pw_rolling_friction = 0.005
+)" + well + testing::seed_slurry_toml() + R"(
 [[schedule]]
 name = "slurry"
 duration = ")" + duration + R"("

@@ -17,6 +17,8 @@
 #include "propdune/rom/results.hpp"
 
 #include <catch2/catch.hpp>
+
+#include "test_helpers.hpp"
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -44,36 +46,13 @@ length = "0.25 m"
 height = "0.05 m"
 aperture = "6 mm"
 well = "vertical"
-[fluid]
-density = "1000 kg/m3"
-viscosity = "1 mPa.s"
-[proppant]
-density = "3223 kg/m3"
-diameter = "1.4 mm"
-[contacts]
-pp_restitution = 0.21
-pp_static_friction = 0.6
-pp_rolling_friction = 0.05
-pw_restitution = 0.24
-pw_static_friction = 0.19
-pw_rolling_friction = 0.005
+)" + testing::seed_slurry_toml() + R"(
 [bedload]
 gap = "7 mm"
 flow_rate = "6e-3 m2/s"
 )";
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "propdune-closurefit-XXXXXX").string();
-    REQUIRE(mkdtemp(tmpl.data()) != nullptr);
-    path = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
+using TempDir = testing::ScratchDir;
 
 void write(const fs::path& p, const std::string& text) {
   std::ofstream f(p);
@@ -502,19 +481,7 @@ length = "0.25 m"
 height = "0.05 m"
 aperture = "6 mm"
 well = "vertical"
-[fluid]
-density = "1000 kg/m3"
-viscosity = "1 mPa.s"
-[proppant]
-density = "3223 kg/m3"
-diameter = "1.4 mm"
-[contacts]
-pp_restitution = 0.21
-pp_static_friction = MU
-pp_rolling_friction = 0.05
-pw_restitution = 0.24
-pw_static_friction = 0.19
-pw_rolling_friction = 0.005
+)" + testing::seed_slurry_toml("MU") + R"(
 [[schedule]]
 duration = "2 s"
 rate = "3.6e-5 m3/s"

@@ -66,4 +66,25 @@ struct ScratchDir {
   ScratchDir& operator=(const ScratchDir&) = delete;
 };
 
+/// The seed's slurry as case-file tables: [fluid] slickwater, [proppant] Table 7 (1.4 mm,
+/// 3223 kg/m^3, packing 0.6) and [contacts] Table 8 case 1 (its pp mu_s as given).
+inline std::string seed_slurry_toml(const std::string& pp_static_friction = "0.6") {
+  return R"(
+[fluid]
+density = "1000 kg/m3"
+viscosity = "1 mPa.s"
+[proppant]
+density = "3223 kg/m3"
+diameter = "1.4 mm"
+packing_fraction = 0.6
+[contacts]
+pp_restitution = 0.21
+pp_static_friction = )" + pp_static_friction + R"(
+pp_rolling_friction = 0.05
+pw_restitution = 0.24
+pw_static_friction = 0.19
+pw_rolling_friction = 0.005
+)";
+}
+
 } // namespace propdune::testing
