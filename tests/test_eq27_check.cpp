@@ -38,7 +38,8 @@ template <class Law> Synthetic synthetic(const closures::ClosureSet& set, Law la
       r.density_ratio = c.proppant.density / c.fluid.density;
       r.flux = law(u, c, set) * (1 + noise(rng));
       r.flux_stderr = 0.03 * r.flux;
-      r.flux_star = 1.0; // transporting
+      r.flux_star = 1.0; // transporting, over an open gap
+      r.gap = 5 * r.grain_diameter;
       s.ids.push_back(std::to_string(s.ids.size()));
       s.cases.push_back(c);
       s.runs.push_back(r);

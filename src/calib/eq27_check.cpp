@@ -43,7 +43,11 @@ Eq27Check check_eq27(const std::vector<Case>& cases, const std::vector<BedloadRe
     row.flux = r.flux;
     row.flux_stderr = r.flux_stderr;
     row.eq27_flux = closures::creep_flux(r.u_star, set.creep_params(cases[i]));
-    row.transporting = r.flux_star > out.min_flux_star && r.u_star > 0 && friction_factor(set, row.mu_s, row.mu_r) > 0;
+    // Fitted: transport, a positive bed shear, an open channel of at least a grain over the bed
+    // surface (where the sheared bed dilates into the whole gap the cell's z_b, hence its u*, is
+    // not defined), and Eq. 27 defined (mu_m > mu_d).
+    row.transporting = r.flux_star > out.min_flux_star && r.u_star > 0 && r.gap >= r.grain_diameter &&
+                       friction_factor(set, row.mu_s, row.mu_r) > 0;
     if (row.transporting) use.push_back(i);
     out.rows.push_back(row);
   }

@@ -25,7 +25,7 @@ struct Eq27Row {
   double shields = 0;
   double flux = 0, flux_stderr = 0; // m^2/s, the cell's q_s
   double eq27_flux = 0;        // m^2/s, Eq. 27 (the set's creep law) at the cell's u*
-  bool transporting = false;   // q* above the cut: enters the fit
+  bool transporting = false;   // q* above the cut, u* > 0, an open gap >= d over z_b: enters the fit
 };
 
 struct Eq27Check {
