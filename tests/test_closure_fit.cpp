@@ -330,9 +330,12 @@ TEST_CASE("closure matrix: the product, then the explicit runs, read into checke
 TEST_CASE("closure matrix: the example matrices read", "[closurefit]") {
   const fs::path dir = fs::path(PROPDUNE_SOURCE_DIR) / "validation" / "bedload";
   const auto full = calib::read_closure_matrix(dir / "matrix.toml");
-  CHECK(full.runs.size() == 35);
+  CHECK(full.runs.size() == 38);
   CHECK(full.report_cases.size() == 3); // seed Table 8 cases 1-3
-  CHECK(full.free.size() == 3);
+  CHECK(full.free.size() == 2);
+  REQUIRE(full.fixed.size() == 1);
+  CHECK(full.fixed[0].first == "creep.K");
+  CHECK(full.fixed[0].second == 0.0);
   const auto ci = calib::read_closure_matrix(dir / "matrix-ci.toml");
   REQUIRE(ci.runs.size() == 4);
   CHECK(ci.runs[3].c.bedload.duration == Approx(0.3));

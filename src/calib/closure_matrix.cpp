@@ -298,7 +298,24 @@ ClosureMatrix read_closure_matrix(const std::filesystem::path& file) {
   if (const toml::node* fn = root.get("fit")) {
     const toml::table* t = fn->as_table();
     if (!t) rd.fail("[fit] must be a table (free, relative_floor)");
-    rd.keys(*t, "fit", {"free", "relative_floor"});
+    rd.keys(*t, "fit", {"free", "relative_floor", "fixed"});
+    if (const toml::node* f = t->get("fixed")) {
+      // Coefficients held at a stated value instead of the base set's (a term the data rule out).
+      const toml::table* ft = f->as_table();
+      if (!ft) rd.fail(fmt::format("fit.fixed{}: expected a table {{ \"creep.K\" = 0 }}", where(*f)));
+      for (auto&& [k, v] : *ft) {
+        const auto all = default_free_coefficients();
+        const std::string key(k.str());
+        if (std::find(all.begin(), all.end(), key) == all.end())
+          rd.fail(fmt::format("fit.fixed{}: '{}' is not a coefficient the fit may set; allowed: {}, {}, {}", where(v),
+                              printable(key), kFitSaltationK, kFitCreepK, kFitReferenceAngle));
+        auto d = v.value<double>();
+        if (!d || v.is_boolean() || v.is_string() || !std::isfinite(*d) || *d < 0)
+          rd.fail(fmt::format("fit.fixed.{}{}: {} is out of range: allowed a finite number >= 0", key, where(v),
+                              text_of(v)));
+        m.fixed.emplace_back(key, *d);
+      }
+    }
     if (const toml::node* f = t->get("free")) {
       const toml::array* a = f->as_array();
       if (!a || a->empty()) rd.fail(fmt::format("fit.free{}: expected a non-empty array of coefficient names", where(*f)));
@@ -533,7 +550,9 @@ ClosureCalibration calibrate_closures(io::OutputDir& out, const ClosureMatrix& m
   if (!std::filesystem::is_directory(set_folder, ec))
     throw FileError(fmt::format("--write-set: the folder {} of {} does not exist", printable(set_folder.string()),
                                 printable(cal.set_file.string())));
-  const closures::ClosureSet base_set = closures::load_closure_set(m.base.numerics.closure_set);
+  const closures::ClosureSet given_set = closures::load_closure_set(m.base.numerics.closure_set);
+  closures::ClosureSet base_set = given_set; // the fit's start: the given set with [fit] fixed applied
+  for (const auto& [name, value] : m.fixed) set_coefficient(base_set, name, value);
   std::optional<ReposeLawFit> repose;
   if (m.repose_sweep) repose = fit_repose_law(read_repose_sweep_runs(*m.repose_sweep));
   cal.runs = run_closure_matrix(out, m, opt);
@@ -551,7 +570,8 @@ ClosureCalibration calibrate_closures(io::OutputDir& out, const ClosureMatrix& m
   const std::string text = fitted_set_toml(cal.fit, io::read_regular_file(base_set.path, kMaxCaseBytes, "closure set"),
                                            fit_provenance(m.file), "dem", description);
   cal.written = write_fitted_set(cal.set_file, text);
-  cal.report = report_equilibrium(cal.fit, base_set, m.report_cases);
+  // Beside the fitted set: the given (literature) set as it stands, and Eq. 27 as it stands in it.
+  cal.report = report_equilibrium(cal.fit, given_set, m.report_cases);
   {
     std::vector<Case> cs;
     std::vector<BedloadResult> rs;
@@ -561,8 +581,8 @@ ClosureCalibration calibrate_closures(io::OutputDir& out, const ClosureMatrix& m
       rs.push_back(r.result);
       ids.push_back(r.run.id);
     }
-    cal.eq27 = check_eq27(cs, rs, ids, base_set);
-    cal.eq27_plot_message = write_eq27_check(out.path(), cal.eq27, base_set.name);
+    cal.eq27 = check_eq27(cs, rs, ids, given_set);
+    cal.eq27_plot_message = write_eq27_check(out.path(), cal.eq27, given_set.name);
   }
   cal.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   io::write_file_atomic(out.path() / "matrix.csv", closure_matrix_csv(m, cal));

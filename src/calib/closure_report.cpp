@@ -20,7 +20,10 @@ Propagated propagate(const ClosureFit& fit, const std::function<double(const clo
   std::vector<double> grad(n, 0.0);
   for (std::size_t j = 0; j < n; ++j) {
     const auto& c = fit.coefficients[j];
-    const double h = step_in_errors * c.standard_error;
+    // A tenth of the error, and of the value itself for a positive coefficient near zero (a creep
+    // K the data drive to 0 has an error far above its value: the step keeps it positive).
+    double h = step_in_errors * c.standard_error;
+    if (c.value > 0) h = std::min(h, step_in_errors * c.value);
     if (!(h > 0)) continue;
     closures::ClosureSet up = fit.set, down = fit.set;
     set_coefficient(up, c.name, c.value + h);
@@ -31,7 +34,9 @@ Propagated propagate(const ClosureFit& fit, const std::function<double(const clo
   for (std::size_t j = 0; j < n; ++j)
     for (std::size_t k = 0; k < n; ++k)
       if (j < fit.covariance.size() && k < fit.covariance[j].size()) var += grad[j] * fit.covariance[j][k] * grad[k];
-  out.standard_error = std::sqrt(std::max(var, 0.0));
+  // The cells' scatter about the law exceeds their stated errors when chi2/dof > 1: the covariance
+  // is scaled by it (the Birge ratio squared), never below the stated errors.
+  out.standard_error = std::sqrt(std::max(var, 0.0) * std::max(1.0, fit.chi2_per_dof));
   return out;
 }
 

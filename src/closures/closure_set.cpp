@@ -185,7 +185,7 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
                     SET_DEG(shields_reference_angle)),
              number("softplus_width", 1e-5, 0.2, "Width of the smooth threshold, Shields units.", SET(shields_width))}),
       table("saltation", "Bedload by saltation (Meyer-Peter & Mueller form).",
-            {number("K", 0, 100, "Prefactor (8: Meyer-Peter & Mueller 1948; 0: none).", SET(saltation_K))}),
+            {number("K", 0, 1000, "Prefactor (8: Meyer-Peter & Mueller 1948; 0: none; a DEM-fitted set may need more: docs/design.md section 6).", SET(saltation_K))}),
       table("creep", "Creep of the surface layer (seed Eq. 27).",
             {number("K", 0, 1e3, "Prefactor K_c.", SET(creep_K)),
              choice("weight", {"submerged", "paper"},

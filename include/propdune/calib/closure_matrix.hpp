@@ -17,6 +17,8 @@
 //                                        set reports with the fit's errors (calib/closure_report.hpp)
 //   [fit]     free = ["saltation.K", ...] (optional) the coefficients fitted; all three by default
 //             relative_floor = 0.05      (optional) the weights' relative floor
+//             fixed = { "creep.K" = 0 }  (optional) coefficients held at a value (a term the data
+//                                        rule out), not the base set's
 // Each override sets a key the case file declares (core/params.hpp) in the base case's parsed TOML,
 // which the case reader then reads as it reads a file: a value out of range is its InputError.
 //
@@ -32,6 +34,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -70,6 +73,7 @@ struct ClosureMatrix {
   std::vector<std::filesystem::path> report_files; // [report] cases: ROM cases reported at the fitted set
   std::vector<Case> report_cases;
   std::vector<std::string> free; // empty: default_free_coefficients()
+  std::vector<std::pair<std::string, double>> fixed; // [fit] fixed: held at these values, not fitted
   double relative_floor = 0.05;
   Case base;
 };
