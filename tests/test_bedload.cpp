@@ -28,18 +28,7 @@ length = "0.25 m"
 height = "0.05 m"
 aperture = "6 mm"
 well = "vertical"
-[proppant]
-density = "3223 kg/m3"
-diameter = "1.4 mm"
-packing_fraction = 0.6
-[contacts]
-pp_restitution = 0.21
-pp_static_friction = 0.6
-pp_rolling_friction = 0.05
-pw_restitution = 0.24
-pw_static_friction = 0.19
-pw_rolling_friction = 0.005
-[dem]
+{}[dem]
 young_modulus = "5e6 Pa"
 vtk = false
 threads = 1
@@ -54,7 +43,7 @@ spin_up = "{} s"
 duration = "0.2 s"
 batches = 5
 )",
-                                       extra, flow_rate, settle, spin_up);
+                                       testing::seed_slurry_toml(), extra, flow_rate, settle, spin_up);
   return io::read_case_string(toml, "bedload.toml", io::CaseUse::dem);
 }
 
