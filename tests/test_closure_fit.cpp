@@ -213,6 +213,30 @@ TEST_CASE("closure fit: a subset of coefficients, bad names and floors", "[closu
   CHECK_THROWS_WITH(calib::fit_closures(base, cells, o), Catch::Contains("relative_floor"));
 }
 
+TEST_CASE("closure fit: a fixed coefficient is held, written into the set, and never also free", "[closurefit]") {
+  const auto truth = truth_set();
+  const auto cells = synthetic_cells(truth, 5);
+  const auto base = closures::load_closure_set("default"); // creep.K = 1 there
+  auto o = synthetic_options();
+  o.free = {"saltation.K", "shields.reference_friction_angle_deg"};
+  o.fixed = {{"creep.K", 2.0}};
+  const auto fit = calib::fit_closures(base, cells, o);
+  CHECK(fit.set.creep_K == 2.0);
+  // The written file holds the fixed value, not the base's.
+  TempDir tmp;
+  const std::string text = calib::fitted_set_toml(fit, io::read_regular_file(base.path, 1 << 20, "closure set"),
+                                                  calib::fit_provenance(tmp.path / "m.toml"), "dem", "test");
+  const auto set = calib::write_fitted_set(tmp.path / "fixed.toml", text);
+  CHECK(set.creep_K == 2.0);
+  CHECK(set.provenance.find("creep.K held at 2") != std::string::npos);
+  for (const auto& c : fit.coefficients) CHECK(calib::coefficient(set, c.name) == Approx(c.value).epsilon(1e-12));
+  o.fixed = {{"saltation.K", 3.0}}; // also free
+  CHECK_THROWS_WITH(calib::fit_closures(base, cells, o), Catch::Contains("fitted or fixed"));
+  o.fixed = {{"shields.reference_friction_angle_deg", 95.0}}; // out of its range
+  o.free = {"saltation.K"};
+  CHECK_THROWS_WITH(calib::fit_closures(base, cells, o), Catch::Contains("out of range"));
+}
+
 TEST_CASE("closure fit: the repose law with standard errors from a sweep", "[closurefit]") {
   TempDir tmp;
   // Seed Table 5 (12 runs) and one run not at rest, which is left out and counted.

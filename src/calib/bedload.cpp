@@ -255,8 +255,9 @@ BedloadResult run_bedload(const Case& c, const ExperimentOptions& opt) {
   const auto cells = static_cast<std::size_t>(flow.cells());
   const double dz = flow.dz();
 
-  const double dt_c = b.coupling_interval;
-  const long substeps = std::max(1L, std::lround(dt_c / s.settings().dt));
+  // The coupling interval is a whole number of DEM steps, so the fluid and the grains keep one clock.
+  const long substeps = std::max(1L, std::lround(b.coupling_interval / s.settings().dt));
+  const double dt_c = static_cast<double>(substeps) * s.settings().dt;
   const double t_drive = b.settle_time, t_avg = b.settle_time + b.spin_up, t_steady = t_avg + b.duration;
   const double t_end_max = t_steady + (b.cessation ? b.cessation_max_steps * b.cessation_step : 0.0);
   const double drive0 = b.drive == "flow-rate" ? b.flow_rate : b.pressure_gradient;
@@ -430,9 +431,13 @@ BedloadResult run_bedload(const Case& c, const ExperimentOptions& opt) {
   const ProfileSums m = mean_of(steady_prof);
   res.bed_surface = bed_surface(m.phi, dz, bed_low, bed_high);
   res.gap = H - res.bed_surface;
-  double grain_volume = 0;
-  for (double r : s.particles().radius) grain_volume += dem::sphere_volume(2 * r);
-  res.packed_height = grain_volume / (L * W * c.proppant.packing_fraction);
+  // The ROM's bank: the mobile grains at the bank's packing on top of the glued layer's box (the
+  // floor layer is a monolayer, far looser than phi_b: counted at phi_b it would lower h by ~0.6 d).
+  double mobile_volume = 0;
+  const auto& pp = s.particles();
+  for (std::size_t i = 0; i < pp.size(); ++i)
+    if (pp.group[i] != floor_group) mobile_volume += dem::sphere_volume(2 * pp.radius[i]);
+  res.packed_height = z_floor + mobile_volume / (L * W * c.proppant.packing_fraction);
   res.packed_gap = H - res.packed_height;
   res.bed_shear = total_shear_at(m.shear, m.force, dz, res.bed_surface);
   res.bed_fluid_shear = shear_at(m.shear, dz, res.bed_surface);
@@ -456,8 +461,10 @@ BedloadResult run_bedload(const Case& c, const ExperimentOptions& opt) {
   }
   res.cessation = steps_done;
   res.cessation_reached = stopped != 0;
-  if (res.cessation_reached && steps_done.size() >= 2) {
-    const double above = steps_done[steps_done.size() - 2].shields, below = steps_done.back().shields;
+  if (res.cessation_reached && !steps_done.empty()) {
+    // The last transporting window: the step before the quiet one, or the steady window itself.
+    const double above = steps_done.size() >= 2 ? steps_done[steps_done.size() - 2].shields : res.shields;
+    const double below = steps_done.back().shields;
     res.theta_c = 0.5 * (above + below);
     res.theta_c_uncertainty = 0.5 * std::abs(above - below);
   }

@@ -206,12 +206,26 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     throw InputError(fmt::format("closure fit: no-transport resolution q*_0 = {}: allowed 0 .. 1 (exclusive)",
                                  opt.no_transport_flux_star));
   if (cells.empty()) throw InputError("closure fit: no runs to fit");
+  for (const auto& [name, value] : opt.fixed) {
+    if (!known_free(name))
+      throw InputError(fmt::format("fit.fixed: '{}' is not a coefficient the fit may set; allowed: {}, {}, {}",
+                                   printable(name), kFitSaltationK, kFitCreepK, kFitReferenceAngle));
+    if (std::find(free.begin(), free.end(), name) != free.end())
+      throw InputError(fmt::format("fit.fixed: '{}' is also free (fit.free, or every coefficient when fit.free is "
+                                   "not given): a coefficient is fitted or fixed, not both",
+                                   printable(name)));
+    const auto [lo, hi] = declared_bounds(name);
+    if (!(value >= lo && value <= hi))
+      throw InputError(fmt::format("fit.fixed.{}: {} is out of range: allowed {} .. {}", name, value, lo, hi));
+  }
 
   ClosureFit out;
   out.base_set = base.name;
   out.relative_floor = opt.relative_floor;
   out.no_transport_flux_star = opt.no_transport_flux_star;
   closures::ClosureSet set = base;
+  for (const auto& [name, value] : opt.fixed) set_coefficient(set, name, value);
+  out.fixed = opt.fixed;
   if (opt.repose) {
     set.repose_a0 = opt.repose->a0;
     set.repose_a1 = opt.repose->a1;
@@ -250,9 +264,10 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
 
   const HoldOutFit hf = fit_with_hold_out(pr, opt.hold_out);
   const LeastSquaresFit& f = hf.fit;
+  const double birge2 = f.dof > 0 ? std::max(1.0, f.chi2 / static_cast<double>(f.dof)) : 1.0; // see the header
   for (std::size_t j = 0; j < free.size(); ++j) {
     const double v = from_parameter(free[j], f.value[j]);
-    const double se = std::abs(derivative(free[j], f.value[j])) * f.standard_error[j];
+    const double se = std::abs(derivative(free[j], f.value[j])) * f.standard_error[j] * std::sqrt(birge2);
     const auto [lo, hi] = declared_bounds(free[j]);
     if (!(v >= lo && v <= hi))
       throw SolverError(fmt::format("closure fit: {} = {:.6g} (+- {:.3g}) lies outside what a closure set may hold "
@@ -264,7 +279,8 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
   out.covariance.assign(free.size(), std::vector<double>(free.size(), 0.0));
   for (std::size_t j = 0; j < free.size(); ++j)
     for (std::size_t k = 0; k < free.size(); ++k)
-      out.covariance[j][k] = derivative(free[j], f.value[j]) * derivative(free[k], f.value[k]) * f.covariance[j][k];
+      out.covariance[j][k] =
+          birge2 * derivative(free[j], f.value[j]) * derivative(free[k], f.value[k]) * f.covariance[j][k];
   out.set = set;
   out.rms = f.rms;
   out.chi2 = f.chi2;
@@ -360,6 +376,11 @@ std::string fitted_set_toml(const ClosureFit& fit, std::string_view base_text, c
     table_of(root, c.name.substr(0, dot)).insert_or_assign(c.name.substr(dot + 1), c.value);
     fitted += fmt::format("{}{} = {:.6g} +- {:.2g}", fitted.empty() ? "" : ", ", c.name, c.value, c.standard_error);
   }
+  for (const auto& [cname, value] : fit.fixed) {
+    const auto dot = cname.find('.');
+    table_of(root, cname.substr(0, dot)).insert_or_assign(cname.substr(dot + 1), value);
+    fitted += fmt::format("{}{} held at {:.6g}", fitted.empty() ? "" : ", ", cname, value);
+  }
   toml::table& repose = table_of(root, "repose");
   std::string repose_words = fmt::format("repose law from the base set '{}'", fit.base_set);
   if (fit.repose) {
@@ -426,14 +447,21 @@ std::string fitted_set_toml(const ClosureFit& fit, std::string_view base_text, c
 }
 
 closures::ClosureSet write_fitted_set(const std::filesystem::path& file, std::string_view text) {
-  io::write_file_atomic(file, text);
+  // Loaded back from a sibling first: a set that does not load never replaces the file there.
+  const std::filesystem::path check = file.parent_path() / (".propdune-check-" + file.stem().string() + ".toml");
+  io::write_file_atomic(check, text);
+  closures::ClosureSet loaded;
   try {
-    return closures::load_closure_set(file.string());
+    loaded = closures::load_closure_set(check.string());
   } catch (const InputError& e) {
-    io::remove_file(file);
-    throw SolverError(fmt::format("the fitted closure set {} does not load back ({}): not kept",
+    io::remove_file(check);
+    throw SolverError(fmt::format("the fitted closure set {} does not load back ({}): not written",
                                   printable(file.string()), e.what()));
   }
+  io::remove_file(check);
+  io::write_file_atomic(file, text);
+  loaded.path = file.string();
+  return loaded;
 }
 
 json closure_fit_json(const ClosureFit& fit) {

@@ -340,6 +340,15 @@ ClosureMatrix read_closure_matrix(const std::filesystem::path& file) {
     }
   }
 
+  {
+    // A coefficient is fitted or fixed, not both: checked here, before any run.
+    const auto free = m.free.empty() ? default_free_coefficients() : m.free;
+    for (const auto& [name, value] : m.fixed)
+      if (std::find(free.begin(), free.end(), name) != free.end())
+        rd.fail(fmt::format("fit.fixed: '{}' is also free (fit.free{}): a coefficient is fitted or fixed, not both",
+                            printable(name), m.free.empty() ? " is not given, so all are free" : ""));
+  }
+
   // The runs: the cartesian product of the axes (first axis outermost), then the explicit runs.
   std::vector<std::string> axis_keys;
   std::vector<std::vector<MatrixOverride>> axis_values;
@@ -551,8 +560,7 @@ ClosureCalibration calibrate_closures(io::OutputDir& out, const ClosureMatrix& m
     throw FileError(fmt::format("--write-set: the folder {} of {} does not exist", printable(set_folder.string()),
                                 printable(cal.set_file.string())));
   const closures::ClosureSet given_set = closures::load_closure_set(m.base.numerics.closure_set);
-  closures::ClosureSet base_set = given_set; // the fit's start: the given set with [fit] fixed applied
-  for (const auto& [name, value] : m.fixed) set_coefficient(base_set, name, value);
+  const closures::ClosureSet& base_set = given_set;
   std::optional<ReposeLawFit> repose;
   if (m.repose_sweep) repose = fit_repose_law(read_repose_sweep_runs(*m.repose_sweep));
   cal.runs = run_closure_matrix(out, m, opt);
@@ -561,6 +569,7 @@ ClosureCalibration calibrate_closures(io::OutputDir& out, const ClosureMatrix& m
   ClosureFitOptions fo;
   fo.free = m.free;
   fo.relative_floor = m.relative_floor;
+  fo.fixed = m.fixed;
   fo.hold_out = m.hold_out;
   fo.repose = repose;
   cal.fit = fit_closures(base_set, cells, fo);

@@ -34,9 +34,7 @@ Propagated propagate(const ClosureFit& fit, const std::function<double(const clo
   for (std::size_t j = 0; j < n; ++j)
     for (std::size_t k = 0; k < n; ++k)
       if (j < fit.covariance.size() && k < fit.covariance[j].size()) var += grad[j] * fit.covariance[j][k] * grad[k];
-  // The cells' scatter about the law exceeds their stated errors when chi2/dof > 1: the covariance
-  // is scaled by it (the Birge ratio squared), never below the stated errors.
-  out.standard_error = std::sqrt(std::max(var, 0.0) * std::max(1.0, fit.chi2_per_dof));
+  out.standard_error = std::sqrt(std::max(var, 0.0)); // the covariance is already scaled by chi2/dof (closure_fit.hpp)
   return out;
 }
 

@@ -105,10 +105,13 @@ Eq27Check check_eq27(const std::vector<Case>& cases, const std::vector<BedloadRe
   gsl_matrix_free(X);
   if (status != GSL_SUCCESS)
     throw SolverError(fmt::format("Eq. 27 check: the log-linear fit failed ({})", gsl_strerror(status)));
-  std::vector<double> ratios;
-  for (std::size_t i : use) ratios.push_back(out.rows[i].flux / out.rows[i].eq27_flux);
-  std::nth_element(ratios.begin(), ratios.begin() + static_cast<long>(ratios.size() / 2), ratios.end());
-  out.median_ratio = ratios[ratios.size() / 2];
+  std::vector<double> ratios; // where the set's Eq. 27 gives a flux (a set with creep.K = 0 gives none)
+  for (std::size_t i : use)
+    if (out.rows[i].eq27_flux > 0) ratios.push_back(out.rows[i].flux / out.rows[i].eq27_flux);
+  if (!ratios.empty()) {
+    std::nth_element(ratios.begin(), ratios.begin() + static_cast<long>(ratios.size() / 2), ratios.end());
+    out.median_ratio = ratios[ratios.size() / 2];
+  }
   return out;
 }
 
@@ -119,7 +122,7 @@ std::string write_eq27_check(const std::filesystem::path& dir, const Eq27Check& 
     csv += fmt::format("{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3g},{:.6g},{:.4g},{}\n", r.id, r.mu_s, r.mu_r, r.u_star,
                        r.shields, r.flux, r.flux_stderr, r.eq27_flux, r.eq27_flux > 0 ? r.flux / r.eq27_flux : 0.0,
                        r.transporting ? 1 : 0);
-    if (r.transporting) dat += fmt::format("{:.6g} {:.6g} {:.6g}\n", r.u_star, r.flux, r.eq27_flux);
+    if (r.transporting && r.eq27_flux > 0) dat += fmt::format("{:.6g} {:.6g} {:.6g}\n", r.u_star, r.flux, r.eq27_flux);
   }
   io::write_file_atomic(dir / "eq27.csv", csv);
   io::write_file_atomic(dir / "eq27.dat", dat);

@@ -250,7 +250,7 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
           "The range of each input the fitted set's DEM runs covered, each [min, max]; the ROM warns for a case "
           "outside it (optional table).",
           {special("gap_diameters", 0, 1e6, "Open gap over the bed / d."),
-           special("flow_rate_m2_per_s", 0, 1, "Flow rate per unit aperture (m^2/s)."),
+           special("flow_rate_m2_per_s", 0, 100, "Flow rate per unit aperture (m^2/s)."),
            special("rom_shields", 0, 1e6, "The ROM's Shields number at the runs' conditions."),
            special("density_ratio", 1, 1e4, "rho_s / rho_f."),
            special("diameter_aperture_ratio", 0, 1, "d / W."),

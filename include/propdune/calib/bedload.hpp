@@ -25,7 +25,7 @@
 //                                   batch means;
 //   z_b                             the bed surface: the height where the time-mean solid
 //                                   fraction falls below half the bed's own (its mean between
-//                                   two grains above the floor and two below the settled top);
+//                                   one grain above the floor layer and two below the settled top);
 //   tau_b                           the total shear stress at z_b: the fluid's own
 //                                   (ColumnFlow::shear_stress) plus the fluid's x force (drag and
 //                                   pressure gradient) on the grains above z_b per plan area, which
@@ -33,14 +33,17 @@
 //                                   theta = tau_b / ((rho_s - rho_f) g d), d the Sauter mean (the ROM's);
 //   tau_total                       the drag on all the grains per plan area: the shear the bed
 //                                   takes from the fluid in all (steady state);
-//   h = V_grains / (L W phi_b)       the bank height the ROM would give this cell (its state is the
+//   h = z_f + V_mobile / (L W phi_b) the bank height the ROM would give this cell (z_f the glued
+//                                   layer's top, 1.05 d_max; the ROM's state is the
 //                                   bank's grain volume at the packing phi_b): robust where the
-//                                   sheared bed dilates and z_b rises;
+//                                   sheared bed dilates and z_b rises.
+// The coupling interval is rounded to a whole number of DEM steps (one clock for fluid and grains).
 //   transport layer                 the heights below which 5 % and 95 % of the flux travels.
 // Optionally a cessation run: after the steady run, the drive steps down by cessation_factor
 // every cessation_step until the mean flux of a step falls below cessation_flux (in units of
-// sqrt(R g d^3)); theta_c is then the mean of the last transporting step's theta and the first
-// quiet one's, its uncertainty half their difference (the cessation threshold of Pähtz & Durán
+// sqrt(R g d^3)); theta_c is then the mean of the last transporting window's theta (a step, or the
+// steady window when the first step is already quiet) and the quiet step's, its uncertainty half
+// their difference (the cessation threshold of Pähtz & Durán
 // 2018, the one a steady transport law carries).
 #include <cstddef>
 #include <vector>
@@ -70,13 +73,13 @@ struct CessationStep {
 struct BedloadResult {
   // The conditions (inputs and what the cell made of them).
   double length = 0, aperture = 0, height = 0; // m: L, W, H (floor to slot top)
-  double grain_diameter = 0;   // m, the mass-mean diameter d
+  double grain_diameter = 0;   // m, d: the Sauter mean (the ROM's diameter)
   double density_ratio = 0;    // rho_s / rho_f
   double flow_rate = 0;        // m^2/s per unit aperture, time mean over the averaging window
   double pressure_gradient = 0; // Pa/m, -dp/dx, time mean
   double bed_surface = 0;      // m, z_b
   double gap = 0;              // m, H - z_b: the open gap over the bed
-  double packed_height = 0;    // m, h: the grains' volume (floor and bed) / (L W phi_b), the ROM's bank height
+  double packed_height = 0;    // m, h: the glued layer's top + the mobile grains' volume / (L W phi_b), the ROM's bank
   double packed_gap = 0;       // m, H - h: the ROM's open gap for this cell (the fit uses it)
   // The bed shear.
   double bed_shear = 0;        // Pa, tau_b: the total shear at z_b (fluid + the fluid's force on the grains above)

@@ -19,7 +19,9 @@
 //       it scales theta_c = theta_SW(D*) tan(phi_r(mu)) / tan(phi_ref), so the contact
 //       parameters reach the threshold through the repose law phi_r(mu_s, mu_r).
 // Standard errors: from the covariance of the transformed parameters (calib/least_squares.hpp),
-// carried to the coefficients by the delta method (dK = K dt; dphi = 80 s (1 - s) dt).
+// carried to the coefficients by the delta method (dK = K dt; dphi = 80 s (1 - s) dt), and scaled
+// by sqrt(chi2/dof) when that is above 1 (the Birge ratio: the cells scatter about the ROM's law
+// more than their stated errors, so the stated errors alone would understate the uncertainty).
 // Weights: sigma_i = max(sqrt(stderr_i^2 + (f q_i)^2), q*_0 sqrt(R g d^3)): the cell's batch-mean
 // standard error with a relative floor f (default 5 %: what batch means of a correlated series
 // and the cell's finite size leave unmeasured) and an absolute one at the no-transport resolution
@@ -33,6 +35,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -107,6 +110,8 @@ struct ClosureFitOptions {
   double no_transport_flux_star = 1e-4;   // q*_0
   HoldOut hold_out{};                     // runs held out, by their index in the matrix
   std::optional<ReposeLawFit> repose{};   // applied to the set before the transport fit
+  /// Coefficients held at a stated value (not the base set's, not fitted): a term the data rule out.
+  std::vector<std::pair<std::string, double>> fixed{};
 };
 
 struct FittedCoefficient {
@@ -146,6 +151,7 @@ struct ClosureFit {
   int iterations = 0;
   double hold_out_rms = 0, hold_out_max_relative = 0;
   std::vector<std::string> fitted_ids, held_ids;
+  std::vector<std::pair<std::string, double>> fixed; // held at these values (written into the set)
   closures::SetInputRange range; // of every run (fitted and held out)
   double relative_floor = 0, no_transport_flux_star = 0;
 };

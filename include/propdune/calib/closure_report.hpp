@@ -4,8 +4,8 @@
 // set and at the base (literature) set, and each case's difference from the first, with standard
 // errors by the delta method: the gradient of the result in the fitted coefficients by central
 // differences (steps of a tenth of each standard error, and of the value of a positive coefficient
-// near zero), contracted with the fit's covariance, scaled by chi2/dof when above 1 (the cells
-// scatter about the ROM's law more than their stated errors).
+// near zero), contracted with the fit's covariance, which closure_fit scales by chi2/dof when above
+// 1 (the cells scatter about the ROM's law more than their stated errors).
 // The matrix's [report] cases name them (validation/bedload/matrix.toml: seed Table 8 cases 1-3,
 // whose difference 3 - 1 is the seed's friction effect).
 #include <functional>

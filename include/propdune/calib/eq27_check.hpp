@@ -36,7 +36,7 @@ struct Eq27Check {
   double friction_power = 0, friction_power_stderr = 0; // m of q ~ F(mu)^m (Eq. 27: 1)
   double log_prefactor = 0;      // ln A
   double rms_log_residual = 0;   // of ln q
-  double median_ratio = 0;       // median of q_cell / q_Eq27 over the fitted runs
+  double median_ratio = 0;       // median of q_cell / q_Eq27 over the fitted runs (0: the set's Eq. 27 gives none)
   double relative_floor = 0.05;  // of the flux, in quadrature with its standard error
   double min_flux_star = 1e-3;   // transporting: q* above this
 };
