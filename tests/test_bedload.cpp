@@ -91,7 +91,7 @@ TEST_CASE("bedload cell: a killed run resumes to the uninterrupted run's result"
   b.out_dir = killed.path;
   int written = 0;
   b.after_checkpoint = [&](double) {
-    if (++written == 3) throw std::runtime_error("killed"); // in the spin-up, after the settling
+    if (++written == 3) throw std::runtime_error("killed"); // at t = 0.3 s: in the averaging window, after the settling and spin-up
   };
   CHECK_THROWS_WITH(calib::run_bedload(c, b), "killed");
   b.after_checkpoint = {};

@@ -14,6 +14,7 @@
 #include "propdune/io/case_file.hpp"
 #include "propdune/io/files.hpp"
 #include "propdune/rom/equilibrium.hpp"
+#include "propdune/rom/model.hpp"
 #include "propdune/rom/results.hpp"
 
 #include <catch2/catch.hpp>
@@ -166,6 +167,15 @@ TEST_CASE("closure fit: the ROM's coefficients recovered from cells of its own l
   // The fitted set is the ROM's: its prediction at a cell is the fit's row.
   const auto p = calib::predict_cell(cells[4].c, cells[4].r, fit.set);
   CHECK(p.flux == Approx(fit.rows[4].predicted).epsilon(1e-12));
+  // ... and that prediction is the ROM's own local transport, evaluated here without predict_cell:
+  // SlotModel::local at the cell's packed height and flow, the availability divided out.
+  {
+    const Case rc = calib::rom_case_of_cell(cells[4].c, cells[4].r);
+    const rom::SlotModel model(rc, fit.set);
+    const double h = cells[4].r.packed_height, Q = cells[4].r.flow_rate * rc.slot.aperture;
+    const auto lt = model.local(h, 0.0, Q, rc.slot.length);
+    CHECK(p.flux == Approx((lt.q_salt + lt.q_creep) / model.availability(h)).epsilon(1e-12));
+  }
   // Range: what the cells covered.
   CHECK(fit.range.pp_static_friction.min == Approx(0.3));
   CHECK(fit.range.pp_static_friction.max == Approx(0.8));

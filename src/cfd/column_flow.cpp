@@ -104,7 +104,10 @@ double ColumnFlow::flow_rate() const {
 
 void ColumnFlow::update_eddy_viscosity() {
   std::fill(nu_t_.begin(), nu_t_.end(), 0.0);
-  if (!s_.turbulent) return;
+  if (!s_.turbulent) {
+    turbulent_share_ = 0; // laminar by choice
+    return;
+  }
   // Friction velocities of the two walls: at the top, its own shear; at the bottom, the largest
   // fluid shear below the velocity maximum (the bed surface when there is a bed, else the floor).
   const auto top = static_cast<std::size_t>(std::max_element(u_.begin(), u_.end()) - u_.begin());
