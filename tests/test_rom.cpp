@@ -113,7 +113,7 @@ TEST_CASE("transient plateau equals the instant estimate", "[rom][equilibrium]")
   }
 }
 
-TEST_CASE("the paper closure set (Eq. 27 as printed, creep alone) plugs the paper slot", "[rom][equilibrium]") {
+TEST_CASE("the paper closure set (Eq. 27 as printed, creep alone) needs a far higher bank", "[rom][equilibrium]") {
   // Eq. 27 with the aeolian weighting rho_s g and no saltation carries so little under water
   // that no bank below the top passes the load (docs/design.md 2.3.4: "taken literally for water it makes
   // the dune nearly fill the slot"); the default set's bank stays below 90 % of H.
@@ -122,8 +122,10 @@ TEST_CASE("the paper closure set (Eq. 27 as printed, creep alone) plugs the pape
   const auto def = closures::load_closure_set("default");
   const auto e_paper = rom::estimate_equilibrium(rom::SlotModel(c, paper), c);
   const auto e_def = rom::estimate_equilibrium(rom::SlotModel(c, def), c);
-  CHECK(e_paper.regime == rom::EquilibriumRegime::screen_out);
+  // With the bank's own share of the friction (docs/design.md 2.2.1) its bank stands just below
+  // the plug height instead of plugging: creep alone needs a far faster flow than saltation.
   REQUIRE(e_def.regime == rom::EquilibriumRegime::bank);
+  CHECK((e_paper.regime == rom::EquilibriumRegime::screen_out || e_paper.height_fraction > e_def.height_fraction + 0.08));
   CHECK(e_def.height_fraction < 0.9);
   // Bedload, not suspension, carries the proppant over the default bank (seed section 3.2).
   CHECK(e_def.bedload_flux > 10 * e_def.suspended_flux);
@@ -293,7 +295,8 @@ TEST_CASE("no equilibrium event while nothing is pumped", "[rom][events]") {
 }
 
 TEST_CASE("the drawdown face stands near the angle of repose", "[rom][metrics]") {
-  const auto r = run(load_case(kPaper, {{"duration = \"2 s\"", "duration = \"4 s\""}}));
+  // At t = 2 s the front is at x ~ 0.2 m, inside the 0.25 m slot (by 4 s it has left it).
+  const auto r = run(load_case(kPaper));
   const auto& m = r.res.snapshots.back().metrics;
   const double repose = r.set.repose_angle(r.c.contacts) * 180.0 / 3.14159265358979;
   REQUIRE(m.drawdown_angle_deg);

@@ -315,6 +315,12 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     row.rom_u_star = p.local.u_star;
     row.predicted = p.flux;
     row.residual = o.r.flux - p.flux;
+    const double rho_f = o.c.fluid.density;
+    const closures::BedShear friction = rom::SlotModel(rom_case_of_cell(o.c, o.r), set).channel_friction(p.bank_height, p.flow);
+    row.cell_pressure_gradient = o.r.pressure_gradient;
+    row.rom_pressure_gradient = rho_f * friction.pressure_gradient_over_rho;
+    row.cell_bed_shear = o.r.bed_shear;
+    row.rom_bed_shear = rho_f * friction.tau_bank_over_rho;
     out.rows.push_back(row);
     const bool first = i == 0;
     const Contacts& k = o.c.contacts;
@@ -485,7 +491,11 @@ json closure_fit_json(const ClosureFit& fit) {
                     {"rom_critical_shields", r.rom_critical_shields},
                     {"rom_u_star_m_per_s", r.rom_u_star},
                     {"predicted_flux_m2_per_s", r.predicted},
-                    {"residual_m2_per_s", r.residual}});
+                    {"residual_m2_per_s", r.residual},
+                    {"cell_pressure_gradient_pa_per_m", r.cell_pressure_gradient},
+                    {"rom_pressure_gradient_pa_per_m", r.rom_pressure_gradient},
+                    {"cell_bed_shear_pa", r.cell_bed_shear},
+                    {"rom_bed_shear_pa", r.rom_bed_shear}});
   json j = {{"base_set", fit.base_set},
             {"model", "q_pred = (q_salt + q_creep) / a(h) from rom::SlotModel::local(h = packed height, slope 0, "
                       "Q = flow_rate W) at the cell's height, aperture, fluid, proppant and contacts"},

@@ -611,7 +611,8 @@ std::string closure_matrix_csv(const ClosureMatrix& m, const ClosureCalibration&
     csv += csv_field(k);
   }
   csv += ",packed_gap_m,gap_diameters,flow_rate_m2_per_s,theta_cell,u_star_m_per_s,q_s_m2_per_s,q_s_stderr_m2_per_s,q_star,"
-         "sigma_m2_per_s,rom_theta,rom_theta_c,rom_u_star_m_per_s,q_pred_m2_per_s,residual_m2_per_s,no_transport\n";
+         "sigma_m2_per_s,rom_theta,rom_theta_c,rom_u_star_m_per_s,q_pred_m2_per_s,residual_m2_per_s,no_transport,"
+         "cell_pressure_gradient_pa_per_m,rom_pressure_gradient_pa_per_m,cell_bed_shear_pa,rom_bed_shear_pa\n";
   for (std::size_t i = 0; i < cal.runs.size() && i < cal.fit.rows.size(); ++i) {
     const auto& run = cal.runs[i];
     const auto& row = cal.fit.rows[i];
@@ -625,10 +626,11 @@ std::string closure_matrix_csv(const ClosureMatrix& m, const ClosureCalibration&
       csv += csv_field(v);
     }
     csv += fmt::format(",{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},"
-                       "{}\n",
+                       "{},{:.6g},{:.6g},{:.6g},{:.6g}\n",
                        run.result.packed_gap, row.gap_diameters, row.flow_rate, row.shields_cell, row.u_star_cell, row.flux,
                        row.flux_stderr, row.flux_star, row.sigma, row.rom_shields, row.rom_critical_shields,
-                       row.rom_u_star, row.predicted, row.residual, row.no_transport ? 1 : 0);
+                       row.rom_u_star, row.predicted, row.residual, row.no_transport ? 1 : 0, row.cell_pressure_gradient,
+                       row.rom_pressure_gradient, row.cell_bed_shear, row.rom_bed_shear);
   }
   return csv;
 }

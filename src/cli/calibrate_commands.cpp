@@ -1,8 +1,11 @@
 // `propdune calibrate closures MATRIX.toml`: a matrix of periodic bedload cells fitted into a ROM
 // closure set (calib/closure_matrix.hpp, calib/closure_fit.hpp). Registered under the `calibrate`
 // group that dem_commands.cpp makes (after register_dem_commands).
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -14,6 +17,26 @@
 
 namespace propdune::cli {
 namespace {
+
+/// The ROM's channel friction against the cells' at the same packed gap and flow rate (docs/design.md
+/// 2.2.1): the ratio's median and range, and how many runs lie within 10 %.
+void print_friction_check(const calib::ClosureFit& f) {
+  auto summary = [&](const char* what, auto ratio_of) {
+    std::vector<double> r;
+    for (const auto& row : f.rows)
+      if (const double v = ratio_of(row); std::isfinite(v) && v > 0) r.push_back(v);
+    if (r.empty()) return;
+    std::sort(r.begin(), r.end());
+    const auto within = std::count_if(r.begin(), r.end(), [](double v) { return std::fabs(v - 1.0) <= 0.1; });
+    fmt::print("  {:<52} median {:.3g}, range {:.3g} .. {:.3g}; within 10 %: {} of {}\n", what, r[r.size() / 2],
+               r.front(), r.back(), within, r.size());
+  };
+  fmt::print("\nchannel friction, ROM / cell at the same packed gap and flow rate:\n");
+  summary("pressure gradient", [](const calib::CellFitRow& row) { return row.rom_pressure_gradient / row.cell_pressure_gradient; });
+  summary("bed shear (the cell's total at z_b, where > 0)", [](const calib::CellFitRow& row) {
+    return row.cell_bed_shear > 0 ? row.rom_bed_shear / row.cell_bed_shear : -1.0;
+  });
+}
 
 struct CalibrateOptions {
   std::string matrix, out_dir, write_set;
@@ -66,6 +89,7 @@ int cmd_closures(const CalibrateOptions& o) {
   else
     fmt::print("hold-out ({} runs, not fitted): rms error {:.3g} m^2/s, max relative error {:.3g}\n", f.held_ids.size(),
                f.hold_out_rms, f.hold_out_max_relative);
+  print_friction_check(f);
   const auto& e = cal.eq27;
   fmt::print("\nseed Eq. 27 against the cells ({} transporting runs; eq27.csv, eq27.svg): q ~ u*^n with n = {:.3g} +- "
              "{:.2g} (Eq. 27: 4)",

@@ -211,6 +211,20 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
       table("avalanche", "Downhill flux K softplus(|S| - tan phi_r) where the slope exceeds repose.",
             {number("K", 0, 10, "K_a (m^2/s).", SET(avalanche_K)),
              number("softplus_width", 1e-4, 1, "Width of the smooth onset, slope units.", SET(avalanche_width))}),
+      table("bed_friction",
+            "The bank's share of the friction in the channel over it (docs/design.md section 2.2.1).",
+            {choice("partition", {"einstein", "mean"},
+                    "einstein: the bank's own friction law and roughness, the faces' and the top's theirs, one "
+                    "pressure gradient (Einstein's equal-velocity partition, exact laminar duct); mean: the mean "
+                    "wall shear of a smooth duct for the bank too (the ROM before the partition).",
+                    [](ClosureSet& s, std::size_t, const ParamValue& v) { s.einstein_partition = v.text == "einstein"; }),
+             number("grain_roughness_diameters", 0, 20,
+                    "Roughness k_s / d of the bank at rest (2.5: Nikuradse's flat bed of grains, Kamphuis 1974).",
+                    SET(bank_grain_roughness)),
+             number("mobile_roughness", 0, 20,
+                    "Growth of k_s / d with the bank's Shields number (5: Wilson 1989, sheet flow; it runs away in a "
+                    "gap of a few grains: docs/design.md section 2.2.1).",
+                    SET(bank_mobile_roughness))}),
       table("bed", "Bed availability.",
             {number("availability_diameters", 0.1, 100,
                     "Transport fades out as the bank thins below this many grain diameters.",

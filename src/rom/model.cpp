@@ -7,6 +7,7 @@
 #include <limits>
 #include <numbers>
 
+#include "propdune/closures/bed_shear.hpp"
 #include "propdune/closures/laws.hpp"
 #include "propdune/core/root_find.hpp"
 
@@ -67,16 +68,27 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
   avalanche_K_ = set.avalanche_K;
   avalanche_width_ = set.avalanche_width;
   availability_height_ = set.availability_diameters * d_;
+  einstein_partition_ = set.einstein_partition;
+  walls_ = {W_, H_, ks_, nu_, d_, set.bank_grain_roughness, set.bank_mobile_roughness, R_ * g_ * d_};
 
   work_.face_flux.resize(N_);
   work_.concentration.resize(N_);
   work_.net_deposition.resize(N_);
   double t = 0;
+  double Q_max = 0;
   for (const auto& s : c.schedule) {
     t += s.duration;
     stage_ends_.push_back(t);
     stage_Q_.push_back(s.rate);
     stage_c_.push_back(s.concentration);
+    Q_max = std::max(Q_max, s.rate);
+  }
+  if (einstein_partition_ && Q_max > 0) {
+    // The right-hand side looks the partition up (closures::BedShearTable): over every gap the
+    // bank leaves and up to twice the largest Reynolds number a stage reaches (the jet's included).
+    const double gap_min = kMinGapDiameters * d_;
+    const double U_max = std::max(Q_max / (W_ * gap_min), horizontal_ ? Q_max / a_perf_ : 0.0);
+    bed_shear_table_.emplace(walls_, gap_min, H_, 2.0 * U_max * 2.0 * W_ / nu_);
   }
 }
 
@@ -113,8 +125,21 @@ LocalTransport SlotModel::local(double h, double slope, double Q, double x) cons
   const double Dh = 2.0 * W_ * gap / (W_ + gap);
   lt.U = U;
   lt.Re = std::max(U * Dh / nu_, kMinReynolds);
-  lt.f = cl::darcy_friction_slot(lt.Re, ks_ / Dh);
-  const double tau_over_rho = lt.f / 8.0 * U * U;
+  double tau_over_rho;
+  if (einstein_partition_) {
+    // The bank's own share of the friction (closures/bed_shear.hpp, docs/design.md 2.2.1).
+    if (bed_shear_table_) {
+      tau_over_rho = bed_shear_table_->tau_bank_over_rho(U, gap);
+    } else {
+      cl::ChannelWalls walls = walls_;
+      walls.gap = gap;
+      tau_over_rho = cl::partition_bed_shear(U, walls).tau_bank_over_rho;
+    }
+    lt.f = U > 0 ? 8.0 * tau_over_rho / (U * U) : cl::darcy_friction_slot(lt.Re, ks_ / Dh);
+  } else {
+    lt.f = cl::darcy_friction_slot(lt.Re, ks_ / Dh);
+    tau_over_rho = lt.f / 8.0 * U * U;
+  }
   lt.u_star = std::sqrt(tau_over_rho);
   lt.theta = tau_over_rho / (R_ * g_ * d_);
   lt.theta_c = theta_c0_ * cl::slope_factor(slope, tan_phi_);
@@ -132,6 +157,19 @@ LocalTransport SlotModel::local(double h, double slope, double Q, double x) cons
   const double r0 = rouse_profile_ ? cl::rouse_profile_factor(w_s_ / (cl::von_karman * std::max(lt.u_star, kMinShearVelocity))) : 1.0;
   lt.entrain = a * entrainment_scale_ * w_s_ * Es / r0;
   return lt;
+}
+
+cl::BedShear SlotModel::channel_friction(double h, double Q) const {
+  const double gap = std::max(H_ - h, kMinGapDiameters * d_);
+  const double U = Q / (W_ * gap);
+  if (einstein_partition_) {
+    cl::ChannelWalls walls = walls_;
+    walls.gap = gap;
+    return cl::partition_bed_shear(U, walls);
+  }
+  const double Dh = 2.0 * W_ * gap / (W_ + gap);
+  const double tau = cl::darcy_friction_slot(std::max(U * Dh / nu_, kMinReynolds), ks_ / Dh) / 8.0 * U * U;
+  return {tau, tau, tau * 2.0 * (W_ + gap) / (W_ * gap), 0.0, W_ * gap / (2.0 * (W_ + gap))};
 }
 
 double SlotModel::equilibrium_concentration(double Es) const {

@@ -133,6 +133,11 @@ struct CellFitRow {
   double rom_shields = 0, rom_critical_shields = 0, rom_u_star = 0; // the ROM's theta, theta_c, u* (m/s)
   double predicted = 0;        // m^2/s, q_pred
   double residual = 0;         // m^2/s, q - q_pred
+  // The channel's friction, the cell's against the ROM's at the same packed gap and flow rate
+  // (docs/design.md 2.2.1): the pressure gradient (Pa/m) and the bed shear (Pa; the cell's is its
+  // total shear at its bed surface z_b, the ROM's the bank's at the packed height).
+  double cell_pressure_gradient = 0, rom_pressure_gradient = 0;
+  double cell_bed_shear = 0, rom_bed_shear = 0;
 };
 
 struct ClosureFit {

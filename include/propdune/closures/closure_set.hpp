@@ -95,6 +95,11 @@ struct ClosureSet {
   double avalanche_K; // m^2/s
   double avalanche_width; // slope units
 
+  // the bank's share of the friction (closures/bed_shear.hpp): k_b = d (grain + mobile theta_b)
+  bool einstein_partition;      // false: the smooth duct's mean wall shear for the bank too
+  double bank_grain_roughness;  // k_b / d at rest
+  double bank_mobile_roughness; // d(k_b / d) / d theta_b
+
   // bed availability: transport vanishes smoothly as the bed thins below a few grains
   double availability_diameters;
 

@@ -19,9 +19,11 @@
 // M_in, M_out: grain volume per unit aperture injected and flowed out (m^2), so the balance
 //   sum_i (phi_b h_i + m_i) dx + M_out - M_in = 0
 // is a linear invariant of the ODE that BDF preserves to round-off (the mass-balance check).
+#include <optional>
 #include <span>
 #include <vector>
 
+#include "propdune/closures/bed_shear.hpp"
 #include "propdune/closures/closure_set.hpp"
 #include "propdune/core/case.hpp"
 
@@ -31,7 +33,7 @@ namespace propdune::rom {
 struct LocalTransport {
   double U;        // m/s, mean velocity over the bank (with the jet near a perforation)
   double Re;       // on the hydraulic diameter of the open channel
-  double f;        // Darcy friction factor
+  double f;        // Darcy friction factor of the bank: 8 tau_b / (rho U^2)
   double u_star;   // m/s, bed shear velocity sqrt(tau_b / rho_f)
   double theta;    // Shields number
   double theta_c;  // critical Shields number at the local slope
@@ -65,6 +67,11 @@ public:
   /// Bed-transport capacity and resuspension at bed height h, bed slope dh/dx = slope, rate Q,
   /// at x (the jet of a horizontal well depends on x). Shared by the RHS and the estimator.
   LocalTransport local(double h, double slope, double Q, double x) const;
+
+  /// Friction of the open channel over a bank of height h at rate Q, without a jet: the bank's
+  /// shear, the faces' and the top's, and the pressure gradient (closures::partition_bed_shear; with
+  /// the "mean" partition the duct's mean shear on every wall). For checks against the bedload cell.
+  closures::BedShear channel_friction(double h, double Q) const;
 
   /// Equilibrium suspended fraction over a flat bed where E = D: smaller root of
   /// c F(c) = a(h) E_s; capped at the maximum of the hindered settling flux. Used by the
@@ -137,6 +144,9 @@ private:
   double avalanche_K_;          // m^2/s, avalanche flux coefficient K_a
   double avalanche_width_;      // softplus width of the avalanche onset, slope units
   double availability_height_;  // m, mobile-layer scale h_a of the availability a(h)
+  bool einstein_partition_;     // the bank's own share of the friction (else the duct's mean shear)
+  closures::ChannelWalls walls_; // the channel's walls; its gap is set per call
+  std::optional<closures::BedShearTable> bed_shear_table_; // built for a pump schedule, else solved per call
   // Horizontal well: the perforation and its jet.
   bool horizontal_;
   double z_perf_, s_perf_; // m, perforation height and size (the jet's slot width b0)
