@@ -84,12 +84,19 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
     Q_max = std::max(Q_max, s.rate);
   }
   if (einstein_partition_ && Q_max > 0) {
-    // The right-hand side looks the partition up (closures::BedShearTable): over every gap the
-    // bank leaves and up to twice the largest Reynolds number a stage reaches (the jet's included).
-    const double gap_min = kMinGapDiameters * d_;
-    const double U_max = std::max(Q_max / (W_ * gap_min), horizontal_ ? Q_max / a_perf_ : 0.0);
-    bed_shear_table_.emplace(walls_, gap_min, H_, 2.0 * U_max * 2.0 * W_ / nu_);
+    // The right-hand side looks the partition up (closures::BedShearTable, built at its first
+    // call): over every gap the bank leaves and up to twice the largest Reynolds number a stage
+    // reaches. The channel's Re = U D_h / nu = 2 Q / (nu (W + gap)) is largest over the highest
+    // bank; a jet's U is at most its exit velocity Q / a_perf, on D_h < 2 W.
+    const double Re_channel = 2.0 * Q_max / (nu_ * (W_ + kMinGapDiameters * d_));
+    const double Re_jet = horizontal_ ? Q_max / a_perf_ * 2.0 * W_ / nu_ : 0.0;
+    table_reynolds_max_ = 2.0 * std::max(Re_channel, Re_jet);
   }
+}
+
+void SlotModel::tabulate_bed_shear() const {
+  if (table_reynolds_max_ > 0 && !bed_shear_table_)
+    bed_shear_table_.emplace(walls_, kMinGapDiameters * d_, H_, table_reynolds_max_);
 }
 
 SlotModel::Forcing SlotModel::stage_forcing(int k) const {
@@ -208,6 +215,7 @@ double SlotModel::concentration(std::span<const double> y, int i) const {
 }
 
 void SlotModel::rhs(const Forcing& F, std::span<const double> y, std::span<double> ydot) const {
+  tabulate_bed_shear();
   // Pass 1, per cell and independent: the flux through the cell's
   // downstream face, its suspended fraction, and its net settling D - E.
   std::vector<double>& q = work_.face_flux;
