@@ -297,26 +297,42 @@ TEST_CASE("partition: one rough and three smooth walls against a resolved mixing
                 rough.pressure_gradient / smooth.pressure_gradient) < 0.10);
 }
 
-TEST_CASE("partition table: within 2e-5 of the solve over the seed slot's range, C1 across nodes", "[closures][bed_shear]") {
+TEST_CASE("partition table: within 2e-5 of the solve over its whole range, and C2", "[closures][bed_shear]") {
+  // The seed slot's table as SlotModel builds it: gaps from half a grain to H, Re to twice the
+  // channel's largest, 2 Q / (nu (W + d/2)) at Q = 9e-5 m^3/s.
   const double W = 6e-3, H = 0.05, d = 1.4e-3, nu = 1e-6, Rgd = 2.223 * 9.81 * d;
   const ChannelWalls c{W, H, 0.0, nu, d, 2.5, 0.0, Rgd};
-  const double Re_max = 2.0 * (9e-5 / (W * 0.5 * d)) * 2.0 * W / nu;
+  const double Re_max = 2.0 * 2.0 * 9e-5 / (nu * (W + 0.5 * d));
   const BedShearTable table(c, 0.5 * d, H, Re_max);
   double worst = 0;
   for (double G = 0.5 * d; G <= H; G *= 1.013) {
-    for (double U = 1e-3; U < 8.0; U *= 1.017) {
+    const double Dh = 2.0 * W * G / (W + G);
+    for (double Re = 0.5; Re < Re_max; Re *= 1.017) {
+      const double U = Re * nu / Dh;
       ChannelWalls cg = c;
       cg.gap = G;
       worst = std::max(worst, rel_err(table.tau_bank_over_rho(U, G), partition_bed_shear(U, cg).tau_bank_over_rho));
     }
   }
   CHECK(worst < 2e-5);
-  // Continuity of the slope across a node (the spline is C2): one-sided differences agree.
-  const double G = 7e-3, U0 = 0.9;
-  const double h = 1e-6;
-  const double left = (table.tau_bank_over_rho(U0, G) - table.tau_bank_over_rho(U0 - h, G)) / h;
-  const double right = (table.tau_bank_over_rho(U0 + h, G) - table.tau_bank_over_rho(U0, G)) / h;
-  CHECK(rel_err(left, right) < 1e-4);
+  // C2 across a node: at Re nodes through the transition (Re 2000-6000, on a gap node), the
+  // second derivative in ln Re from the left and from the right agree. An interpolant that is
+  // only C1 (Catmull-Rom) jumps there by O(1) of the second derivative.
+  const int ig = 30;
+  const double G = table.node_gap(ig), Dh = 2.0 * W * G / (W + G);
+  int checked = 0;
+  for (int j = 1; j + 1 < table.reynolds_nodes(); ++j) {
+    const double Re = table.node_reynolds(j);
+    if (Re < 2000 || Re > 6000) continue;
+    const double x = std::log(Re), h = 1e-3 * (std::log(table.node_reynolds(j + 1)) - x);
+    auto F = [&](double ln_re) { return std::log(table.tau_bank_over_rho(std::exp(ln_re) * nu / Dh, G)); };
+    const double left = (F(x) - 2 * F(x - h) + F(x - 2 * h)) / (h * h);
+    const double right = (F(x + 2 * h) - 2 * F(x + h) + F(x)) / (h * h);
+    INFO("Re node " << Re << ": second derivative " << left << " from the left, " << right << " from the right");
+    CHECK(std::fabs(left - right) < 0.02 * std::max(std::fabs(left), std::fabs(right)) + 1e-3);
+    ++checked;
+  }
+  CHECK(checked >= 10);
   // Outside its range it solves: the same value.
   ChannelWalls cg = c;
   cg.gap = 0.02;

@@ -28,7 +28,9 @@ void print_friction_check(const calib::ClosureFit& f) {
     if (r.empty()) return;
     std::sort(r.begin(), r.end());
     const auto within = std::count_if(r.begin(), r.end(), [](double v) { return std::fabs(v - 1.0) <= 0.1; });
-    fmt::print("  {:<52} median {:.3g}, range {:.3g} .. {:.3g}; within 10 %: {} of {}\n", what, r[r.size() / 2],
+    const std::size_t m = r.size() / 2;
+    const double median = r.size() % 2 ? r[m] : 0.5 * (r[m - 1] + r[m]);
+    fmt::print("  {:<52} median {:.3g}, range {:.3g} .. {:.3g}; within 10 %: {} of {}\n", what, median,
                r.front(), r.back(), within, r.size());
   };
   fmt::print("\nchannel friction, ROM / cell at the same packed gap and flow rate:\n");

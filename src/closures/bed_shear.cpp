@@ -26,7 +26,8 @@ constexpr double kLaminarReynolds = 1.0;
 constexpr double kMinSubareaReynolds = 1e-3;
 /// Newton's last step in ln R_b, below which the iteration stops: the step is then applied to the
 /// outputs to first order, which leaves an error of order its square (1e-14), below what CVODE's
-/// difference-quotient Jacobian resolves. The cap is never reached in practice (3-5 iterations).
+/// difference-quotient Jacobian resolves. The cap is never reached in practice (4-9 iterations in
+/// turbulent flow, 13 at most over the seed slot's range; 1 in laminar flow).
 constexpr double kTolerance = 1e-7;
 constexpr int kMaxIterations = 60;
 /// Relative roughness at which the friction law saturates (project's bound, docs/design.md 2.2.1):
@@ -91,8 +92,10 @@ double LaminarDuct::f_re(double W, double G) const {
 // channel, not the wall class's own: the transition is a state of the channel's flow, which the
 // wall classes share. With B at each class's own Re, f rises with Re across 2100 < Re < 4000 and
 // the partition has three roots there (found for 5 % of the (U, G) plane of the seed slot); with
-// the channel's B every class's law falls with its Re and rises with its roughness, so the root
-// is unique. Equal classes (R_k = R) give Churchill's law unchanged.
+// the channel's B a class's law falls with its Re wherever that Re exceeds ~10 (below, where
+// Churchill's A vanishes at u = 1, it can rise, but the residual is far from 0 there: about -17)
+// and rises with its roughness, and a scan found one root everywhere (G 1e-5..2 m, Re 1..1e8,
+// six wall configurations; review). Equal classes (R_k = R) give Churchill's law unchanged.
 // No term overflows for 1e-3 <= Re <= 1e15 and C <= 1e3 (largest: B ~ 1e121).
 FrictionWithSlopes churchill_friction(double Re, double eps, double C, double Re_transition) {
   eps = std::max(eps, 0.0);
@@ -123,9 +126,10 @@ FrictionWithSlopes churchill_friction(double Re, double eps, double C, double Re
 // Einstein's equal-velocity partition, solved for x = ln R_b (the bank's hydraulic radius):
 //   R_w = (A - P_b R_b) / P_w,  G_p = tau_w(R_w) / R_w,  tau_b = G_p R_b  (one pressure gradient),
 //   residual ln tau_b - ln(U^2 f_b(4 U R_b / nu, k_b(theta_b) / 4 R_b) / 8) = 0.
-// The residual rises monotonically from -inf (R_b -> 0) to +inf (R_w -> 0) without the mobile
-// roughness: the bank's law falls with R_b (its Reynolds number rises, its relative roughness
-// falls), so d residual / d ln R_b > 1. A mobile roughness feeds back (k_b grows with tau_b) and
+// The residual goes from -inf (R_b -> 0) to +inf (R_w -> 0), and without the mobile roughness
+// its slope in ln R_b exceeds 1 wherever |residual| < 2 (the bank's law falls with R_b: its
+// Reynolds number rises, its relative roughness falls); the root is unique (scanned, see
+// churchill_friction). A mobile roughness feeds back (k_b grows with tau_b) and
 // can make the partition run away in a narrow gap (docs/design.md 2.2.1). Newton with the
 // bracket kept, bisection where a step leaves it.
 BedShear partition_bed_shear(double U, const ChannelWalls& c, double bank_radius_guess) {
@@ -195,6 +199,7 @@ namespace {
 /// laminar, transition (B) and rough (A) terms hand over within a few tenths of ln Re (Re 1500 to
 /// 10^4 for smooth faces and a bank of grains). The error bound is tests/test_bed_shear.cpp's.
 constexpr double kTableGapStep = 0.1;
+constexpr int kTableEdgeNodes = 3;
 constexpr double kTableReynoldsStep = 0.07; // in s
 constexpr double kTransitionCentre = 8.3;   // ln 4000
 constexpr double kTransitionWidth = 1.0;
@@ -268,20 +273,23 @@ std::pair<int, double> locate(double x, int n) {
 
 BedShearTable::BedShearTable(const ChannelWalls& walls, double gap_min, double gap_max, double reynolds_max)
     : walls_(walls), ln_gap_step_(kTableGapStep), ln_re_step_(kTableReynoldsStep) {
-  // One node beyond each end of the range and two beyond the top (the interpolation's stencil
-  // reaches one node past the interval it is in), so no look-up in range meets a clamped node.
-  ln_gap0_ = std::log(gap_min) - ln_gap_step_;
-  n_gap_ = static_cast<int>(std::ceil(std::log(gap_max / gap_min) / ln_gap_step_)) + 4;
+  // Three solved nodes beyond each end of the gap range and beyond the top of the Reynolds range:
+  // the spline's natural end condition (c = f at the last node) then only bends the outermost
+  // intervals, which no look-up in range uses (with one node, the first gap interval was 1e-4 off).
+  // Below Re = 1 nothing is needed: the flow is laminar there and chi is at its floor.
+  ln_gap0_ = std::log(gap_min) - kTableEdgeNodes * ln_gap_step_;
+  n_gap_ = static_cast<int>(std::ceil(std::log(gap_max / gap_min) / ln_gap_step_)) + 1 + 2 * kTableEdgeNodes;
+  ln_gap_min_ = std::log(gap_min);
+  ln_gap_max_ = ln_gap0_ + (n_gap_ - 1 - kTableEdgeNodes) * ln_gap_step_;
   re_coord0_ = reynolds_coordinate(0.0) - ln_re_step_;
   const double span = reynolds_coordinate(std::log(std::max(reynolds_max, 1.0))) - re_coord0_;
-  n_re_ = static_cast<int>(std::ceil(span / ln_re_step_)) + 3;
-  ln_gap_max_ = ln_gap0_ + (n_gap_ - 3) * ln_gap_step_;
-  ln_re_max_ = reynolds_from_coordinate(re_coord0_ + (n_re_ - 3) * ln_re_step_);
+  n_re_ = static_cast<int>(std::ceil(span / ln_re_step_)) + 1 + kTableEdgeNodes;
+  ln_re_max_ = reynolds_from_coordinate(re_coord0_ + (n_re_ - 1 - kTableEdgeNodes) * ln_re_step_);
   ln_laminar_.resize(n_gap_);
   chi_.resize(static_cast<std::size_t>(n_gap_) * n_re_);
   const double W = walls_.aperture;
   for (int i = 0; i < n_gap_; ++i) {
-    const double G = std::exp(ln_gap0_ + i * ln_gap_step_);
+    const double G = node_gap(i);
     const LaminarDuct lam = laminar_duct_shear(W, G);
     const double laminar = lam.shear_w_sides * W * G / lam.flow; // tau_b,lam / (nu U), 1/m
     ln_laminar_[i] = std::log(laminar);
@@ -290,7 +298,7 @@ BedShearTable::BedShearTable(const ChannelWalls& walls, double gap_min, double g
     const double Dh = 2.0 * W * G / (W + G);
     double guess = 0; // each node's solve starts from its neighbour's root: 2-3 Newton steps, not 5
     for (int j = 0; j < n_re_; ++j) {
-      const double U = std::exp(reynolds_from_coordinate(re_coord0_ + j * ln_re_step_)) * walls_.nu / Dh;
+      const double U = node_reynolds(j) * walls_.nu / Dh;
       const BedShear b = partition_bed_shear(U, c, guess);
       guess = b.bank_hydraulic_radius;
       const double psi = std::log(b.tau_bank_over_rho / (walls_.nu * U * laminar));
@@ -304,6 +312,11 @@ BedShearTable::BedShearTable(const ChannelWalls& walls, double gap_min, double g
   for (int j = 0; j < n_re_; ++j) interpolating_coefficients(&chi_[j], n_gap_, n_re_, scratch);
 }
 
+double BedShearTable::node_gap(int i) const { return std::exp(ln_gap0_ + i * ln_gap_step_); }
+double BedShearTable::node_reynolds(int j) const {
+  return std::exp(reynolds_from_coordinate(re_coord0_ + j * ln_re_step_));
+}
+
 double BedShearTable::tau_bank_over_rho(double U, double gap) const {
   const double W = walls_.aperture;
   const double Dh = 2.0 * W * gap / (W + gap);
@@ -311,7 +324,7 @@ double BedShearTable::tau_bank_over_rho(double U, double gap) const {
   U = std::max(U, 0.0);
   const double Re = U * Dh / walls_.nu;
   const double ln_re = std::log(std::max(Re, 1.0)); // psi = 0 below Re = 1 (laminar to rounding)
-  if (!(ln_gap >= ln_gap0_ + ln_gap_step_ && ln_gap <= ln_gap_max_ && ln_re <= ln_re_max_)) {
+  if (!(ln_gap >= ln_gap_min_ && ln_gap <= ln_gap_max_ && ln_re <= ln_re_max_)) {
     ChannelWalls c = walls_;
     c.gap = gap;
     return partition_bed_shear(U, c).tau_bank_over_rho;

@@ -83,7 +83,9 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
     stage_c_.push_back(s.concentration);
     Q_max = std::max(Q_max, s.rate);
   }
-  if (einstein_partition_ && Q_max > 0) {
+  // With a mobile roughness the bank's shear grows like U^5 where it runs away and the table's
+  // spline is 3e-3 off there (review): such a set solves per call.
+  if (einstein_partition_ && Q_max > 0 && walls_.mobile_roughness == 0) {
     // The right-hand side looks the partition up (closures::BedShearTable, built at its first
     // call): over every gap the bank leaves and up to twice the largest Reynolds number a stage
     // reaches. The channel's Re = U D_h / nu = 2 Q / (nu (W + gap)) is largest over the highest
@@ -142,7 +144,7 @@ LocalTransport SlotModel::local(double h, double slope, double Q, double x) cons
       walls.gap = gap;
       tau_over_rho = cl::partition_bed_shear(U, walls).tau_bank_over_rho;
     }
-    lt.f = U > 0 ? 8.0 * tau_over_rho / (U * U) : cl::darcy_friction_slot(lt.Re, ks_ / Dh);
+    lt.f = U > 0 ? 8.0 * tau_over_rho / U / U : cl::darcy_friction_slot(lt.Re, ks_ / Dh); // (U = 0: the duct's laminar limit)
   } else {
     lt.f = cl::darcy_friction_slot(lt.Re, ks_ / Dh);
     tau_over_rho = lt.f / 8.0 * U * U;

@@ -82,7 +82,7 @@ BedShear partition_bed_shear(double U, const ChannelWalls& c, double bank_radius
 
 /// partition_bed_shear tabulated for one channel (its walls and grains fixed, the gap and the
 /// velocity free), for the ROM's right-hand side, which needs it per cell per call: a solve costs
-/// about 0.9 us, a look-up about 0.05 us. Tabulated is chi = ln((tau_b / tau_b,laminar)^12 - 1)
+/// about 0.8 us, a look-up about 0.09 us. Tabulated is chi = ln((tau_b / tau_b,laminar)^12 - 1)
 /// (smooth through Churchill's transition, see bed_shear.cpp) on a grid uniform in ln G and in a
 /// coordinate of ln Re packed across the transition (Re = U D_h / nu, from 1 to reynolds_max;
 /// below 1 the laminar duct), and
@@ -95,12 +95,17 @@ public:
   /// tau_b / rho_f (m^2/s^2) at mean velocity U >= 0 and gap G.
   double tau_bank_over_rho(double U, double gap) const;
   int nodes() const { return static_cast<int>(chi_.size()); }
+  /// The grid (for tests): the gap of gap node i and the Reynolds number of Re node j.
+  int gap_nodes() const { return n_gap_; }
+  int reynolds_nodes() const { return n_re_; }
+  double node_gap(int i) const;
+  double node_reynolds(int j) const;
 
 private:
   ChannelWalls walls_;
   double ln_gap0_, ln_gap_step_, ln_re_step_, re_coord0_ = 0;
   int n_gap_, n_re_;
-  double ln_gap_max_, ln_re_max_;
+  double ln_gap_min_ = 0, ln_gap_max_, ln_re_max_;
   // B-spline coefficients (not node values) of ln(tau_b,laminar / (nu U)) over the gap nodes and
   // of chi over the n_gap x n_re nodes, row-major in the gap.
   std::vector<double> ln_laminar_;

@@ -146,7 +146,7 @@ private:
   double availability_height_;  // m, mobile-layer scale h_a of the availability a(h)
   bool einstein_partition_;     // the bank's own share of the friction (else the duct's mean shear)
   closures::ChannelWalls walls_; // the channel's walls; its gap is set per call
-  // The partition tabulated for the right-hand side (about 12 ms to build, 0.09 us a look-up
+  // The partition tabulated for the right-hand side (about 15 ms to build, 0.09 us a look-up
   // against 0.9 us a solve), built at the first rhs() call of a model with a pump schedule, so the
   // instant estimate, which calls local() a few hundred times, never pays for it. local() uses it
   // once it exists (within 2e-5 of the solve). Not thread-safe, like rhs() itself.
