@@ -402,6 +402,23 @@ TEST_CASE("cfd: a horizontal-well slot takes its flow through the perforation ro
   CHECK(last.inserted_mass == Approx(st.concentration * st.rate * 0.2 * c.proppant.density).epsilon(0.03));
 }
 
+TEST_CASE("cfd: a two-perforation slot takes each share of the flow through its own rows", "[cfd][slot][perforations]") {
+  // Holes of 6 mm at 7 and 22 mm, a quarter and three quarters of the rate: the inlet's fluid flux
+  // is the whole (1 - c) Q, Q = 0.3 m/s x their 72 mm^2, and the grains enter in proportion.
+  const Case c = slot_case("[[perforation]]\nheight = \"7 mm\"\nshare = 0.25\n"
+                           "[[perforation]]\nheight = \"22 mm\"\nshare = 0.75\n",
+                           "well = \"horizontal\"\nperforation_size = \"6 mm\"\n", "0.2 s");
+  REQUIRE(c.slot.perforations.size() == 2);
+  const auto run = run_and_count(c, "two-perforations");
+  const auto& last = run.r.samples.back();
+  const auto& st = c.schedule.front();
+  CHECK(st.rate == Approx(0.3 * 72e-6).epsilon(1e-12));
+  CHECK(last.inlet_flux == Approx((1 - st.concentration) * st.rate).epsilon(1e-9));
+  check_balance_by_position(c, run, 0.2);
+  CHECK(last.leaked == 0);
+  CHECK(last.inserted_mass == Approx(st.concentration * st.rate * 0.2 * c.proppant.density).epsilon(0.03));
+}
+
 TEST_CASE("cfd: a short slot run builds a growing bank, closes the mass balance and leaks nothing",
           "[cfd][slot]") {
   const Case c = slot_case("");

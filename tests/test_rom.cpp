@@ -249,6 +249,52 @@ TEST_CASE("horizontal well: the jet scours near the perforation only", "[rom][ho
   CHECK(rh.res.balance.relative_error < 1e-12);
 }
 
+TEST_CASE("perforations: one [[perforation]] table is the [slot] perforation; a cluster's low jets scour the bank",
+          "[rom][horizontal][perforations]") {
+  const std::string hz = "examples/paper-slot-horizontal.toml";
+  const std::string slot_keys = "perforation_size = \"6 mm\"\nperforation_height = \"25 mm\"\n";
+  auto with = [&](const std::string& tables) {
+    return load_case(hz, {{slot_keys, "perforation_size = \"6 mm\"\n"}, {"[fluid]", tables + "\n[fluid]"}});
+  };
+  // The same well written both ways: the same model, bit for bit.
+  const Case one = with("[[perforation]]\nheight = \"25 mm\"\n");
+  REQUIRE(one.slot.perforations.size() == 1);
+  const auto set = closures::load_closure_set("default");
+  const auto r_slot = run(load_case(hz, {{"duration = \"2 s\"", "duration = \"0.5 s\""}}));
+  const auto r_table = run(load_case(hz, {{slot_keys, "perforation_size = \"6 mm\"\n"},
+                                          {"[fluid]", "[[perforation]]\nheight = \"25 mm\"\n\n[fluid]"},
+                                          {"duration = \"2 s\"", "duration = \"0.5 s\""}}));
+  CHECK(r_table.res.snapshots.back().h == r_slot.res.snapshots.back().h);
+  // Equal shares by default; the cluster's area is the sum of its holes'.
+  const Case two = with("[[perforation]]\nheight = \"8 mm\"\n[[perforation]]\nheight = \"42 mm\"\n");
+  REQUIRE(two.slot.perforations.size() == 2);
+  CHECK(two.slot.perforations[0].share == 0.5);
+  CHECK(two.slot.inlet_area() == Approx(2 * 36e-6).epsilon(1e-12));
+  // Field units: inches and feet like any length.
+  const Case fu = with("[[perforation]]\nheight = \"1 in\"\nsize = \"0.25 in\"\n");
+  CHECK(fu.slot.perforations[0].height == Approx(0.0254).epsilon(1e-12));
+  CHECK(fu.slot.perforations[0].size == Approx(0.00635).epsilon(1e-12));
+  // Over a bank 5 mm high, 5 mm from the inlet: a hole near the bank scours it, one near the top
+  // does not; the more of the rate the low hole takes, the faster the flow over the bank.
+  const Case low_quarter = with("[[perforation]]\nheight = \"8 mm\"\nshare = 0.25\n"
+                                "[[perforation]]\nheight = \"42 mm\"\nshare = 0.75\n");
+  const Case high = with("[[perforation]]\nheight = \"42 mm\"\n");
+  const Case low = with("[[perforation]]\nheight = \"8 mm\"\n");
+  const double Q = one.schedule[0].rate, h = 5e-3, x = 5e-3;
+  auto U = [&](const Case& c) { return rom::SlotModel(c, set).local(h, 0.0, Q, x).U; };
+  const double U_channel = Q / (one.slot.aperture * (one.slot.height - h));
+  INFO("U over the bank: channel " << U_channel << ", high hole " << U(high) << ", 1/4 low " << U(low_quarter)
+                                   << ", 1/2 low " << U(two) << ", all low " << U(low) << " m/s");
+  CHECK(U(high) == Approx(U_channel).epsilon(0.02));
+  CHECK(U(low_quarter) > 1.05 * U(high)); // a quarter of the rate: its jet barely exceeds the channel flow
+  CHECK(U(two) > U(low_quarter));
+  CHECK(U(low) > U(two));
+  // A cluster conserves the proppant like any well.
+  const auto r_two = run(with("[[perforation]]\nheight = \"8 mm\"\n[[perforation]]\nheight = \"42 mm\"\n"));
+  CHECK(r_two.res.balance.relative_error < 1e-12);
+  CHECK(r_two.res.balance.injected == Approx(r_slot.res.balance.injected * 4).epsilon(1e-12)); // 2 s against 0.5 s
+}
+
 TEST_CASE("output times, stage labels and the stop-at-equilibrium path", "[rom][events]") {
   const Case c = load_case(kPaper, {{"duration = \"2 s\"", "duration = \"1 s\""},
                                     {"concentration = \"20 % sand ratio\"",

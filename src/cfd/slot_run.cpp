@@ -79,10 +79,12 @@ std::vector<double> inlet_profile(const Case& c, const SlotFlow& flow, double Q,
     for (auto& x : v) x = Qf / (sl.height * W);
     return v;
   }
-  const double a = sl.perforation_size, zc = sl.perforation_height, lo = zc - 0.5 * a, hi = zc + 0.5 * a;
-  for (int j = 0; j < nz; ++j) {
-    const double overlap = std::max(0.0, std::min(hi, (j + 1) * dz) - std::max(lo, j * dz));
-    v[static_cast<std::size_t>(j)] = Qf * (overlap / a) / (dz * W);
+  for (const Perforation& p : sl.perforations) { // each its share, spread over its height
+    const double a = p.size, lo = p.height - 0.5 * a, hi = p.height + 0.5 * a;
+    for (int j = 0; j < nz; ++j) {
+      const double overlap = std::max(0.0, std::min(hi, (j + 1) * dz) - std::max(lo, j * dz));
+      v[static_cast<std::size_t>(j)] += p.share * Qf * (overlap / a) / (dz * W);
+    }
   }
   return v;
 }
@@ -182,7 +184,14 @@ private:
   dem::System dem_system();
   FlowSettings fluid_settings() const;
   CouplingSettings coupling_settings() const;
-  dem::Box inlet_box();
+  /// The inlet boxes: one over the full height (vertical well) or one per perforation, with the
+  /// share of the grains each receives and its exit velocity per unit rate.
+  struct InletBox {
+    dem::Box box;
+    double share;             // of the stage's grains
+    double velocity_per_rate; // 1/m^2: the grains' entry velocity / Q
+  };
+  std::vector<InletBox> inlet_boxes();
   void set_up_outputs();
   double face_y(double x) const; // front face y at x (rough: the profile)
   double t0() const { return static_cast<double>(step_) * dt_c_; }
@@ -218,7 +227,7 @@ private:
   dem::SizeSampler sampler_;
   std::mt19937_64 rng_;
   double box_len_ = 0;
-  dem::Box inlet_box_;
+  std::vector<InletBox> inlet_boxes_;
   // outputs and the run's state
   double t_end_ = 0, dt_out_ = 0, dt_ck_ = 0, bin_ = 0, layer_ = 0;
   bool files_ = false;
@@ -240,7 +249,7 @@ SlotRun::SlotRun(const Case& c, const SlotRunOptions& opt)
     : c_(checked(c)), opt_(opt), sl_(c.slot), cf_(c.cfd), L_(sl_.length), H_(sl_.height), W_(sl_.aperture),
       sz_(c.proppant.sizes), e_(dem_engine()), s_(dem_system()), fs_(fluid_settings()), flow_(fs_),
       cs_(coupling_settings()), sampler_(sz_, static_cast<std::uint64_t>(c.dem.seed)),
-      rng_(static_cast<std::uint64_t>(c.dem.seed) + inlet_rng_seed_offset), inlet_box_(inlet_box()) {
+      rng_(static_cast<std::uint64_t>(c.dem.seed) + inlet_rng_seed_offset), inlet_boxes_(inlet_boxes()) {
   set_up_outputs();
 }
 
@@ -336,8 +345,8 @@ CouplingSettings SlotRun::coupling_settings() const {
   return cs;
 }
 
-/// The inlet box (file header: insertion): clear of the rough faces over its length.
-dem::Box SlotRun::inlet_box() {
+/// The inlet boxes (file header: insertion): clear of the rough faces over their length.
+std::vector<SlotRun::InletBox> SlotRun::inlet_boxes() {
   res_.nx = fs_.nx;
   res_.nz = fs_.nz;
   if (flow_.dx() < dmax_ || flow_.dz() < dmax_)
@@ -345,9 +354,6 @@ dem::Box SlotRun::inlet_box() {
                                         "unresolved CFD-DEM needs cells larger than the grains",
                                         flow_.dx(), flow_.dz(), dmax_));
   box_len_ = inlet_box_diameters * dmax_;
-  const bool vertical = sl_.well == WellType::vertical;
-  const double zlo = vertical ? 0.0 : std::max(0.0, sl_.perforation_height - 0.5 * sl_.perforation_size);
-  const double zhi = vertical ? H_ : std::min(H_, sl_.perforation_height + 0.5 * sl_.perforation_size);
   double ylo = 0, yhi = W_;
   if (!rough_.empty()) {
     for (double x = 0; x <= box_len_ + ds_; x += ds_) {
@@ -356,11 +362,19 @@ dem::Box SlotRun::inlet_box() {
     }
     ylo = std::max(ylo, face_y(0));
   }
-  if (yhi - ylo <= dmax_ || zhi - zlo <= dmax_)
-    throw InputError(fmt::format("slot: the inlet box ({:.3g} x {:.3g} m across y and z) does not hold the largest "
-                                 "grain ({:.3g} m): raise slot.aperture or slot.perforation_size",
-                                 yhi - ylo, zhi - zlo, dmax_));
-  return dem::Box{Vec3(0, ylo, zlo), Vec3(box_len_, yhi, zhi)};
+  auto box = [&](double zlo, double zhi) {
+    if (yhi - ylo <= dmax_ || zhi - zlo <= dmax_)
+      throw InputError(fmt::format("slot: the inlet box ({:.3g} x {:.3g} m across y and z) does not hold the largest "
+                                   "grain ({:.3g} m): raise slot.aperture or the perforation's size",
+                                   yhi - ylo, zhi - zlo, dmax_));
+    return dem::Box{Vec3(0, ylo, zlo), Vec3(box_len_, yhi, zhi)};
+  };
+  if (sl_.well == WellType::vertical) return {{box(0.0, H_), 1.0, 1.0 / sl_.inlet_area()}};
+  std::vector<InletBox> boxes;
+  for (const Perforation& p : sl_.perforations)
+    boxes.push_back({box(std::max(0.0, p.height - 0.5 * p.size), std::min(H_, p.height + 0.5 * p.size)), p.share,
+                     p.share / p.area(W_)});
+  return boxes;
 }
 
 /// Output times, profile bins and the output folder (its summary removed: the set's commit marker).
@@ -534,20 +548,28 @@ void SlotRun::insert() {
     std::vector<dem::Sphere> present;
     for (std::size_t i = 0; i < p.size(); ++i)
       if (p.x[i].x() < box_len_ + dmax_) present.push_back({p.x[i], 2 * p.radius[i], 0});
-    dem::FillTarget target;
-    target.density = rho_s;
-    target.mass = k_.debt * rho_s;
-    target.max_attempts = inlet_max_attempts;
-    const auto fill = dem::random_fill(inlet_box_, present, sampler_, rng_, target);
-    const double u_in = st.rate / sl_.inlet_area();
-    for (const auto& sp : fill.spheres) {
-      s_.add_particle(sp.x, Vec3(u_in, 0, 0), 0.5 * sp.diameter, 0);
-      const double m = rho_s * dem::sphere_volume(sp.diameter);
-      ++k_.inserted;
-      k_.inserted_mass += m;
-      k_.debt -= m / rho_s;
+    // Each inlet box takes its share of the debt (one box: all of it); what a box cannot place
+    // stays owed and is paid at the next exchange.
+    const double owed = k_.debt;
+    bool met = true;
+    for (const InletBox& ib : inlet_boxes_) {
+      dem::FillTarget target;
+      target.density = rho_s;
+      target.mass = ib.share * owed * rho_s;
+      target.max_attempts = inlet_max_attempts;
+      const auto fill = dem::random_fill(ib.box, present, sampler_, rng_, target);
+      const double u_in = st.rate * ib.velocity_per_rate;
+      for (const auto& sp : fill.spheres) {
+        s_.add_particle(sp.x, Vec3(u_in, 0, 0), 0.5 * sp.diameter, 0);
+        const double m = rho_s * dem::sphere_volume(sp.diameter);
+        ++k_.inserted;
+        k_.inserted_mass += m;
+        k_.debt -= m / rho_s;
+        if (inlet_boxes_.size() > 1) present.push_back(sp); // the next box's fill must not overlap it
+      }
+      met = met && fill.report.target_met();
     }
-    if (!fill.report.target_met()) ++k_.deferred;
+    if (!met) ++k_.deferred;
   }
   if (static_cast<long>(p.size()) > cf_.max_particles)
     throw SolverError(fmt::format("slot: {} grains in the slot at t = {:.4g} s exceed cfd.max_particles = {}",

@@ -93,16 +93,19 @@ const std::vector<TableSpec>& case_file_spec() {
            {"wall_roughness", K::quantity, Dim::length, 0.0, 0.0, 1e-2,
             "Equivalent sand roughness k_s of the fracture faces (0: smooth).", {}, {}, TO(slot.wall_roughness)},
            {"well", K::choice, Dim::dimensionless, {}, 0, 0,
-            "vertical: inlet over the full height; horizontal: inlet through one perforation.",
+            "vertical: inlet over the full height; horizontal: inlet through perforations ([[perforation]] "
+            "tables, or the one of perforation_size and perforation_height).",
             {"vertical", "horizontal"}, {},
             [](Case& c, std::size_t, const ParamValue& v) {
               c.slot.well = v.text == "vertical" ? WellType::vertical : WellType::horizontal;
             }},
            {"perforation_size", K::quantity, Dim::length, 6e-3, 1e-4, 1.0,
-            "Side of the (square) perforation, horizontal well (seed 3.1.3: 6 mm).", {}, {},
+            "Side of the (square) perforation, horizontal well (seed 3.1.3: 6 mm); the default size of "
+            "[[perforation]] tables.", {}, {},
             TO(slot.perforation_size)},
            {"perforation_height", K::quantity, Dim::length, {}, 0.0, 1e3,
-            "Height of the perforation centre above the slot bottom, horizontal well.", {}, "H / 2",
+            "Height of the perforation centre above the slot bottom, horizontal well with one perforation "
+            "(not with [[perforation]] tables).", {}, "H / 2",
             TO(slot.perforation_height), DERIVE(0.5 * c.slot.height)},
        },
        {
@@ -130,6 +133,54 @@ const std::vector<TableSpec>& case_file_spec() {
                 return {};
               return broken(fmt::format("perforation centre {} m must lie in {} .. {} m (inside the slot)",
                                         fmt_si(sl.perforation_height), fmt_si(half), fmt_si(sl.height - half)));
+            }},
+       }},
+      {"perforation", true, false,
+       "Horizontal well: the perforations of a cluster (or a lab slot's inlet ports), one "
+       "[[perforation]] table each, all at the inlet x = 0; without them the well has the one "
+       "perforation of slot.perforation_size and slot.perforation_height. A vertical well has none "
+       "(its inlet is the full height).",
+       {
+           {"height", K::quantity, Dim::length, {}, 0.0, 1e3, "Height of the perforation centre above the slot bottom.",
+            {}, {}, TO(slot.perforations[i].height)},
+           {"size", K::quantity, Dim::length, {}, 1e-4, 1.0, "Side of the (square) perforation.", {},
+            "slot.perforation_size", TO(slot.perforations[i].size), DERIVE(c.slot.perforation_size)},
+           {"share", K::quantity, Dim::dimensionless, {}, 1e-6, 1.0,
+            "Share of each stage's rate through this perforation; give it for every perforation or for none.", {},
+            "equal: 1 / (number of perforations)", TO(slot.perforations[i].share),
+            DERIVE(1.0 / static_cast<double>(c.slot.perforations.size()))},
+       },
+       {
+           {"only for a horizontal well", "height", true,
+            [](const Scope& s) -> std::optional<Broken> {
+              if (s.target.slot.well == WellType::horizontal) return {};
+              return broken("[[perforation]] tables need slot.well = \"horizontal\" (a vertical well's inlet is "
+                            "the full height)");
+            }},
+           {"not with slot.perforation_height", "height", true,
+            [](const Scope& s) -> std::optional<Broken> {
+              for (const ResolvedParam& r : s.target.resolved)
+                if (r.key == "slot.perforation_height" && r.source == Source::file)
+                  return broken("give the perforations either as slot.perforation_height (one) or as [[perforation]] "
+                                "tables, not both");
+              return {};
+            }},
+           {"size <= slot.height", "size", false,
+            [](const Scope& s) -> std::optional<Broken> {
+              const Slot& sl = s.target.slot;
+              const Perforation& p = sl.perforations[s.index];
+              if (p.size <= sl.height) return {};
+              return broken(fmt::format("perforation {} m is larger than the slot height {} m", fmt_si(p.size),
+                                        fmt_si(sl.height)));
+            }},
+           {"size / 2 <= height <= slot.height - size / 2", "height", false,
+            [](const Scope& s) -> std::optional<Broken> {
+              const Slot& sl = s.target.slot;
+              const Perforation& p = sl.perforations[s.index];
+              const double half = 0.5 * p.size;
+              if (p.height >= half && p.height <= sl.height - half) return {};
+              return broken(fmt::format("perforation centre {} m must lie in {} .. {} m (inside the slot)",
+                                        fmt_si(p.height), fmt_si(half), fmt_si(sl.height - half)));
             }},
        }},
       {"fluid", false, false, "The carrying fluid (slickwater: water-thin, Newtonian).",
@@ -301,17 +352,22 @@ const std::vector<TableSpec>& case_file_spec() {
                                         "20 m/s",
                                         fmt_si(rate), fmt_si(U0), fmt_si(c.slot.height), fmt_si(c.slot.aperture))};
             }},
-           {"horizontal well: rate / perforation area <= 150 m/s", "rate", false,
+           {"horizontal well: share x rate / area <= 150 m/s through every perforation", "rate", false,
             [](const Scope& s) -> std::optional<Broken> {
               const Case& c = s.target;
-              const double rate = c.schedule[s.index].rate, area = c.slot.inlet_area();
-              if (c.slot.well != WellType::horizontal || rate / area <= 150.0) return {};
-              return Broken{s.given("rate") ? "rate" : "inlet_velocity",
-                            fmt::format("rate {} m^3/s through the perforation ({} m^2) is a {} m/s jet: allowed up to "
-                                        "150 m/s; a cluster passes such a rate through several holes: give their "
-                                        "total area A as slot.perforation_size = A / aperture (the inlet is "
-                                        "perforation_size x aperture)",
-                                        fmt_si(rate), fmt_si(area), fmt_si(rate / area))};
+              const double rate = c.schedule[s.index].rate;
+              if (c.slot.well != WellType::horizontal) return {};
+              for (std::size_t k = 0; k < c.slot.perforations.size(); ++k) {
+                const Perforation& p = c.slot.perforations[k];
+                const double area = p.area(c.slot.aperture), u = p.share * rate / area;
+                if (u <= 150.0) continue;
+                return Broken{s.given("rate") ? "rate" : "inlet_velocity",
+                              fmt::format("rate {} m^3/s puts {} m^3/s through perforation {} ({} m^2): a {} m/s "
+                                          "jet, allowed up to 150 m/s; a cluster passes such a rate through several "
+                                          "holes: give them as [[perforation]] tables",
+                                          fmt_si(rate), fmt_si(p.share * rate), k + 1, fmt_si(area), fmt_si(u))};
+              }
+              return {};
             }},
            {"0 <= concentration < min(0.6, proppant.packing_fraction)", "concentration", false,
             [](const Scope& s) -> std::optional<Broken> {

@@ -29,6 +29,10 @@ using Reader = detail::ParamReader<Case>;
 
 /// Case files (and closure sets) are small: anything larger is refused before it is parsed.
 constexpr std::size_t kMaxCaseBytes = std::size_t{1} << 20;
+/// A cluster has a handful of perforations, a lab slot a few ports; 100 bounds the jets the ROM sums.
+constexpr std::size_t kMaxPerforations = 100;
+/// The perforations' shares must sum to 1 to this (three decimals given for three holes pass).
+constexpr double kShareSumTolerance = 1e-3;
 
 struct Parse {
   const toml::table& root;
@@ -154,6 +158,44 @@ void read_schedule(const Parse& ps) {
   }
 }
 
+/// [[perforation]] tables of a horizontal well (or, without them, the one perforation of
+/// slot.perforation_size and slot.perforation_height); their shares given for all or none, summing
+/// to 1.
+void read_perforations(const Parse& ps) {
+  Slot& sl = ps.c.slot;
+  const toml::node* n = ps.root.get("perforation");
+  if (!n) {
+    if (sl.well == WellType::horizontal) sl.perforations = {Perforation{sl.perforation_height, sl.perforation_size, 1.0}};
+    return;
+  }
+  const toml::array* arr = n->as_array();
+  if (!arr || arr->empty() || !arr->is_array_of_tables())
+    throw InputError(fmt::format("{}: perforation: expected [[perforation]] tables (each with height, and size and "
+                                 "share if not the defaults)", ps.origin));
+  if (arr->size() > kMaxPerforations)
+    throw InputError(fmt::format("{}: perforation: {} [[perforation]] tables; allowed up to {}", ps.origin, arr->size(),
+                                 kMaxPerforations));
+  sl.perforations.assign(arr->size(), Perforation{});
+  std::size_t shares_given = 0;
+  for (std::size_t i = 0; i < arr->size(); ++i) {
+    const toml::table* t = arr->get(i)->as_table();
+    shares_given += t->get("share") != nullptr;
+    Reader r(table_spec("perforation"), t, fmt::format("perforation[{}]", i + 1), ps.c, i, ps.origin, &ps.c.resolved,
+             ps.has_table());
+    r.read_all();
+  }
+  if (shares_given != 0 && shares_given != arr->size())
+    throw InputError(fmt::format("{}: perforation[1].share: a share is given for {} of the {} perforations: give it for "
+                                 "every perforation or for none (equal shares)",
+                                 ps.origin, shares_given, arr->size()));
+  double sum = 0;
+  for (const Perforation& p : sl.perforations) sum += p.share;
+  if (std::fabs(sum - 1.0) > kShareSumTolerance)
+    throw InputError(fmt::format("{}: perforation[1].share: the shares sum to {}; they must sum to 1 (within {:g})",
+                                 ps.origin, fmt_si(sum), kShareSumTolerance));
+  for (Perforation& p : sl.perforations) p.share /= sum; // exactly 1: every model passes the whole rate
+}
+
 Case parse_root(const toml::table& root, std::string origin, CaseUse use) {
   Case c{}; // value-initialised: tables a use does not read stay zero
   c.source_file = origin;
@@ -173,6 +215,8 @@ Case parse_root(const toml::table& root, std::string origin, CaseUse use) {
         continue;
       }
       read_table(ps, name);
+    } else if (name == "perforation") {
+      if (ps.has("slot")) read_perforations(ps);
     } else if (name == "proppant") {
       if (!ps.has("proppant"))
         throw InputError(fmt::format("{}: proppant: missing required table [proppant] (density and a size)", ps.origin));

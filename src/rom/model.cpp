@@ -41,9 +41,9 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
       dx_(c.slot.length / c.numerics.cells), ks_(c.slot.wall_roughness), rho_f_(c.fluid.density),
       nu_(c.fluid.kinematic_viscosity()), rho_s_(c.proppant.density), d_(c.proppant.diameter()),
       R_(c.proppant.density / c.fluid.density - 1.0), g_(c.numerics.gravity),
-      phi_b_(c.proppant.packing_fraction), horizontal_(c.slot.well == WellType::horizontal),
-      z_perf_(c.slot.perforation_height), s_perf_(c.slot.perforation_size),
-      a_perf_(c.slot.perforation_area()) {
+      phi_b_(c.proppant.packing_fraction), horizontal_(c.slot.well == WellType::horizontal) {
+  if (horizontal_)
+    for (const Perforation& p : c.slot.perforations) jets_.push_back({p.height, p.size, p.share / p.area(W_)});
   // Settling: terminal velocity from the drag curve (not Stokes: Re_p is O(100) for frac sand),
   // wall retardation between the faces, Richardson-Zaki exponent at the terminal Re.
   v_t_ = cl::terminal_velocity(d_, rho_s_, rho_f_, c.fluid.viscosity, g_, set.drag_curve);
@@ -91,7 +91,8 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
     // reaches. The channel's Re = U D_h / nu = 2 Q / (nu (W + gap)) is largest over the highest
     // bank; a jet's U is at most its exit velocity Q / a_perf, on D_h < 2 W.
     const double Re_channel = 2.0 * Q_max / (nu_ * (W_ + kMinGapDiameters * d_));
-    const double Re_jet = horizontal_ ? Q_max / a_perf_ * 2.0 * W_ / nu_ : 0.0;
+    double Re_jet = 0;
+    for (const Jet& j : jets_) Re_jet = std::max(Re_jet, Q_max * j.velocity_per_rate * 2.0 * W_ / nu_);
     table_reynolds_max_ = 2.0 * std::max(Re_channel, Re_jet);
   }
 }
@@ -116,20 +117,27 @@ LocalTransport SlotModel::local(double h, double slope, double Q, double x) cons
   LocalTransport lt{};
   const double gap = std::max(H_ - h, kMinGapDiameters * d_); // the open channel over the bank
   double U = Q / (W_ * gap);
-  if (horizontal_ && Q > 0) {
-    // Perforation jet (plane turbulent jet, Rajaratnam 1976): centreline decay
+  if (!jets_.empty() && Q > 0) {
+    // Perforation jets (plane turbulent jets, Rajaratnam 1976): centreline decay
     // u_m = U_j min(1, 2.47 sqrt(b0/x)), Gaussian profile of half-width b = 0.1 x + b0/2, taken
-    // at the bank surface. Only its excess over the channel velocity scours (smooth max, width
+    // at the bank surface. Only a jet's excess over the channel velocity scours (smooth max, width
     // 5 % of U), and that excess fades as the jet fills the open channel: by (1 - 2b/gap)^2, 0
-    // once 2b reaches the gap, beyond which the jet is the channel flow.
-    const double Uj = Q / a_perf_;
+    // once 2b reaches the gap, beyond which the jet is the channel flow. Several perforations'
+    // excesses add in their squares (momentum flux), Reichardt's superposition of parallel jets
+    // (Reichardt 1942, VDI-Forschungsheft 414); one jet is itself.
     const double xe = std::max(x, kJetMinDistance);
-    const double um = Uj * std::min(1.0, kJetDecay * std::sqrt(s_perf_ / xe));
-    const double b = kJetSpread * xe + 0.5 * s_perf_;
-    const double dz = (z_perf_ - std::max(h, 0.0)) / b;
-    const double uj = um * std::exp(-std::numbers::ln2 * dz * dz);
-    const double fill = std::max(0.0, 1.0 - 2.0 * b / gap);
-    U += cl::softplus(uj - U, kJetExcessWidth * U) * fill * fill;
+    double excess2 = 0;
+    for (const Jet& j : jets_) {
+      const double Uj = Q * j.velocity_per_rate;
+      const double um = Uj * std::min(1.0, kJetDecay * std::sqrt(j.size / xe));
+      const double b = kJetSpread * xe + 0.5 * j.size;
+      const double dz = (j.height - std::max(h, 0.0)) / b;
+      const double uj = um * std::exp(-std::numbers::ln2 * dz * dz);
+      const double fill = std::max(0.0, 1.0 - 2.0 * b / gap);
+      const double e = cl::softplus(uj - U, kJetExcessWidth * U) * fill * fill;
+      excess2 += e * e;
+    }
+    U += std::sqrt(excess2);
   }
   const double Dh = 2.0 * W_ * gap / (W_ + gap);
   lt.U = U;

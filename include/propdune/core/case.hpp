@@ -15,18 +15,36 @@ namespace propdune {
 enum class WellType { vertical, horizontal };
 
 /// The fracture slot (one wing): x along the fracture, z up, y across the aperture.
+/// One perforation of a horizontal well: a square hole of side `size` facing the slot at x = 0,
+/// its centre `height` above the slot bottom, passing `share` of each stage's rate.
+struct Perforation {
+  double height; // m
+  double size;   // m
+  double share;  // of the rate, in (0, 1]; the shares of a well sum to 1
+  /// Flow area, m^2: size x min(size, aperture).
+  double area(double aperture) const { return size * std::min(size, aperture); }
+};
+
 struct Slot {
   double length;             // L, m
   double height;             // H, m
   double aperture;           // W, m
   double wall_roughness;     // k_s of the fracture faces, m
-  WellType well;             // vertical: full-height inlet; horizontal: a perforation
-  double perforation_size;   // m, side of the perforation (horizontal well)
-  double perforation_height; // m, height of the perforation centre above the slot bottom
+  WellType well;             // vertical: full-height inlet; horizontal: perforations
+  double perforation_size;   // m, side of a perforation (horizontal well; the default of [[perforation]].size)
+  double perforation_height; // m, centre height of the one perforation when no [[perforation]] tables are given
+  /// Horizontal well: the perforations (a cluster, or a lab slot's ports), from [[perforation]]
+  /// tables or, without them, the one of perforation_size and perforation_height. Empty for a
+  /// vertical well (a full-height line source).
+  std::vector<Perforation> perforations;
 
-  /// Flow area of the perforation, m^2: perforation_size x min(perforation_size, aperture).
-  double perforation_area() const { return perforation_size * std::min(perforation_size, aperture); }
-  /// Flow area of the inlet, m^2: the full section for a vertical well, the perforation otherwise.
+  /// Flow area of the perforations, m^2: the sum of theirs.
+  double perforation_area() const {
+    double a = 0;
+    for (const auto& p : perforations) a += p.area(aperture);
+    return a;
+  }
+  /// Flow area of the inlet, m^2: the full section for a vertical well, the perforations otherwise.
   double inlet_area() const { return well == WellType::vertical ? height * aperture : perforation_area(); }
 };
 

@@ -154,9 +154,14 @@ private:
   mutable std::optional<closures::BedShearTable> bed_shear_table_;
   void tabulate_bed_shear() const;
   // Horizontal well: the perforation and its jet.
+  // Horizontal well: the perforations' jets.
   bool horizontal_;
-  double z_perf_, s_perf_; // m, perforation height and size (the jet's slot width b0)
-  double a_perf_;          // m^2, perforation area
+  struct Jet {
+    double height;            // m, centre above the slot bottom
+    double size;              // m, side (the jet's slot width b0)
+    double velocity_per_rate; // 1/m^2: exit velocity / the stage's rate Q = share / area
+  };
+  std::vector<Jet> jets_;
   // Pump schedule: end time (s), rate (m^3/s) and concentration (volume fraction) of each stage.
   std::vector<double> stage_ends_, stage_Q_, stage_c_;
   // Scratch of rhs() (per-cell face flux, concentration, D - E): sized once, overwritten by each
