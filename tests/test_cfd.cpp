@@ -19,6 +19,7 @@
 #include <fstream>
 #include <iterator>
 #include <random>
+#include <sstream>
 #include <string>
 
 #include <fmt/format.h>
@@ -417,6 +418,29 @@ TEST_CASE("cfd: a two-perforation slot takes each share of the flow through its 
   check_balance_by_position(c, run, 0.2);
   CHECK(last.leaked == 0);
   CHECK(last.inserted_mass == Approx(st.concentration * st.rate * 0.2 * c.proppant.density).epsilon(0.03));
+  // The grains come in through both holes in proportion: 0.03 s in (about 50 grains, none has yet
+  // fallen more than 7 mm), a quarter of them lie below the gap between the holes (4-10 and 19-25 mm).
+  const Case early = slot_case("[[perforation]]\nheight = \"7 mm\"\nshare = 0.25\n"
+                               "[[perforation]]\nheight = \"22 mm\"\nshare = 0.75\n",
+                               "well = \"horizontal\"\nperforation_size = \"6 mm\"\n", "0.03 s");
+  const auto e = run_and_count(early, "two-perforations-early");
+  std::size_t low = 0;
+  for (const Vec3& x : e.last.x) low += x.z() < 14.5e-3;
+  const double n = static_cast<double>(e.last.x.size()), share_low = static_cast<double>(low) / n;
+  INFO(low << " of " << n << " grains below 14.5 mm");
+  REQUIRE(n > 30);
+  CHECK(share_low > 0.25 - 3 * std::sqrt(0.25 * 0.75 / n)); // binomial: 3 standard deviations
+  CHECK(share_low < 0.25 + 3 * std::sqrt(0.25 * 0.75 / n));
+}
+
+TEST_CASE("cfd: [[perforation]] tables need a [slot]", "[cfd][perforations]") {
+  std::ifstream in(std::string(PROPDUNE_SOURCE_DIR) + "/examples/dem/calibration-plexiglass.toml");
+  std::stringstream text;
+  text << in.rdbuf();
+  REQUIRE(text.str().find("[slot]") == std::string::npos);
+  CHECK_THROWS_WITH(io::read_case_string(text.str() + "\n[[perforation]]\nheight = \"1 cm\"\n", "no-slot.toml",
+                                         io::CaseUse::dem),
+                    Catch::Contains("perforation") && Catch::Contains("need a [slot]"));
 }
 
 TEST_CASE("cfd: a short slot run builds a growing bank, closes the mass balance and leaks nothing",

@@ -11,6 +11,7 @@
 #include <numeric>
 
 #include "propdune/closures/closure_set.hpp"
+#include "propdune/closures/laws.hpp"
 #include "propdune/rom/equilibrium.hpp"
 #include "propdune/rom/shear_ratio.hpp"
 #include "propdune/rom/simulate.hpp"
@@ -265,6 +266,17 @@ TEST_CASE("perforations: one [[perforation]] table is the [slot] perforation; a 
                                           {"[fluid]", "[[perforation]]\nheight = \"25 mm\"\n\n[fluid]"},
                                           {"duration = \"2 s\"", "duration = \"0.5 s\""}}));
   CHECK(r_table.res.snapshots.back().h == r_slot.res.snapshots.back().h);
+  // And the one jet is Rajaratnam's plane jet of the design (docs/design.md 2.2): at the bank of a
+  // 20 mm bank, 10 mm from the inlet, U = U_channel + softplus(u_j - U_channel, 0.05 U_channel) fill^2.
+  {
+    const double Qr = one.schedule[0].rate, hb = 0.02, xr = 0.01, W = one.slot.aperture, s = 6e-3;
+    const double gap = one.slot.height - hb, Uc = Qr / (W * gap);
+    const double um = Qr / (s * std::min(s, W)) * std::min(1.0, 2.47 * std::sqrt(s / xr));
+    const double b = 0.1 * xr + 0.5 * s, dz = (0.025 - hb) / b;
+    const double uj = um * std::exp(-std::log(2.0) * dz * dz), fill = std::max(0.0, 1.0 - 2.0 * b / gap);
+    const double expected = Uc + closures::softplus(uj - Uc, 0.05 * Uc) * fill * fill;
+    CHECK(rom::SlotModel(one, set).local(hb, 0.0, Qr, xr).U == Approx(expected).epsilon(1e-13));
+  }
   // Equal shares by default; the cluster's area is the sum of its holes'.
   const Case two = with("[[perforation]]\nheight = \"8 mm\"\n[[perforation]]\nheight = \"42 mm\"\n");
   REQUIRE(two.slot.perforations.size() == 2);

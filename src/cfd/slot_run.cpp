@@ -188,8 +188,8 @@ private:
   /// share of the grains each receives and its exit velocity per unit rate.
   struct InletBox {
     dem::Box box;
-    double share;             // of the stage's grains
-    double velocity_per_rate; // 1/m^2: the grains' entry velocity / Q
+    double share; // of the stage's rate and grains
+    double area;  // m^2: the inlet's flow area (the grains enter at share Q / area)
   };
   std::vector<InletBox> inlet_boxes();
   void set_up_outputs();
@@ -369,11 +369,12 @@ std::vector<SlotRun::InletBox> SlotRun::inlet_boxes() {
                                    yhi - ylo, zhi - zlo, dmax_));
     return dem::Box{Vec3(0, ylo, zlo), Vec3(box_len_, yhi, zhi)};
   };
-  if (sl_.well == WellType::vertical) return {{box(0.0, H_), 1.0, 1.0 / sl_.inlet_area()}};
+  if (sl_.well == WellType::vertical) return {{box(0.0, H_), 1.0, sl_.inlet_area()}};
+  if (sl_.perforations.empty()) throw InputError("slot: a horizontal well without a perforation has no inlet");
   std::vector<InletBox> boxes;
   for (const Perforation& p : sl_.perforations)
     boxes.push_back({box(std::max(0.0, p.height - 0.5 * p.size), std::min(H_, p.height + 0.5 * p.size)), p.share,
-                     p.share / p.area(W_)});
+                     p.area(W_)});
   return boxes;
 }
 
@@ -548,28 +549,33 @@ void SlotRun::insert() {
     std::vector<dem::Sphere> present;
     for (std::size_t i = 0; i < p.size(); ++i)
       if (p.x[i].x() < box_len_ + dmax_) present.push_back({p.x[i], 2 * p.radius[i], 0});
-    // Each inlet box takes its share of the debt (one box: all of it); what a box cannot place
-    // stays owed and is paid at the next exchange.
-    const double owed = k_.debt;
-    bool met = true;
-    for (const InletBox& ib : inlet_boxes_) {
-      dem::FillTarget target;
-      target.density = rho_s;
-      target.mass = ib.share * owed * rho_s;
-      target.max_attempts = inlet_max_attempts;
-      const auto fill = dem::random_fill(ib.box, present, sampler_, rng_, target);
-      const double u_in = st.rate * ib.velocity_per_rate;
-      for (const auto& sp : fill.spheres) {
-        s_.add_particle(sp.x, Vec3(u_in, 0, 0), 0.5 * sp.diameter, 0);
-        const double m = rho_s * dem::sphere_volume(sp.diameter);
-        ++k_.inserted;
-        k_.inserted_mass += m;
-        k_.debt -= m / rho_s;
-        if (inlet_boxes_.size() > 1) present.push_back(sp); // the next box's fill must not overlap it
+    // Several perforations: each exchange pays the whole debt into one box, drawn by the boxes'
+    // shares (an exchange holds a grain or three, so a split by share would leave a small share's
+    // box below half a grain for ever). One box draws nothing: the same random stream as before.
+    std::size_t k = 0;
+    if (inlet_boxes_.size() > 1) {
+      const double u = std::uniform_real_distribution<double>(0.0, 1.0)(rng_);
+      double below = 0;
+      for (; k + 1 < inlet_boxes_.size(); ++k) {
+        below += inlet_boxes_[k].share;
+        if (u < below) break;
       }
-      met = met && fill.report.target_met();
     }
-    if (!met) ++k_.deferred;
+    const InletBox& ib = inlet_boxes_[k];
+    dem::FillTarget target;
+    target.density = rho_s;
+    target.mass = k_.debt * rho_s;
+    target.max_attempts = inlet_max_attempts;
+    const auto fill = dem::random_fill(ib.box, present, sampler_, rng_, target);
+    const double u_in = ib.share * st.rate / ib.area;
+    for (const auto& sp : fill.spheres) {
+      s_.add_particle(sp.x, Vec3(u_in, 0, 0), 0.5 * sp.diameter, 0);
+      const double m = rho_s * dem::sphere_volume(sp.diameter);
+      ++k_.inserted;
+      k_.inserted_mass += m;
+      k_.debt -= m / rho_s;
+    }
+    if (!fill.report.target_met()) ++k_.deferred;
   }
   if (static_cast<long>(p.size()) > cf_.max_particles)
     throw SolverError(fmt::format("slot: {} grains in the slot at t = {:.4g} s exceed cfd.max_particles = {}",

@@ -119,7 +119,8 @@ const std::vector<TableSpec>& case_file_spec() {
            {"horizontal well: perforation_size <= height", "perforation_size", false,
             [](const Scope& s) -> std::optional<Broken> {
               const Slot& sl = s.target.slot;
-              if (sl.well != WellType::horizontal || sl.perforation_size <= sl.height) return {};
+              if (sl.well != WellType::horizontal || sl.perforation_size <= sl.height || s.has_table("perforation"))
+                return {};
               return broken(fmt::format("perforation {} m is larger than the slot height {} m",
                                         fmt_si(sl.perforation_size), fmt_si(sl.height)));
             }},
@@ -128,7 +129,7 @@ const std::vector<TableSpec>& case_file_spec() {
             [](const Scope& s) -> std::optional<Broken> {
               const Slot& sl = s.target.slot;
               const double half = 0.5 * sl.perforation_size;
-              if (sl.well != WellType::horizontal ||
+              if (sl.well != WellType::horizontal || s.has_table("perforation") ||
                   (sl.perforation_height >= half && sl.perforation_height <= sl.height - half))
                 return {};
               return broken(fmt::format("perforation centre {} m must lie in {} .. {} m (inside the slot)",
@@ -321,7 +322,8 @@ const std::vector<TableSpec>& case_file_spec() {
            {"duration", K::quantity, Dim::time, {}, 1e-6, 1e7, "Stage duration.", {}, {}, TO(schedule[i].duration)},
            {"inlet_velocity", K::quantity, Dim::velocity, {}, 0.0, 50.0,
             "Mean slurry velocity through the inlet (full height x aperture for a vertical well, the "
-            "perforation for a horizontal one); rate = velocity x inlet area.", {}, "absent: rate is given", {},
+            "perforations' total area for a horizontal one); rate = velocity x inlet area.", {},
+            "absent: rate is given", {},
             [](const Scope&) -> std::optional<ParamValue> { return {}; }},
            {"rate", K::quantity, Dim::flow_rate, {}, 0.0, 10.0,
             "Slurry rate entering this slot (one wing), e.g. \"20 bpm\", \"3 m3/min\".", {},
@@ -364,7 +366,7 @@ const std::vector<TableSpec>& case_file_spec() {
                 return Broken{s.given("rate") ? "rate" : "inlet_velocity",
                               fmt::format("rate {} m^3/s puts {} m^3/s through perforation {} ({} m^2): a {} m/s "
                                           "jet, allowed up to 150 m/s; a cluster passes such a rate through several "
-                                          "holes: give them as [[perforation]] tables",
+                                          "holes: give more or larger [[perforation]] tables",
                                           fmt_si(rate), fmt_si(p.share * rate), k + 1, fmt_si(area), fmt_si(u))};
               }
               return {};

@@ -188,6 +188,15 @@ void read_perforations(const Parse& ps) {
     throw InputError(fmt::format("{}: perforation[1].share: a share is given for {} of the {} perforations: give it for "
                                  "every perforation or for none (equal shares)",
                                  ps.origin, shares_given, arr->size()));
+  for (std::size_t i = 0; i < sl.perforations.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j) {
+      const Perforation &a = sl.perforations[j], &b = sl.perforations[i];
+      if (std::fabs(a.height - b.height) < 0.5 * (a.size + b.size))
+        throw InputError(fmt::format("{}: perforation[{}].height: perforations {} and {} overlap (centres {} and {} m, "
+                                     "sizes {} and {} m): give one hole of the summed area, or move them apart",
+                                     ps.origin, i + 1, j + 1, i + 1, fmt_si(a.height), fmt_si(b.height),
+                                     fmt_si(a.size), fmt_si(b.size)));
+    }
   double sum = 0;
   for (const Perforation& p : sl.perforations) sum += p.share;
   if (std::fabs(sum - 1.0) > kShareSumTolerance)
@@ -217,6 +226,9 @@ Case parse_root(const toml::table& root, std::string origin, CaseUse use) {
       read_table(ps, name);
     } else if (name == "perforation") {
       if (ps.has("slot")) read_perforations(ps);
+      else if (ps.has("perforation"))
+        throw InputError(fmt::format("{}: perforation: [[perforation]] tables need a [slot] with well = \"horizontal\"",
+                                     ps.origin));
     } else if (name == "proppant") {
       if (!ps.has("proppant"))
         throw InputError(fmt::format("{}: proppant: missing required table [proppant] (density and a size)", ps.origin));

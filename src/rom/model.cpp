@@ -43,7 +43,7 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
       R_(c.proppant.density / c.fluid.density - 1.0), g_(c.numerics.gravity),
       phi_b_(c.proppant.packing_fraction), horizontal_(c.slot.well == WellType::horizontal) {
   if (horizontal_)
-    for (const Perforation& p : c.slot.perforations) jets_.push_back({p.height, p.size, p.share / p.area(W_)});
+    for (const Perforation& p : c.slot.perforations) jets_.push_back({p.height, p.size, p.share, p.area(W_)});
   // Settling: terminal velocity from the drag curve (not Stokes: Re_p is O(100) for frac sand),
   // wall retardation between the faces, Richardson-Zaki exponent at the terminal Re.
   v_t_ = cl::terminal_velocity(d_, rho_s_, rho_f_, c.fluid.viscosity, g_, set.drag_curve);
@@ -91,8 +91,8 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
     // reaches. The channel's Re = U D_h / nu = 2 Q / (nu (W + gap)) is largest over the highest
     // bank; a jet's U is at most its exit velocity Q / a_perf, on D_h < 2 W.
     const double Re_channel = 2.0 * Q_max / (nu_ * (W_ + kMinGapDiameters * d_));
-    double Re_jet = 0;
-    for (const Jet& j : jets_) Re_jet = std::max(Re_jet, Q_max * j.velocity_per_rate * 2.0 * W_ / nu_);
+    double Re_jet = 0; // the perforations do not overlap (a case-file rule): no jet adds to another's core
+    for (const Jet& j : jets_) Re_jet = std::max(Re_jet, j.share * Q_max / j.area * 2.0 * W_ / nu_);
     table_reynolds_max_ = 2.0 * std::max(Re_channel, Re_jet);
   }
 }
@@ -128,7 +128,7 @@ LocalTransport SlotModel::local(double h, double slope, double Q, double x) cons
     const double xe = std::max(x, kJetMinDistance);
     double excess2 = 0;
     for (const Jet& j : jets_) {
-      const double Uj = Q * j.velocity_per_rate;
+      const double Uj = j.share * Q / j.area;
       const double um = Uj * std::min(1.0, kJetDecay * std::sqrt(j.size / xe));
       const double b = kJetSpread * xe + 0.5 * j.size;
       const double dz = (j.height - std::max(h, 0.0)) / b;

@@ -159,7 +159,8 @@ private:
   struct Jet {
     double height;            // m, centre above the slot bottom
     double size;              // m, side (the jet's slot width b0)
-    double velocity_per_rate; // 1/m^2: exit velocity / the stage's rate Q = share / area
+    double share;             // of the rate
+    double area;              // m^2; the exit velocity is share Q / area
   };
   std::vector<Jet> jets_;
   // Pump schedule: end time (s), rate (m^3/s) and concentration (volume fraction) of each stage.
