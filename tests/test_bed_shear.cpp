@@ -167,8 +167,8 @@ TEST_CASE("partition: equal walls give one shear; a wide channel recovers the wa
   // radius, tau = Churchill's f (laminar constant 56.91, negligible at Re 1e5) U^2 / 8.
   {
     const double W = 0.01, U = 10.0; // Re = 1e5
-    const ChannelWalls c{W, W, 0.0, nu, 1e-3, 0.0, 0.0, 1.0};
-    const BedShear b = partition_bed_shear(U, c);
+    const ChannelWalls c{W, 0.0, nu, 1e-3, 0.0, 0.0, 1.0};
+    const BedShear b = partition_bed_shear(U, W, c);
     CHECK(rel_err(b.tau_bank_over_rho, b.tau_walls_over_rho) < 1e-9);
     CHECK(rel_err(b.bank_hydraulic_radius, W / 4) < 1e-8);
     const double f = churchill_friction(U * W / nu, 0.0, 56.908, U * W / nu).f;
@@ -179,8 +179,8 @@ TEST_CASE("partition: equal walls give one shear; a wide channel recovers the wa
   for (const double Re : {500.0, 3000.0, 1e5}) {
     for (const double k : {0.0, 1e-5}) {
       const double G = 1e-3, W = 1e4 * G, Dh = 2.0 * W * G / (W + G), U = Re * nu / Dh;
-      const ChannelWalls c{W, G, k, nu, k, 1.0, 0.0, 1.0}; // bank roughness k_b = 1 x d = k
-      const BedShear b = partition_bed_shear(U, c);
+      const ChannelWalls c{W, k, nu, k, 1.0, 0.0, 1.0}; // bank roughness k_b = 1 x d = k
+      const BedShear b = partition_bed_shear(U, G, c);
       INFO("Re " << Re << ", k_s " << k);
       CHECK(rel_err(b.tau_bank_over_rho, darcy_friction_slot(Re, k / Dh) * U * U / 8) < 2e-3);
     }
@@ -190,9 +190,9 @@ TEST_CASE("partition: equal walls give one shear; a wide channel recovers the wa
 TEST_CASE("partition: a rough bank takes a larger share, the faces a smaller one", "[closures][bed_shear]") {
   // The seed slot: 6 mm aperture, 7 mm gap over a bank of 1.4 mm grains, 1 m/s (Re 6500).
   const double W = 6e-3, G = 7e-3, U = 1.0, nu = 1e-6, d = 1.4e-3;
-  const ChannelWalls smooth{W, G, 0.0, nu, d, 0.0, 0.0, 1.0};
-  const ChannelWalls rough{W, G, 0.0, nu, d, 2.5, 0.0, 1.0};
-  const BedShear s = partition_bed_shear(U, smooth), r = partition_bed_shear(U, rough);
+  const ChannelWalls smooth{W, 0.0, nu, d, 0.0, 0.0, 1.0};
+  const ChannelWalls rough{W, 0.0, nu, d, 2.5, 0.0, 1.0};
+  const BedShear s = partition_bed_shear(U, G, smooth), r = partition_bed_shear(U, G, rough);
   CHECK(r.tau_bank_over_rho > 2.0 * s.tau_bank_over_rho); // k_s / 4 R_b ~ 0.4: fully rough
   CHECK(r.bank_hydraulic_radius > s.bank_hydraulic_radius); // the bank's sub-area grew, the walls' shrank
   CHECK(r.pressure_gradient_over_rho > s.pressure_gradient_over_rho);
@@ -204,7 +204,7 @@ TEST_CASE("partition: a rough bank takes a larger share, the faces a smaller one
   const double u_lam = 0.5 * nu * (W + G) / (2 * W * G);
   const LaminarDuct lam = laminar_duct_shear(W, G);
   const double Gp = nu * u_lam * W * G / lam.flow;
-  CHECK(rel_err(partition_bed_shear(u_lam, rough).tau_bank_over_rho, Gp * lam.shear_w_sides) < 1e-12);
+  CHECK(rel_err(partition_bed_shear(u_lam, G, rough).tau_bank_over_rho, Gp * lam.shear_w_sides) < 1e-12);
 }
 
 namespace {
@@ -269,8 +269,8 @@ TEST_CASE("partition: one rough and three smooth walls against a resolved mixing
   // fully rough), the other three smooth; against the same duct all smooth.
   const double L = 0.01, U = 3.0, nu = 1e-6, ks = 5e-4;
   const ResolvedDuct smooth = resolved_duct(L, U, nu, 0.0), rough = resolved_duct(L, U, nu, ks);
-  const BedShear p_smooth = partition_bed_shear(U, ChannelWalls{L, L, 0.0, nu, ks, 0.0, 0.0, 1.0});
-  const BedShear p_rough = partition_bed_shear(U, ChannelWalls{L, L, 0.0, nu, ks, 1.0, 0.0, 1.0});
+  const BedShear p_smooth = partition_bed_shear(U, L, ChannelWalls{L, 0.0, nu, ks, 0.0, 0.0, 1.0});
+  const BedShear p_rough = partition_bed_shear(U, L, ChannelWalls{L, 0.0, nu, ks, 1.0, 0.0, 1.0});
   INFO("resolved smooth: tau " << smooth.tau_bottom << ", G_p " << smooth.pressure_gradient << "; rough: tau_b "
                                << rough.tau_bottom << ", tau_w " << rough.tau_others << ", G_p " << rough.pressure_gradient);
   INFO("partition smooth: tau " << p_smooth.tau_bank_over_rho << ", G_p " << p_smooth.pressure_gradient_over_rho
@@ -301,7 +301,7 @@ TEST_CASE("partition table: within 2e-5 of the solve over its whole range, and C
   // The seed slot's table as SlotModel builds it: gaps from half a grain to H, Re to twice the
   // channel's largest, 2 Q / (nu (W + d/2)) at Q = 9e-5 m^3/s.
   const double W = 6e-3, H = 0.05, d = 1.4e-3, nu = 1e-6, Rgd = 2.223 * 9.81 * d;
-  const ChannelWalls c{W, H, 0.0, nu, d, 2.5, 0.0, Rgd};
+  const ChannelWalls c{W, 0.0, nu, d, 2.5, 0.0, Rgd};
   const double Re_max = 2.0 * 2.0 * 9e-5 / (nu * (W + 0.5 * d));
   const BedShearTable table(c, 0.5 * d, H, Re_max);
   double worst = 0;
@@ -309,9 +309,7 @@ TEST_CASE("partition table: within 2e-5 of the solve over its whole range, and C
     const double Dh = 2.0 * W * G / (W + G);
     for (double Re = 0.5; Re < Re_max; Re *= 1.017) {
       const double U = Re * nu / Dh;
-      ChannelWalls cg = c;
-      cg.gap = G;
-      worst = std::max(worst, rel_err(table.tau_bank_over_rho(U, G), partition_bed_shear(U, cg).tau_bank_over_rho));
+      worst = std::max(worst, rel_err(table.tau_bank_over_rho(U, G), partition_bed_shear(U, G, c).tau_bank_over_rho));
     }
   }
   CHECK(worst < 2e-5);
@@ -334,7 +332,5 @@ TEST_CASE("partition table: within 2e-5 of the solve over its whole range, and C
   }
   CHECK(checked >= 10);
   // Outside its range it solves: the same value.
-  ChannelWalls cg = c;
-  cg.gap = 0.02;
-  CHECK(table.tau_bank_over_rho(500.0, 0.02) == partition_bed_shear(500.0, cg).tau_bank_over_rho);
+  CHECK(table.tau_bank_over_rho(500.0, 0.02) == partition_bed_shear(500.0, 0.02, c).tau_bank_over_rho);
 }

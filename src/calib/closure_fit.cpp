@@ -132,6 +132,7 @@ CellPrediction predict_cell(const Case& c, const BedloadResult& r, const closure
     throw InputError(fmt::format("closure fit: a packed height of {} m gives the ROM no bed (availability 0)",
                                  r.packed_height));
   p.flux = (p.local.q_salt + p.local.q_creep) / p.availability;
+  p.friction = model.channel_friction(p.bank_height, p.flow);
   return p;
 }
 
@@ -316,11 +317,10 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     row.predicted = p.flux;
     row.residual = o.r.flux - p.flux;
     const double rho_f = o.c.fluid.density;
-    const closures::BedShear friction = rom::SlotModel(rom_case_of_cell(o.c, o.r), set).channel_friction(p.bank_height, p.flow);
     row.cell_pressure_gradient = o.r.pressure_gradient;
-    row.rom_pressure_gradient = rho_f * friction.pressure_gradient_over_rho;
+    row.rom_pressure_gradient = rho_f * p.friction.pressure_gradient_over_rho;
     row.cell_bed_shear = o.r.bed_shear;
-    row.rom_bed_shear = rho_f * friction.tau_bank_over_rho;
+    row.rom_bed_shear = rho_f * p.friction.tau_bank_over_rho;
     out.rows.push_back(row);
     const bool first = i == 0;
     const Contacts& k = o.c.contacts;

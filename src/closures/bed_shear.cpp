@@ -21,9 +21,6 @@ constexpr double kOddZeta5 = 31.0 / 32.0 * kZeta5;
 /// Below this channel Reynolds number (on D_h) the flow is laminar to rounding: Churchill's
 /// turbulent term (37530/Re)^-24 is then < 1e-109 of the laminar one.
 constexpr double kLaminarReynolds = 1.0;
-/// Sub-area Reynolds numbers below this are taken as laminar (f = C / Re): the Newton iterates
-/// may visit a tiny sub-area on their way.
-constexpr double kMinSubareaReynolds = 1e-3;
 /// Newton's last step in ln R_b, below which the iteration stops: the step is then applied to the
 /// outputs to first order, which leaves an error of order its square (1e-14), below what CVODE's
 /// difference-quotient Jacobian resolves. The cap is never reached in practice (4-9 iterations in
@@ -84,45 +81,6 @@ double LaminarDuct::f_re(double W, double G) const {
   return 2.0 * Dh * Dh * W * G / flow;
 }
 
-// REF: Churchill, S. W. (1977), Chem. Eng. 84(24), 91-92, as in darcy_friction_slot (laws.cpp),
-// with the laminar term (C / (8 Re))^12 so that f -> C / Re, and its derivatives in logarithms:
-//   f = 8 S^(1/12), S = L + T, L = (C / 8 Re)^12, T = (A + B)^-1.5,
-//   A = a^16, a = -2.457 ln u, u = (7/Re)^0.9 + 0.27 eps, B = (37530/Re_t)^16.
-// Project's choice: Churchill's transition term B takes the Reynolds number Re_t of the whole
-// channel, not the wall class's own: the transition is a state of the channel's flow, which the
-// wall classes share. With B at each class's own Re, f rises with Re across 2100 < Re < 4000 and
-// the partition has three roots there (found for 5 % of the (U, G) plane of the seed slot); with
-// the channel's B a class's law falls with its Re wherever that Re exceeds ~10 (below, where
-// Churchill's A vanishes at u = 1, it can rise, but the residual is far from 0 there: about -17)
-// and rises with its roughness, and a scan found one root everywhere (G 1e-5..2 m, Re 1..1e8,
-// six wall configurations; review). Equal classes (R_k = R) give Churchill's law unchanged.
-// No term overflows for 1e-3 <= Re <= 1e15 and C <= 1e3 (largest: B ~ 1e121).
-FrictionWithSlopes churchill_friction(double Re, double eps, double C, double Re_transition) {
-  eps = std::max(eps, 0.0);
-  if (Re < kMinSubareaReynolds) return {C / std::max(Re, 1e-300), -1.0, 0.0};
-  Re = std::min(Re, 1e15);
-  Re_transition = std::clamp(Re_transition, kMinSubareaReynolds, 1e15);
-  const double r = C / (8.0 * Re), r2 = r * r, r4 = r2 * r2, L = r4 * r4 * r4;
-  const double seven = std::exp(0.9 * (std::log(7.0) - std::log(Re))); // (7/Re)^0.9
-  const double u = seven + 0.27 * eps;
-  const double a = -2.457 * std::log(u);
-  const double a2 = a * a, a4 = a2 * a2, a8 = a4 * a4, A = a8 * a8;
-  const double b = 37530.0 / Re_transition, b2 = b * b, b4 = b2 * b2, b8 = b4 * b4, B = b8 * b8;
-  const double AB = A + B;
-  const double T = 1.0 / (AB * std::sqrt(AB));
-  const double S = L + T;
-  // dA/d ln u = 16 a^15 (-2.457); d ln u / d ln Re = -0.9 (7/Re)^0.9 / u, d ln u / d ln eps = 0.27 eps / u.
-  const double dA_dlnu = -16.0 * 2.457 * (a8 * a4 * a2 * a);
-  const double dAB_dlnRe = dA_dlnu * (-0.9 * seven / u); // B is held: it is the channel's
-  const double dAB_dlneps = dA_dlnu * (0.27 * eps / u);
-  const double dT = -1.5 * T / AB; // dT = dT * d(A + B)
-  FrictionWithSlopes out{};
-  out.f = 8.0 * std::exp(std::log(S) / 12.0);
-  out.dlnf_dlnRe = (-12.0 * L + dT * dAB_dlnRe) / (12.0 * S);
-  out.dlnf_dlneps = dT * dAB_dlneps / (12.0 * S);
-  return out;
-}
-
 // Einstein's equal-velocity partition, solved for x = ln R_b (the bank's hydraulic radius):
 //   R_w = (A - P_b R_b) / P_w,  G_p = tau_w(R_w) / R_w,  tau_b = G_p R_b  (one pressure gradient),
 //   residual ln tau_b - ln(U^2 f_b(4 U R_b / nu, k_b(theta_b) / 4 R_b) / 8) = 0.
@@ -132,8 +90,8 @@ FrictionWithSlopes churchill_friction(double Re, double eps, double C, double Re
 // churchill_friction). A mobile roughness feeds back (k_b grows with tau_b) and
 // can make the partition run away in a narrow gap (docs/design.md 2.2.1). Newton with the
 // bracket kept, bisection where a step leaves it.
-BedShear partition_bed_shear(double U, const ChannelWalls& c, double bank_radius_guess) {
-  const double W = c.aperture, G = c.gap;
+BedShear partition_bed_shear(double U, double G, const ChannelWalls& c, double bank_radius_guess) {
+  const double W = c.aperture;
   const double A = W * G, Pb = W, Pw = 2.0 * G + W;
   const LaminarDuct lam = laminar_duct_shear(W, G);
   const double walls_lam = (2.0 * G * lam.shear_g_sides + W * lam.shear_w_sides) / Pw; // tau/G_p, faces + top
@@ -293,13 +251,11 @@ BedShearTable::BedShearTable(const ChannelWalls& walls, double gap_min, double g
     const LaminarDuct lam = laminar_duct_shear(W, G);
     const double laminar = lam.shear_w_sides * W * G / lam.flow; // tau_b,lam / (nu U), 1/m
     ln_laminar_[i] = std::log(laminar);
-    ChannelWalls c = walls_;
-    c.gap = G;
     const double Dh = 2.0 * W * G / (W + G);
     double guess = 0; // each node's solve starts from its neighbour's root: 2-3 Newton steps, not 5
     for (int j = 0; j < n_re_; ++j) {
       const double U = node_reynolds(j) * walls_.nu / Dh;
-      const BedShear b = partition_bed_shear(U, c, guess);
+      const BedShear b = partition_bed_shear(U, G, walls_, guess);
       guess = b.bank_hydraulic_radius;
       const double psi = std::log(b.tau_bank_over_rho / (walls_.nu * U * laminar));
       chi_[static_cast<std::size_t>(i) * n_re_ + j] = std::log(std::max(std::expm1(kBlendPower * psi), kTinyExcess));
@@ -324,11 +280,8 @@ double BedShearTable::tau_bank_over_rho(double U, double gap) const {
   U = std::max(U, 0.0);
   const double Re = U * Dh / walls_.nu;
   const double ln_re = std::log(std::max(Re, 1.0)); // psi = 0 below Re = 1 (laminar to rounding)
-  if (!(ln_gap >= ln_gap_min_ && ln_gap <= ln_gap_max_ && ln_re <= ln_re_max_)) {
-    ChannelWalls c = walls_;
-    c.gap = gap;
-    return partition_bed_shear(U, c).tau_bank_over_rho;
-  }
+  if (!(ln_gap >= ln_gap_min_ && ln_gap <= ln_gap_max_ && ln_re <= ln_re_max_))
+    return partition_bed_shear(U, gap, walls_).tau_bank_over_rho;
   const auto [i, s] = locate((ln_gap - ln_gap0_) / ln_gap_step_, n_gap_);
   const auto [j, t] = locate((reynolds_coordinate(ln_re) - re_coord0_) / ln_re_step_, n_re_);
   const CubicWeights wg = bspline(s), wr = bspline(t);

@@ -31,6 +31,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 /// finite. NaN passes through std::max unchanged (std::max(NaN, x) returns its first argument).
 constexpr double kReFloor = 1e-100;
 
+/// Below this Reynolds number churchill_friction is the laminar C / Re (its turbulent terms are
+/// 1e-200 of the laminar one), and darcy_friction_slot leaves its fast path.
+constexpr double kChurchillMinReynolds = 1e-3;
+
 /// ln(e^a + e^b) without overflow; either argument may be -inf.
 double log_add_exp(double a, double b) {
   const double hi = std::max(a, b);
@@ -362,21 +366,52 @@ double slot_turbulent_share(double Re, double rel_roughness) {
 double darcy_friction_slot(double Re, double rel_roughness) {
   Re = std::max(Re, kReFloor);
   const double eps = std::max(rel_roughness, 0.0);
-  if (Re >= 1e-3 && Re <= 1e15) {
-    // Fast path (the ROM's right-hand side calls this per cell): in this range no term can
-    // overflow (largest: B = (37530/1e-3)^16 ~ 1e121), so integer powers by multiplication
-    // replace the logarithms; same value to rounding.
-    const double r = 12.0 / Re, r2 = r * r, r4 = r2 * r2, lam = r4 * r4 * r4;
-    const double seven_over_Re_09 = std::exp(0.9 * (1.9459101090932196 - std::log(Re))); // (7/Re)^0.9
-    const double a = -2.457 * std::log(seven_over_Re_09 + 0.27 * eps);
-    const double a2 = a * a, a4 = a2 * a2, a8 = a4 * a4;
-    const double b = 37530.0 / Re, b2 = b * b, b4 = b2 * b2, b8 = b4 * b4;
-    const double AB = a8 * a8 + b8 * b8;
-    const double turb = 1.0 / (AB * std::sqrt(AB));
-    return 8.0 * std::exp(std::log(lam + turb) * (1.0 / 12.0));
+  if (Re >= kChurchillMinReynolds && Re <= 1e15) {
+    // Fast path (the ROM's right-hand side calls this per cell): integer powers by multiplication
+    // in churchill_friction, where no term can overflow; same value to rounding.
+    return churchill_friction(Re, eps, 96.0, Re).f;
   }
   const auto [ln_lam, ln_turb] = churchill_log_terms(Re, eps);
   return 8.0 * std::exp(log_add_exp(ln_lam, ln_turb) / 12.0);
+}
+
+// REF: Churchill, S. W. (1977), Chem. Eng. 84(24), 91-92, as in darcy_friction_slot above,
+// with the laminar term (C / (8 Re))^12 so that f -> C / Re, and its derivatives in logarithms:
+//   f = 8 S^(1/12), S = L + T, L = (C / 8 Re)^12, T = (A + B)^-1.5,
+//   A = a^16, a = -2.457 ln u, u = (7/Re)^0.9 + 0.27 eps, B = (37530/Re_t)^16.
+// Project's choice: Churchill's transition term B takes the Reynolds number Re_t of the whole
+// channel, not the wall class's own: the transition is a state of the channel's flow, which the
+// wall classes share. With B at each class's own Re, f rises with Re across 2100 < Re < 4000 and
+// the partition has three roots there (found for 5 % of the (U, G) plane of the seed slot); with
+// the channel's B a class's law falls with its Re wherever that Re exceeds ~10 (below, where
+// Churchill's A vanishes at u = 1, it can rise, but the residual is far from 0 there: about -17)
+// and rises with its roughness, and a scan found one root everywhere (G 1e-5..2 m, Re 1..1e8,
+// six wall configurations; review). Equal classes (R_k = R) give Churchill's law unchanged.
+// No term overflows for 1e-3 <= Re <= 1e15 and C <= 1e3 (largest: B ~ 1e121).
+FrictionWithSlopes churchill_friction(double Re, double eps, double C, double Re_transition) {
+  eps = std::max(eps, 0.0);
+  if (Re < kChurchillMinReynolds) return {C / std::max(Re, 1e-300), -1.0, 0.0};
+  Re = std::min(Re, 1e15);
+  Re_transition = std::clamp(Re_transition, kChurchillMinReynolds, 1e15);
+  const double r = C / (8.0 * Re), r2 = r * r, r4 = r2 * r2, L = r4 * r4 * r4;
+  const double seven = std::exp(0.9 * (std::log(7.0) - std::log(Re))); // (7/Re)^0.9
+  const double u = seven + 0.27 * eps;
+  const double a = -2.457 * std::log(u);
+  const double a2 = a * a, a4 = a2 * a2, a8 = a4 * a4, A = a8 * a8;
+  const double b = 37530.0 / Re_transition, b2 = b * b, b4 = b2 * b2, b8 = b4 * b4, B = b8 * b8;
+  const double AB = A + B;
+  const double T = 1.0 / (AB * std::sqrt(AB));
+  const double S = L + T;
+  // dA/d ln u = 16 a^15 (-2.457); d ln u / d ln Re = -0.9 (7/Re)^0.9 / u, d ln u / d ln eps = 0.27 eps / u.
+  const double dA_dlnu = -16.0 * 2.457 * (a8 * a4 * a2 * a);
+  const double dAB_dlnRe = dA_dlnu * (-0.9 * seven / u); // B is held: it is the channel's
+  const double dAB_dlneps = dA_dlnu * (0.27 * eps / u);
+  const double dT = -1.5 * T / AB; // dT = dT * d(A + B)
+  FrictionWithSlopes out{};
+  out.f = 8.0 * std::exp(std::log(S) / 12.0);
+  out.dlnf_dlnRe = (-12.0 * L + dT * dAB_dlnRe) / (12.0 * S);
+  out.dlnf_dlneps = dT * dAB_dlneps / (12.0 * S);
+  return out;
 }
 
 // REF: plane Poiseuille flow between parallel plates, f = 96/Re on D_h = 2W (e.g. White, F. M.,

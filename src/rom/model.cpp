@@ -41,9 +41,9 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
       dx_(c.slot.length / c.numerics.cells), ks_(c.slot.wall_roughness), rho_f_(c.fluid.density),
       nu_(c.fluid.kinematic_viscosity()), rho_s_(c.proppant.density), d_(c.proppant.diameter()),
       R_(c.proppant.density / c.fluid.density - 1.0), g_(c.numerics.gravity),
-      phi_b_(c.proppant.packing_fraction), horizontal_(c.slot.well == WellType::horizontal) {
-  if (horizontal_)
-    for (const Perforation& p : c.slot.perforations) jets_.push_back({p.height, p.size, p.share, p.area(W_)});
+      phi_b_(c.proppant.packing_fraction) {
+  // A horizontal well's perforations (a vertical well has none: its inlet is the full height).
+  for (const Perforation& p : c.slot.perforations) jets_.push_back({p.height, p.size, p.share, p.area(W_)});
   // Settling: terminal velocity from the drag curve (not Stokes: Re_p is O(100) for frac sand),
   // wall retardation between the faces, Richardson-Zaki exponent at the terminal Re.
   v_t_ = cl::terminal_velocity(d_, rho_s_, rho_f_, c.fluid.viscosity, g_, set.drag_curve);
@@ -69,7 +69,7 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
   avalanche_width_ = set.avalanche_width;
   availability_height_ = set.availability_diameters * d_;
   einstein_partition_ = set.einstein_partition;
-  walls_ = {W_, H_, ks_, nu_, d_, set.bank_grain_roughness, set.bank_mobile_roughness, R_ * g_ * d_};
+  walls_ = {W_, ks_, nu_, d_, set.bank_grain_roughness, set.bank_mobile_roughness, R_ * g_ * d_};
 
   work_.face_flux.resize(N_);
   work_.concentration.resize(N_);
@@ -139,24 +139,13 @@ LocalTransport SlotModel::local(double h, double slope, double Q, double x) cons
     }
     U += std::sqrt(excess2);
   }
-  const double Dh = 2.0 * W_ * gap / (W_ + gap);
   lt.U = U;
-  lt.Re = std::max(U * Dh / nu_, kMinReynolds);
-  double tau_over_rho;
-  if (einstein_partition_) {
-    // The bank's own share of the friction (closures/bed_shear.hpp, docs/design.md 2.2.1).
-    if (bed_shear_table_) {
-      tau_over_rho = bed_shear_table_->tau_bank_over_rho(U, gap);
-    } else {
-      cl::ChannelWalls walls = walls_;
-      walls.gap = gap;
-      tau_over_rho = cl::partition_bed_shear(U, walls).tau_bank_over_rho;
-    }
-    lt.f = U > 0 ? 8.0 * tau_over_rho / U / U : cl::darcy_friction_slot(lt.Re, ks_ / Dh); // (U = 0: the duct's laminar limit)
-  } else {
-    lt.f = cl::darcy_friction_slot(lt.Re, ks_ / Dh);
-    tau_over_rho = lt.f / 8.0 * U * U;
-  }
+  lt.Re = std::max(U * 2.0 * W_ * gap / (W_ + gap) / nu_, kMinReynolds);
+  // The bank's own share of the friction (closures/bed_shear.hpp, docs/design.md 2.2.1), looked up
+  // once the right-hand side has tabulated it; or the duct's mean wall shear ("mean").
+  const double tau_over_rho = !einstein_partition_ ? mean_wall_shear(U, gap)
+                              : bed_shear_table_   ? bed_shear_table_->tau_bank_over_rho(U, gap)
+                                                   : cl::partition_bed_shear(U, gap, walls_).tau_bank_over_rho;
   lt.u_star = std::sqrt(tau_over_rho);
   lt.theta = tau_over_rho / (R_ * g_ * d_);
   lt.theta_c = theta_c0_ * cl::slope_factor(slope, tan_phi_);
@@ -176,17 +165,17 @@ LocalTransport SlotModel::local(double h, double slope, double Q, double x) cons
   return lt;
 }
 
+double SlotModel::mean_wall_shear(double U, double gap) const {
+  const double Dh = 2.0 * W_ * gap / (W_ + gap);
+  return cl::darcy_friction_slot(std::max(U * Dh / nu_, kMinReynolds), ks_ / Dh) / 8.0 * U * U;
+}
+
 cl::BedShear SlotModel::channel_friction(double h, double Q) const {
   const double gap = std::max(H_ - h, kMinGapDiameters * d_);
   const double U = Q / (W_ * gap);
-  if (einstein_partition_) {
-    cl::ChannelWalls walls = walls_;
-    walls.gap = gap;
-    return cl::partition_bed_shear(U, walls);
-  }
-  const double Dh = 2.0 * W_ * gap / (W_ + gap);
-  const double tau = cl::darcy_friction_slot(std::max(U * Dh / nu_, kMinReynolds), ks_ / Dh) / 8.0 * U * U;
-  return {tau, tau, tau * 2.0 * (W_ + gap) / (W_ * gap), 0.0, W_ * gap / (2.0 * (W_ + gap))};
+  if (einstein_partition_) return cl::partition_bed_shear(U, gap, walls_);
+  const double tau = mean_wall_shear(U, gap), R = W_ * gap / (2.0 * (W_ + gap)); // one shear on every wall
+  return {tau, tau, tau / R, 0.0, R};
 }
 
 double SlotModel::equilibrium_concentration(double Es) const {

@@ -74,6 +74,7 @@ struct CellPrediction {
   double flow = 0;           // m^3/s, Q = flow_rate W
   double availability = 0;   // a(h), divided out
   double flux = 0;           // m^2/s, q_pred = (q_salt + q_creep) / a(h)
+  closures::BedShear friction{}; // SlotModel::channel_friction(h, Q): the channel against the cell's
 };
 CellPrediction predict_cell(const Case& c, const BedloadResult& r, const closures::ClosureSet& set);
 

@@ -24,6 +24,8 @@
 
 #include <vector>
 
+#include "propdune/closures/laws.hpp"
+
 namespace propdune::closures {
 
 /// Exact laminar flow in a W x G rectangular duct (no-slip on all four sides) at unit pressure
@@ -39,23 +41,9 @@ struct LaminarDuct {
 };
 LaminarDuct laminar_duct_shear(double W, double G);
 
-/// Darcy friction factor of Churchill (1977) with the laminar constant C (f -> C / Re in laminar
-/// flow; 64 in a round pipe as Churchill wrote it, 96 between parallel plates), its transition term
-/// at the Reynolds number Re_transition (= Re for Churchill's own law; the partition passes the
-/// channel's), and its logarithmic derivatives at fixed Re_transition, for the Newton iteration of
-/// the partition. Below Re = 1e-3 it is the laminar C / Re.
-struct FrictionWithSlopes {
-  double f;
-  double dlnf_dlnRe;
-  double dlnf_dlneps; // 0 at eps = 0
-};
-FrictionWithSlopes churchill_friction(double Re, double rel_roughness, double laminar_constant,
-                                      double Re_transition);
-
-/// Inputs of the partition: the channel and its walls; SI.
+/// Inputs of the partition: the channel's walls, whatever its gap; SI.
 struct ChannelWalls {
   double aperture;       // W, m
-  double gap;            // G, m (> 0)
   double wall_roughness; // k_w of the faces and the top, m (>= 0)
   double nu;             // kinematic viscosity, m^2/s
   // Bank roughness k_b = d (grain_roughness + mobile_roughness theta_b): Nikuradse's grain
@@ -74,11 +62,11 @@ struct BedShear {
   double bank_hydraulic_radius; // R_b = A_b / P_b, m: the bank's sub-area per unit width
 };
 
-/// The partition at mean velocity U >= 0 (m/s). Laminar below a channel Reynolds number of 1,
+/// The partition at mean velocity U >= 0 (m/s) over a gap G > 0 (m). Laminar below a channel Reynolds number of 1,
 /// where Churchill's turbulent terms are below 1e-100 of the laminar one (the two forms agree
 /// there to rounding). Newton in ln R_b from bank_radius_guess (m; 0: the laminar split) to a last
 /// step below 1e-7, applied to first order (error ~1e-14).
-BedShear partition_bed_shear(double U, const ChannelWalls& c, double bank_radius_guess = 0);
+BedShear partition_bed_shear(double U, double gap, const ChannelWalls& c, double bank_radius_guess = 0);
 
 /// partition_bed_shear tabulated for one channel (its walls and grains fixed, the gap and the
 /// velocity free), for the ROM's right-hand side, which needs it per cell per call: a solve costs

@@ -52,6 +52,19 @@ double darcy_friction_slot(double Re, double rel_roughness);
 /// and T = (A + B)^-1.5 its turbulent term: ~0 below Re ~ 2000, ~1 above ~ 4000 (Churchill's
 /// transition). The bedload cell weights its eddy viscosity by it (cfd/column_flow.hpp).
 double slot_turbulent_share(double Re, double rel_roughness);
+/// Churchill's (1977) law with the laminar constant C (f -> C / Re: 64 in a round pipe as
+/// Churchill wrote it, 96 between parallel plates), its transition term at the Reynolds number
+/// Re_transition (= Re for Churchill's own law; the bank's friction partition passes the
+/// channel's, closures/bed_shear.hpp), and its logarithmic derivatives at fixed Re_transition.
+/// For 1e-3 <= Re <= 1e15 (below: the laminar C / Re; above: clamped); the one evaluation of
+/// Churchill's algebra in propdune (darcy_friction_slot's fast path is C = 96).
+struct FrictionWithSlopes {
+  double f;
+  double dlnf_dlnRe;
+  double dlnf_dlneps; // 0 at eps = 0
+};
+FrictionWithSlopes churchill_friction(double Re, double rel_roughness, double laminar_constant,
+                                      double Re_transition);
 /// Laminar slot flow: 96 / Re.
 double darcy_laminar_slot(double Re);
 /// Blasius, smooth turbulent: 0.316 Re^-0.25 (4e3 < Re < 1e5).

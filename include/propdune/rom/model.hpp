@@ -33,7 +33,6 @@ namespace propdune::rom {
 struct LocalTransport {
   double U;        // m/s, mean velocity over the bank (with the jet near a perforation)
   double Re;       // on the hydraulic diameter of the open channel
-  double f;        // Darcy friction factor of the bank: 8 tau_b / (rho U^2)
   double u_star;   // m/s, bed shear velocity sqrt(tau_b / rho_f)
   double theta;    // Shields number
   double theta_c;  // critical Shields number at the local slope
@@ -111,6 +110,7 @@ private:
   // resuspension) and the settling flux onto the bank at suspended fraction c.
   double face_flux(double Q, std::span<const double> y, int i, double* entrain) const;
   double deposition(double c) const; // settling flux w_s F(c) c onto the bank, m/s
+  double mean_wall_shear(double U, double gap) const; // m^2/s^2: the smooth duct's mean tau / rho
 
   // Slot and grid.
   int N_;          // number of cells
@@ -145,17 +145,15 @@ private:
   double avalanche_width_;      // softplus width of the avalanche onset, slope units
   double availability_height_;  // m, mobile-layer scale h_a of the availability a(h)
   bool einstein_partition_;     // the bank's own share of the friction (else the duct's mean shear)
-  closures::ChannelWalls walls_; // the channel's walls; its gap is set per call
-  // The partition tabulated for the right-hand side (about 15 ms to build, 0.09 us a look-up
+  closures::ChannelWalls walls_; // the channel's walls (the partition takes the gap per call)
+  // The partition tabulated for the right-hand side (about 12 ms to build, 0.09 us a look-up
   // against 0.9 us a solve), built at the first rhs() call of a model with a pump schedule, so the
   // instant estimate, which calls local() a few hundred times, never pays for it. local() uses it
   // once it exists (within 2e-5 of the solve). Not thread-safe, like rhs() itself.
   double table_reynolds_max_ = 0; // 0: no table
   mutable std::optional<closures::BedShearTable> bed_shear_table_;
   void tabulate_bed_shear() const;
-  // Horizontal well: the perforation and its jet.
   // Horizontal well: the perforations' jets.
-  bool horizontal_;
   struct Jet {
     double height;            // m, centre above the slot bottom
     double size;              // m, side (the jet's slot width b0)
