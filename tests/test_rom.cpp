@@ -71,16 +71,17 @@ TEST_CASE("ROM right-hand side telescopes: w^T f = 0 for arbitrary states", "[ro
   std::vector<double> y(m.state_size()), f(m.state_size());
   for (int k = 0; k < 20; ++k) {
     for (int i = 0; i < m.cells(); ++i) {
-      y[2 * i] = 0.045 * std::abs(std::sin(1.3 * i + k));        // ragged bank, 0..0.045 m
-      y[2 * i + 1] = 0.004 * std::abs(std::cos(0.7 * i * k + 1)); // suspended volume per area
+      y[m.height_index(i)] = 0.045 * std::abs(std::sin(1.3 * i + k));        // ragged bank, 0..0.045 m
+      y[m.suspension_index(i)] = 0.004 * std::abs(std::cos(0.7 * i * k + 1)); // suspended volume per area
+      if (m.per_cell() > 2) y[m.moment_index(i)] = y[m.suspension_index(i)] * 0.5 * std::abs(std::sin(0.3 * i + k));
     }
     m.rhs(m.stage_forcing(0), y, f);
     double sum = 0, scale = 0;
     for (int i = 0; i < m.cells(); ++i) {
-      sum += (m.packing() * f[2 * i] + f[2 * i + 1]) * m.dx();
-      scale += (m.packing() * std::abs(f[2 * i]) + std::abs(f[2 * i + 1])) * m.dx();
+      sum += (m.packing() * f[m.height_index(i)] + f[m.suspension_index(i)]) * m.dx();
+      scale += (m.packing() * std::abs(f[m.height_index(i)]) + std::abs(f[m.suspension_index(i)])) * m.dx();
     }
-    sum += f[2 * m.cells() + 1] - f[2 * m.cells()];
+    sum += f[m.outflow_index()] - f[m.injected_index()];
     CHECK(std::abs(sum) <= 1e-13 * scale);
   }
 }

@@ -18,7 +18,7 @@ using propdune::test::load_case;
 namespace {
 
 /// Random ragged state: bank 5-85 % of H (slopes well past repose: the avalanche is active),
-/// suspension up to 5 % of the gap, counters arbitrary, the crest filter below the crest. The
+/// suspension up to 5 % of the gap at a mean height of 2-48 % of it, counters arbitrary, the crest filter below the crest. The
 /// crest is made unique by at least `gap` so that max_i h_i is differentiable there.
 std::vector<double> random_state(const rom::SlotModel& m, std::mt19937_64& rng, double gap) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -26,17 +26,19 @@ std::vector<double> random_state(const rom::SlotModel& m, std::mt19937_64& rng, 
   const double H = m.height();
   std::vector<double> y(rom::detail::integrated_size(m));
   for (int i = 0; i < N; ++i) {
-    y[2 * i] = H * (0.05 + 0.8 * u(rng));
-    y[2 * i + 1] = 0.05 * (H - y[2 * i]) * u(rng);
+    y[m.height_index(i)] = H * (0.05 + 0.8 * u(rng));
+    y[m.suspension_index(i)] = 0.05 * (H - y[m.height_index(i)]) * u(rng);
+    if (m.per_cell() > 2) // the cloud's mean height, 0.02-0.48 of the gap
+      y[m.moment_index(i)] = y[m.suspension_index(i)] * (0.02 + 0.46 * u(rng));
   }
   int crest = 0;
   for (int i = 1; i < N; ++i)
-    if (y[2 * i] > y[2 * crest]) crest = i;
+    if (y[m.height_index(i)] > y[m.height_index(crest)]) crest = i;
   for (int i = 0; i < N; ++i)
-    if (i != crest) y[2 * i] = std::min(y[2 * i], y[2 * crest] - gap);
-  y[2 * N] = 1e-3 * u(rng);
-  y[2 * N + 1] = 1e-4 * u(rng);
-  y[2 * N + 2] = 0.5 * y[2 * crest];
+    if (i != crest) y[m.height_index(i)] = std::min(y[m.height_index(i)], y[m.height_index(crest)] - gap);
+  y[m.injected_index()] = 1e-3 * u(rng);
+  y[m.outflow_index()] = 1e-4 * u(rng);
+  y[m.state_size()] = 0.5 * y[m.height_index(crest)];
   return y;
 }
 
@@ -86,17 +88,20 @@ std::vector<double> dense_solve(std::vector<double> A, std::vector<double> b) {
 
 TEST_CASE("ROM: CVODE's Newton matrix is the Jacobian of the right-hand side it integrates",
           "[rom][jacobian]") {
-  const auto set = closures::load_closure_set("default");
+  // The well-mixed default set (2 values per cell) and the cloud model (3: the band is wider).
+  auto cloud = closures::load_closure_set("default");
+  cloud.suspension_profile = closures::SuspensionProfile::cloud;
+  for (const auto& set : {closures::load_closure_set("default"), cloud})
   // The vertical and the horizontal (perforation jet) slot, 24 cells: small enough for a dense
   // Jacobian, with every row of the stencil (inlet, interior, outlet, counters, crest filter).
   for (const char* file : {"examples/paper-slot-vertical.toml", "examples/paper-slot-horizontal.toml"}) {
     const Case c = load_case(file, {{"cells = 250", "cells = 24"}});
     const rom::SlotModel m(c, set);
     const std::size_t n = rom::detail::integrated_size(m);
-    REQUIRE(n == 2 * 24 + 3);
+    REQUIRE(n == static_cast<std::size_t>(m.per_cell() * 24 + 3));
     std::mt19937_64 rng(2020);
     for (int trial = 0; trial < 6; ++trial) {
-      CAPTURE(file, trial);
+      CAPTURE(file, trial, set.suspension_profile == closures::SuspensionProfile::cloud);
       const auto y = random_state(m, rng, 1e-3 * m.height());
       const auto Jn = rom::detail::newton_jacobian(m, c, 0, y);
       const auto Jf = fd_jacobian(m, c, 0, y);
@@ -150,20 +155,26 @@ TEST_CASE("ROM: CVODE's Newton matrix is the Jacobian of the right-hand side it 
 
 TEST_CASE("ROM: a non-finite right-hand side or Jacobian entry is a recoverable CVODE failure",
           "[rom][jacobian][errors]") {
-  const auto set = closures::load_closure_set("default");
-  const Case c = load_case("examples/paper-slot-vertical.toml", {{"cells = 250", "cells = 24"}});
-  const rom::SlotModel m(c, set);
-  std::mt19937_64 rng(7);
-  auto y = random_state(m, rng, 1e-3 * m.height());
-  CHECK(rom::detail::rhs_flag(m, c, 0, y) == 0);
-  CHECK(rom::detail::jacobian_flag(m, c, 0, y) == 0);
-  // One cell's bank height or suspension NaN: its entries of the Jacobian are NaN. The callbacks
-  // must answer > 0 (CVODE retries with a smaller step), not 0 (factor NaN) nor < 0 (abort).
-  for (const std::size_t k : {std::size_t{2 * 5}, std::size_t{2 * 5 + 1}}) {
-    CAPTURE(k);
-    auto bad = y;
-    bad[k] = std::nan("");
-    CHECK(rom::detail::rhs_flag(m, c, 0, bad) > 0);
-    CHECK(rom::detail::jacobian_flag(m, c, 0, bad) > 0);
+  auto cloud = closures::load_closure_set("default");
+  cloud.suspension_profile = closures::SuspensionProfile::cloud;
+  for (const auto& set : {closures::load_closure_set("default"), cloud}) {
+    const Case c = load_case("examples/paper-slot-vertical.toml", {{"cells = 250", "cells = 24"}});
+    const rom::SlotModel m(c, set);
+    std::mt19937_64 rng(7);
+    auto y = random_state(m, rng, 1e-3 * m.height());
+    CHECK(rom::detail::rhs_flag(m, c, 0, y) == 0);
+    CHECK(rom::detail::jacobian_flag(m, c, 0, y) == 0);
+    // One cell's bank height, suspension or (the cloud model's) moment NaN: its entries of the
+    // Jacobian are NaN. The callbacks must answer > 0 (CVODE retries with a smaller step), not 0
+    // (factor NaN) nor < 0 (abort).
+    std::vector<int> ks = {m.height_index(5), m.suspension_index(5)};
+    if (m.per_cell() > 2) ks.push_back(m.moment_index(5));
+    for (const int k : ks) {
+      CAPTURE(m.per_cell(), k);
+      auto bad = y;
+      bad[static_cast<std::size_t>(k)] = std::nan("");
+      CHECK(rom::detail::rhs_flag(m, c, 0, bad) > 0);
+      CHECK(rom::detail::jacobian_flag(m, c, 0, bad) > 0);
+    }
   }
 }

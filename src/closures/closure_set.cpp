@@ -200,10 +200,23 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
              number("mu_d_scale", 0, 10, "mu_d = scale x contacts.pp_rolling_friction.", SET(creep_mu_d_scale))}),
       table("resuspension", "Entrainment into suspension (Garcia & Parker 1991).",
             {number("A", 0, 1e-3, "Prefactor A (1.3e-7).", SET(entrainment_A)),
-             number("scale", 0, 1e3, "Scale factor on the entrainment rate.", SET(entrainment_scale)),
-             choice("profile", {"rouse", "uniform"},
-                    "rouse: E_s divided by the Rouse-profile ratio c_b / c_mean; uniform: not.",
-                    [](ClosureSet& s, std::size_t, const ParamValue& v) { s.rouse_profile = v.text == "rouse"; })}),
+             number("scale", 0, 1e3, "Scale factor on the entrainment rate.", SET(entrainment_scale))}),
+      table("suspension", "The suspension's vertical structure over the bank (docs/design.md section 2.3.8).",
+            {choice("profile", {"cloud", "rouse", "uniform"},
+                    "cloud: the suspension's mean height is carried and its profile (uniform cloud with a mixing "
+                    "tail) sets the settling flux, ballistic in laminar flow, the exponential equilibrium in "
+                    "turbulent flow; rouse: well mixed over the gap, E_s divided by the Rouse ratio c_b / c_mean; "
+                    "uniform: well mixed, E_s as the layer mean.",
+                    [](ClosureSet& s, std::size_t, const ParamValue& v) {
+                      s.suspension_profile = v.text == "cloud"   ? SuspensionProfile::cloud
+                                             : v.text == "rouse" ? SuspensionProfile::rouse
+                                                                 : SuspensionProfile::uniform;
+                    }),
+             number("diffusivity_coefficient", 0, 10,
+                    "Vertical grain diffusivity eps = coefficient x u*_b x R_h x the flow's turbulent share (0 in "
+                    "laminar flow); 0.0683 = kappa / 6, the depth mean of the parabolic eddy diffusivity, Schmidt "
+                    "number 1. Used by profile = cloud.",
+                    SET(suspension_diffusivity))}),
       table("repose", "Angle of repose of the bank: phi_r [deg] = a0 + a1 mu_s + a2 sqrt(mu_r).",
             {number("a0_deg", -90, 90, "a0 (deg).", SET(repose_a0)),
              number("a1_deg", -200, 200, "a1 (deg).", SET(repose_a1)),

@@ -41,7 +41,7 @@ EquilibriumEstimate estimate_equilibrium(const SlotModel& model, const Case& c, 
   e.injected_flux = Q * s.concentration;
   auto capacity = [&](double h) {
     const LocalTransport lt = model.local(h, 0.0, Q, x_far);
-    const double ceq = model.equilibrium_concentration(lt.entrain / model.settling_velocity());
+    const double ceq = model.equilibrium_concentration(lt, h);
     return W * (lt.q_salt + lt.q_creep) + Q * ceq;
   };
   const double h_top = model.plug_height();
@@ -70,7 +70,7 @@ EquilibriumEstimate estimate_equilibrium(const SlotModel& model, const Case& c, 
   e.critical_shields = lt.theta_c;
   e.bedload_flux = W * (lt.q_salt + lt.q_creep);
   e.saltation_share = e.bedload_flux > 0 ? W * lt.q_salt / e.bedload_flux : 0.0;
-  e.suspended_flux = Q * model.equilibrium_concentration(lt.entrain / model.settling_velocity());
+  e.suspended_flux = Q * model.equilibrium_concentration(lt, e.height);
   const double U0 = Q / (W * H);
   e.settling_length = U0 * H / model.settling_velocity();
   e.time_to_equilibrium = e.injected_flux > 0

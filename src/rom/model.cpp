@@ -9,6 +9,7 @@
 
 #include "propdune/closures/bed_shear.hpp"
 #include "propdune/closures/laws.hpp"
+#include "propdune/closures/suspension_profile.hpp"
 #include "propdune/core/root_find.hpp"
 
 namespace propdune::rom {
@@ -37,7 +38,8 @@ constexpr RootTolerances kConcentrationTolerance{1e-18, 4 * std::numeric_limits<
 } // namespace
 
 SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
-    : N_(c.numerics.cells), H_(c.slot.height), W_(c.slot.aperture),
+    : N_(c.numerics.cells), per_cell_(set.suspension_profile == cl::SuspensionProfile::cloud ? 3 : 2),
+      H_(c.slot.height), W_(c.slot.aperture),
       dx_(c.slot.length / c.numerics.cells), ks_(c.slot.wall_roughness), rho_f_(c.fluid.density),
       nu_(c.fluid.kinematic_viscosity()), rho_s_(c.proppant.density), d_(c.proppant.diameter()),
       R_(c.proppant.density / c.fluid.density - 1.0), g_(c.numerics.gravity),
@@ -63,7 +65,8 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
   creep_coefficient_ = cl::creep_coefficient(set.creep_params(c));
   entrainment_A_ = set.entrainment_A;
   entrainment_scale_ = set.entrainment_scale;
-  rouse_profile_ = set.rouse_profile;
+  suspension_profile_ = set.suspension_profile;
+  diffusivity_coefficient_ = set.suspension_diffusivity;
   particle_reynolds_06_ = std::pow(std::sqrt(R_ * g_ * d_) * d_ / nu_, 0.6);
   avalanche_K_ = set.avalanche_K;
   avalanche_width_ = set.avalanche_width;
@@ -74,6 +77,8 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
   work_.face_flux.resize(N_);
   work_.concentration.resize(N_);
   work_.net_deposition.resize(N_);
+  work_.cloud_height.resize(N_);
+  work_.moment_source.resize(N_);
   double t = 0;
   double Q_max = 0;
   for (const auto& s : c.schedule) {
@@ -112,6 +117,8 @@ double SlotModel::availability(double h) const {
   const double s = std::max(h, 0.0) / availability_height_;
   return s * s / (1.0 + s * s);
 }
+
+double SlotModel::gap(double h) const { return std::max(H_ - std::max(h, 0.0), kMinGapDiameters * d_); }
 
 LocalTransport SlotModel::local(double h, double slope, double Q, double x) const {
   LocalTransport lt{};
@@ -155,13 +162,23 @@ LocalTransport SlotModel::local(double h, double slope, double Q, double x) cons
   lt.q_creep = a * creep_coefficient_ * us2 * us2;
   const double Z = lt.u_star / w_s_ * particle_reynolds_06_;
   // Resuspension, Garcia & Parker (1991) with the set's A: E_s is the near-bed concentration the
-  // flow can hold. The state is a layer average, so E is divided by the Rouse-profile ratio
-  // r0(P) = c_b / c_mean: the balance E = D = w_s F(c) c then holds at the layer-averaged
-  // equilibrium concentration c = E_s / r0, while freshly injected, well-mixed slurry still
-  // settles at w_s c (a non-equilibrium profile; see docs/design.md sections 2.3.6 and 9).
+  // flow can hold, so E = w_s E_s balances the settling flux at the bank, w_s c_b, at c_b = E_s.
+  // The cloud model knows c_b (its profile); the well-mixed sets settle at the layer mean and
+  // divide E by the Rouse-profile ratio r0(P) = c_b / c_mean ("rouse") or not ("uniform"), so that
+  // E = D holds at the layer-averaged equilibrium c = E_s / r0 (docs/design.md sections 2.3.6 and 2.3.8).
   const double Es = cl::garcia_parker_entrainment(Z, entrainment_A_);
-  const double r0 = rouse_profile_ ? cl::rouse_profile_factor(w_s_ / (cl::von_karman * std::max(lt.u_star, kMinShearVelocity))) : 1.0;
+  const double r0 = suspension_profile_ == cl::SuspensionProfile::rouse
+                        ? cl::rouse_profile_factor(w_s_ / (cl::von_karman * std::max(lt.u_star, kMinShearVelocity)))
+                        : 1.0;
   lt.entrain = a * entrainment_scale_ * w_s_ * Es / r0;
+  // Vertical mixing of the grains: the depth mean of the parabolic eddy diffusivity of the channel,
+  // coefficient x u*_b x R_h (kappa / 6 for Schmidt number 1; Fischer et al. 1979, Mixing in Inland
+  // and Coastal Waters, 5.1), times the flow's turbulent share (Churchill's blend: 0 in laminar flow,
+  // 1 past Re ~ 4000), so a laminar slot settles ballistically.
+  if (suspension_profile_ == cl::SuspensionProfile::cloud) {
+    const double Dh = 2.0 * W_ * gap / (W_ + gap);
+    lt.mixing = diffusivity_coefficient_ * cl::slot_turbulent_share(lt.Re, ks_ / Dh) * lt.u_star * 0.25 * Dh;
+  }
   return lt;
 }
 
@@ -178,24 +195,29 @@ cl::BedShear SlotModel::channel_friction(double h, double Q) const {
   return {tau, tau, tau / R, 0.0, R};
 }
 
-double SlotModel::equilibrium_concentration(double Es) const {
-  // c (1 - c)^n = Es on the rising branch c < 1/(1+n), where it is monotone.
+double SlotModel::equilibrium_concentration(const LocalTransport& lt, double h) const {
+  // c (1 - c)^n = E / w_s on the rising branch c < 1/(1+n), where it is monotone.
+  const double Es = lt.entrain / w_s_;
   const double cmax = 1.0 / (1.0 + n_rz_);
   auto flux = [&](double c) { return c * cl::hindered_settling_factor(c, n_rz_); };
+  double c_bed = cmax;
   if (Es <= 0) return 0.0;
-  if (Es >= flux(cmax)) return cmax;
-  return brent_root([&](double c) { return flux(c) - Es; }, 0.0, cmax, kConcentrationTolerance,
-                    "equilibrium concentration c F(c) = E_s");
+  if (Es < flux(cmax))
+    c_bed = brent_root([&](double c) { return flux(c) - Es; }, 0.0, cmax, kConcentrationTolerance,
+                       "equilibrium concentration c F(c) = E_s");
+  if (suspension_profile_ != cl::SuspensionProfile::cloud) return c_bed; // well mixed: c_b is the mean
+  const double lambda = lt.mixing / (w_s_ * gap(h));
+  return lambda > 0 ? c_bed / cl::exponential_bed_ratio(lambda) : 0.0;
 }
 
-double SlotModel::face_flux(double Q, std::span<const double> y, int i, double* entrain) const {
+double SlotModel::face_flux(double Q, std::span<const double> y, int i, LocalTransport* lt_out) const {
   // Bedload and avalanche through face i+1/2, from the upstream cell i and the face slope.
-  const double h = std::max(y[2 * i], 0.0);
+  const double h = std::max(y[height_index(i)], 0.0);
   const bool last = (i == N_ - 1);
-  const double h_next = last ? h : std::max(y[2 * i + 2], 0.0); // zero gradient at x = L
+  const double h_next = last ? h : std::max(y[height_index(i + 1)], 0.0); // zero gradient at x = L
   const double slope = (h_next - h) / dx_;
   const LocalTransport lt = local(h, slope, Q, x_center(i));
-  if (entrain) *entrain = lt.entrain;
+  if (lt_out) *lt_out = lt;
   double q_aval = 0.0;
   if (!last && avalanche_K_ > 0) {
     // Avalanche where the face is steeper than repose: downhill flux, from the uphill cell.
@@ -206,47 +228,86 @@ double SlotModel::face_flux(double Q, std::span<const double> y, int i, double* 
   return lt.q_salt + lt.q_creep + q_aval;
 }
 
-double SlotModel::deposition(double c) const { return w_s_ * cl::hindered_settling_factor(c, n_rz_) * c; }
-
 double SlotModel::concentration(std::span<const double> y, int i) const {
-  const double gap = std::max(H_ - std::max(y[2 * i], 0.0), kMinGapDiameters * d_);
-  return std::min(std::max(y[2 * i + 1], 0.0) / gap, phi_b_);
+  return std::min(std::max(y[suspension_index(i)], 0.0) / gap(y[height_index(i)]), phi_b_);
+}
+
+double SlotModel::cloud_height(std::span<const double> y, int i) const {
+  if (per_cell_ < 3) return 0.5; // well mixed
+  const double m = y[suspension_index(i)];
+  if (!(m > 0)) return 0.5;
+  return std::min(y[moment_index(i)] / m, 1.0);
+}
+
+double SlotModel::settling_height(double zeta, double h) const {
+  // A cloud is at least a grain thick (a top-hat of height d: mean height d / 2G), through a C1
+  // floor, so the last of a landing cloud settles in about d / w_s and not in no time.
+  const double floor = 0.05 * d_ / gap(h), z = std::max(zeta, 0.0);
+  return std::min(std::sqrt(z * z + floor * floor), 1.0);
 }
 
 void SlotModel::rhs(const Forcing& F, std::span<const double> y, std::span<double> ydot) const {
   tabulate_bed_shear();
-  // Pass 1, per cell and independent: the flux through the cell's
-  // downstream face, its suspended fraction, and its net settling D - E.
+  // Pass 1, per cell and independent: the flux through the cell's downstream face, its suspended
+  // fraction c and mean height zeta (what the flow carries on), its net settling D - E, and the
+  // source of n: settling lowers the cloud at w_s F, mixing lifts it by (eps / G) (c_b - c_top).
   std::vector<double>& q = work_.face_flux;
   std::vector<double>& c = work_.concentration;
+  std::vector<double>& zh = work_.cloud_height;
   std::vector<double>& net = work_.net_deposition;
+  std::vector<double>& n_src = work_.moment_source;
+  const bool cloud = suspension_profile_ == cl::SuspensionProfile::cloud;
   for (int i = 0; i < N_; ++i) {
-    double erode = 0.0;
-    q[i] = face_flux(F.Q, y, i, &erode);
+    LocalTransport lt;
+    q[i] = face_flux(F.Q, y, i, &lt);
     c[i] = concentration(y, i);
-    net[i] = deposition(c[i]) - erode;
+    const double zeta = cloud_height(y, i);
+    zh[i] = zeta;
+    if (cloud) {
+      const double h = y[height_index(i)], G = gap(h);
+      const double zeta_s = settling_height(zeta, h);
+      const cl::CloudProfile p = cl::cloud_profile(zeta_s, lt.mixing / (w_s_ * G));
+      const double c_bed = std::min(p.bed_ratio * c[i], phi_b_);
+      const double wF = w_s_ * cl::hindered_settling_factor(c_bed, n_rz_);
+      net[i] = wF * c_bed - lt.entrain;
+      // The cloud's grains fall at w_s F; a cloud held at the grain-thick floor falls in proportion
+      // zeta / zeta_s, so n tends to 0 with m (and returns to it from rounding's n < 0).
+      n_src[i] = -wF * c[i] * (zeta / zeta_s) + lt.mixing / G * (c_bed - p.top_ratio * c[i]);
+    } else {
+      // Well mixed: the suspension settles at its mean (a uniform cloud; no n is carried).
+      net[i] = w_s_ * cl::hindered_settling_factor(c[i], n_rz_) * c[i] - lt.entrain;
+    }
   }
-  // Pass 2: finite-volume balances. No bedload enters at x = 0; the suspension enters at c_in.
+  // Pass 2: finite-volume balances. No bedload enters at x = 0; the suspension enters at c_in,
+  // mixed over the inlet's height (mean height 1/2). The suspension m is upwinded conservatively;
+  // its moment n = m zeta through zeta's advective form, U dzeta/dx = (sources of n - zeta sources
+  // of m) / m, upwinded: d(n_i)/dt = zeta_i dm_i/dt + m_i dzeta_i/dt, with m_i U = flow c_i. (The
+  // conservative upwind of n differs by c_{i-1} for c_i in the last term: both are first order,
+  // but this one holds a ballistic cloud's linear descent exactly in the steady state, where the
+  // conservative one rounds its landing off by ~10 % of the settling length at 200 cells per
+  // length: tests/test_suspension.cpp. n is not conserved; m is, and stays so.)
   const double flow = F.Q / W_; // m^2/s, fluid flux per unit aperture
   for (int i = 0; i < N_; ++i) {
     const double q_in = i > 0 ? q[i - 1] : 0.0;
     const double c_up = i > 0 ? c[i - 1] : F.c_in;
-    ydot[2 * i] = (net[i] - (q[i] - q_in) / dx_) / phi_b_;
-    ydot[2 * i + 1] = -net[i] - flow * (c[i] - c_up) / dx_;
+    const double zeta_up = i > 0 ? zh[i - 1] : 0.5;
+    ydot[height_index(i)] = (net[i] - (q[i] - q_in) / dx_) / phi_b_;
+    ydot[suspension_index(i)] = -net[i] - flow * (c[i] - c_up) / dx_;
+    if (cloud) ydot[moment_index(i)] = n_src[i] - flow * (zh[i] * (c[i] - c_up) + c[i] * (zh[i] - zeta_up)) / dx_;
   }
-  ydot[2 * N_] = flow * F.c_in;                      // M_in
-  ydot[2 * N_ + 1] = flow * c[N_ - 1] + q[N_ - 1];   // M_out: suspension + bedload through x = L
+  ydot[injected_index()] = flow * F.c_in;                      // M_in
+  ydot[outflow_index()] = flow * c[N_ - 1] + q[N_ - 1];       // M_out: suspension + bedload through x = L
 }
 
 double SlotModel::bed_volume(std::span<const double> y) const {
   double v = 0;
-  for (int i = 0; i < N_; ++i) v += phi_b_ * y[2 * i];
+  for (int i = 0; i < N_; ++i) v += phi_b_ * y[height_index(i)];
   return v * dx_;
 }
 
 double SlotModel::suspended_volume(std::span<const double> y) const {
   double v = 0;
-  for (int i = 0; i < N_; ++i) v += y[2 * i + 1];
+  for (int i = 0; i < N_; ++i) v += y[suspension_index(i)];
   return v * dx_;
 }
 

@@ -1,8 +1,8 @@
 // CVODE driver for the slot model.
 //
 // Method: BDF (orders 1-5) with Newton iteration and a banded direct solver; the band Jacobian
-// (upper bandwidth 2, lower 3: the stencil of model.hpp) is built by difference quotients, 6 RHS per
-// Jacobian, so a step costs O(N). The crest filter's row (below) is the one row outside the band:
+// (upper bandwidth 3, lower 5 with the cloud model, else 2 and 3: the stencil of model.hpp) is built by
+// difference quotients, 9 (or 6) RHS per Jacobian, so a step costs O(N). The crest filter's row (below) is the one row outside the band:
 // dz/dt depends on z and on the crest cell, anywhere in the slot. It is set analytically and the
 // linear solver takes its off-band entry exactly (CrestBandSolver: the model block does not
 // depend on z, so the band LU solves it, and z follows by one substitution); the Newton matrix is
@@ -22,7 +22,7 @@
 // of h_eq. The event is armed at the start of each stage that pumps proppant and builds a bank
 // (and recorded at once if the stage starts at equilibrium), disarmed in pad, shut-in and flush
 // stages; only decreasing crossings count (CVodeSetRootDirection).
-// The state is y = [model state (2N + 2), z]; z does not enter the mass balance.
+// The state is y = [model state (3N + 2, or 2N + 2 well mixed), z]; z does not enter the mass balance.
 // The RHS and Jacobian callbacks return 1 (recoverable: CVODE retries with a smaller step) on a
 // non-finite value; every CVODE call and query is checked, a failure is a SolverError naming it.
 #include "propdune/rom/simulate.hpp"
@@ -65,8 +65,6 @@ using MatrixPtr = std::unique_ptr<std::remove_pointer_t<SUNMatrix>, MatrixDelete
 using SolverPtr = std::unique_ptr<std::remove_pointer_t<SUNLinearSolver>, SolverDeleter>;
 using CvodePtr = std::unique_ptr<void, CvodeDeleter>;
 
-// Bandwidths of the Jacobian: row h_i reaches h_{i+1} (+2), row m_i reaches h_{i-1} (-3).
-constexpr sunindextype kUpper = 2, kLower = 3;
 
 struct UserData {
   const SlotModel* model = nullptr;
@@ -94,11 +92,11 @@ struct UserData {
 int crest_cell(const SlotModel& m, std::span<const double> y) {
   int k = 0;
   for (int i = 1; i < m.cells(); ++i)
-    if (y[2 * i] > y[2 * k]) k = i;
+    if (y[m.height_index(i)] > y[m.height_index(k)]) k = i;
   return k;
 }
 
-double crest_height(const SlotModel& m, std::span<const double> y) { return y[2 * crest_cell(m, y)]; }
+double crest_height(const SlotModel& m, std::span<const double> y) { return y[m.height_index(crest_cell(m, y))]; }
 
 /// The model's RHS plus the crest filter dz/dt = (h_crest - z) / tau (last component).
 void full_rhs(const UserData& ud, std::span<const double> y, std::span<double> ydot) {
@@ -113,7 +111,7 @@ int rhs_callback(sunrealtype /*t*/, N_Vector y, N_Vector ydot, void* data) {
   std::span<const double> ys(N_VGetArrayPointer(y), n);
   std::span<double> yd(N_VGetArrayPointer(ydot), n);
   full_rhs(*ud, ys, yd);
-  ud->crest_now = 2 * static_cast<sunindextype>(crest_cell(*ud->model, ys));
+  ud->crest_now = ud->model->height_index(crest_cell(*ud->model, ys));
   for (double v : yd)
     if (!std::isfinite(v)) return 1; // recoverable: CVODE retries with a smaller step
   return 0;
@@ -135,7 +133,7 @@ int root_callback(sunrealtype /*t*/, N_Vector y, sunrealtype* g, void* data) {
   return 0;
 }
 
-/// Band Jacobian by difference quotients (6 column groups, as CVODE's own band DQ), with each
+/// Band Jacobian by difference quotients (9 or 6 column groups, as CVODE's own band DQ), with each
 /// column then made exactly mass-conserving: the DQ round-off (~sqrt(eps)) leaves
 /// sum_i w_i J_ij = O(1e-8) where the exact Jacobian has 0, and stiff Newton iterations amplify
 /// that into a visible mass-balance error (~1e-5 at rtol 1e-4, measured). Subtracting the column
@@ -151,7 +149,8 @@ int jacobian_callback(sunrealtype /*t*/, N_Vector y, N_Vector fy, SUNMatrix J, v
   auto* ud = static_cast<UserData*>(data);
   const auto n = N_VGetLength(y);
   const auto nm = static_cast<sunindextype>(ud->model->state_size()); // model columns; z is column nm
-  constexpr sunindextype width = kUpper + kLower + 1;
+  const sunindextype kUpper = ud->model->upper_bandwidth(), kLower = ud->model->lower_bandwidth();
+  const sunindextype width = kUpper + kLower + 1;
   double* yv = N_VGetArrayPointer(y);
   const double* f0 = N_VGetArrayPointer(fy);
   double* yp = N_VGetArrayPointer(tmp1);
@@ -191,7 +190,7 @@ int jacobian_callback(sunrealtype /*t*/, N_Vector y, N_Vector fy, SUNMatrix J, v
   const std::span<const double> yvs(yv, static_cast<std::size_t>(n));
   ud->jac_zz = -1.0 / ud->tau;
   ud->jac_zcrest = 1.0 / ud->tau;
-  ud->crest_col = 2 * static_cast<sunindextype>(crest_cell(*ud->model, yvs));
+  ud->crest_col = ud->model->height_index(crest_cell(*ud->model, yvs));
   SM_ELEMENT_B(J, nm, nm) = ud->jac_zz;
   return 0;
 }
@@ -278,11 +277,12 @@ std::vector<double> absolute_tolerances(const SlotModel& model, const Case& c) {
   const double m_scale = std::max(std::min(1e-4 * H, 1e-2 * c_max * H), 1e-30);
   std::vector<double> ap(static_cast<std::size_t>(model.state_size() + 1));
   for (int i = 0; i < N; ++i) {
-    ap[2 * i] = rtol * h_scale;     // bank height
-    ap[2 * i + 1] = rtol * m_scale; // suspended volume per area, ~ c (H - h)
+    ap[model.height_index(i)] = rtol * h_scale;           // bank height
+    ap[model.suspension_index(i)] = rtol * m_scale;       // suspended volume per area, ~ c (H - h)
+    if (model.per_cell() > 2) ap[model.moment_index(i)] = 0.5 * rtol * m_scale; // its moment n = m zeta, zeta <= 1/2
   }
-  ap[2 * N] = ap[2 * N + 1] = rtol * h_scale * L;
-  ap[2 * N + 2] = rtol * h_scale; // crest filter
+  ap[model.injected_index()] = ap[model.outflow_index()] = rtol * h_scale * L;
+  ap[model.state_size()] = rtol * h_scale; // crest filter
   return ap;
 }
 
@@ -297,11 +297,11 @@ void init_user_data(UserData& ud, const SlotModel& model, const Case& c, const s
   ud.weights.assign(n, 0.0);
   ud.inc_floor.assign(n, 0.0);
   for (int i = 0; i < N; ++i) {
-    ud.weights[2 * i] = model.packing() * model.dx();
-    ud.weights[2 * i + 1] = model.dx();
+    ud.weights[model.height_index(i)] = model.packing() * model.dx();
+    ud.weights[model.suspension_index(i)] = model.dx(); // n carries no mass: weight 0
   }
-  ud.weights[2 * N] = -1.0;    // M_in
-  ud.weights[2 * N + 1] = 1.0; // M_out
+  ud.weights[model.injected_index()] = -1.0; // M_in
+  ud.weights[model.outflow_index()] = 1.0;   // M_out
   for (std::size_t k = 0; k < n; ++k)
     ud.inc_floor[k] = std::sqrt(std::numeric_limits<double>::epsilon()) * atol[k] / c.numerics.rel_tol;
 }
@@ -342,7 +342,7 @@ Snapshot take_snapshot(const SlotModel& m, const Case& c, std::span<const double
   s.c.resize(N);
   const std::span<const double> ys(y, static_cast<std::size_t>(m.state_size()));
   for (int i = 0; i < N; ++i) {
-    s.h[i] = std::max(y[2 * i], 0.0);
+    s.h[i] = std::max(y[m.height_index(i)], 0.0);
     s.c[i] = m.concentration(ys, i);
   }
   s.metrics = dune_metrics(x, s.h, m.height(), m.packing(), m.aperture(), c.proppant.density);
@@ -380,7 +380,7 @@ SimulationResult simulate(const SlotModel& model, const Case& c, const SimulateO
   check(CVodeSetErrHandlerFn(cv, error_handler, &ud), "CVodeSetErrHandlerFn");
   check(CVodeSVtolerances(cv, rtol, atol.get()), "CVodeSVtolerances");
   check(CVodeSetUserData(cv, &ud), "CVodeSetUserData");
-  MatrixPtr A(SUNBandMatrix(n, kUpper, kLower, ctx.get()));
+  MatrixPtr A(SUNBandMatrix(n, model.upper_bandwidth(), model.lower_bandwidth(), ctx.get()));
   SolverPtr LS(crest_band_solver(y.get(), A.get(), &ud, ctx.get()));
   if (!A || !LS) throw SolverError("band matrix / solver allocation failed");
   check(CVodeSetLinearSolver(cv, LS.get(), A.get()), "CVodeSetLinearSolver");
@@ -443,9 +443,11 @@ SimulationResult simulate(const SlotModel& model, const Case& c, const SimulateO
       sunindextype worst = 0;
       for (sunindextype k = 1; k < n; ++k)
         if (std::abs(e[k] * wt[k]) > std::abs(e[worst] * wt[worst])) worst = k;
-      if (worst < 2 * N)
-        where = fmt::format(", worst in cell {} of {} (x = {:.4g} m, variable {})", worst / 2 + 1, N,
-                            model.x_center(static_cast<int>(worst / 2)), worst % 2 ? "suspension" : "bank height");
+      const int per = model.per_cell();
+      constexpr const char* kVariable[3] = {"bank height", "suspension", "suspension's mean height"};
+      if (worst < per * N)
+        where = fmt::format(", worst in cell {} of {} (x = {:.4g} m, variable {})", worst / per + 1, N,
+                            model.x_center(static_cast<int>(worst / per)), kVariable[worst % per]);
       else
         where = ", worst in the mass-balance counters";
     }
@@ -531,8 +533,8 @@ SimulationResult simulate(const SlotModel& model, const Case& c, const SimulateO
 
   const double scale = c.slot.aperture * c.proppant.density; // m^2 per aperture -> kg
   std::span<const double> ys(yp, static_cast<std::size_t>(n));
-  res.balance.injected = yp[2 * N] * scale;
-  res.balance.flowed_out = yp[2 * N + 1] * scale;
+  res.balance.injected = yp[model.injected_index()] * scale;
+  res.balance.flowed_out = yp[model.outflow_index()] * scale;
   res.balance.bed = model.bed_volume(ys) * scale;
   res.balance.suspended = model.suspended_volume(ys) * scale;
   const double resid = res.balance.injected - res.balance.bed - res.balance.suspended - res.balance.flowed_out;
@@ -579,7 +581,7 @@ struct Harness {
   MatrixPtr jacobian(std::span<const double> y, int* flag = nullptr) {
     VectorPtr yv = vector(y), f = vector(), t1 = vector(), t2 = vector(), t3 = vector();
     full_rhs(ud, y, std::span<double>(N_VGetArrayPointer(f.get()), static_cast<std::size_t>(n)));
-    MatrixPtr J(SUNBandMatrix(n, kUpper, kLower, ctx.get()));
+    MatrixPtr J(SUNBandMatrix(n, ud.model->upper_bandwidth(), ud.model->lower_bandwidth(), ctx.get()));
     if (!J) throw SolverError("SUNBandMatrix failed");
     const int r = jacobian_callback(0.0, yv.get(), f.get(), J.get(), &ud, t1.get(), t2.get(), t3.get());
     if (flag) *flag = r;
@@ -618,7 +620,8 @@ std::vector<double> newton_jacobian(const SlotModel& model, const Case& c, int s
   const auto n = h.n;
   std::vector<double> dense(static_cast<std::size_t>(n * n), 0.0);
   for (sunindextype j = 0; j < n; ++j)
-    for (sunindextype i = std::max<sunindextype>(0, j - kUpper); i <= std::min<sunindextype>(n - 1, j + kLower); ++i)
+    for (sunindextype i = std::max<sunindextype>(0, j - model.upper_bandwidth());
+         i <= std::min<sunindextype>(n - 1, j + model.lower_bandwidth()); ++i)
       dense[static_cast<std::size_t>(i * n + j)] = SM_ELEMENT_B(J.get(), i, j);
   dense[static_cast<std::size_t>((n - 1) * n + h.ud.crest_col)] += h.ud.jac_zcrest;
   return dense;

@@ -13,6 +13,14 @@
 
 namespace propdune::closures {
 
+/// How the ROM's layer-averaged suspension settles onto the bank and takes up what it entrains.
+enum class SuspensionProfile {
+  cloud,  // the cloud model: the suspension's mean height is a state, its profile closes the
+          // settling flux (closures/suspension_profile.hpp); ballistic in laminar flow
+  rouse,  // well mixed: settles at w_s c_mean, E_s scaled to the layer by the Rouse ratio
+  uniform // well mixed, E_s taken as the layer average
+};
+
 enum class CreepWeight {
   submerged, // the layer weighs (rho_s - rho_f) g: physically right under water
   paper,     // the seed's Eq. 27 as printed: rho_s g (an aeolian law)
@@ -84,7 +92,10 @@ struct ClosureSet {
   // resuspension (Garcia & Parker 1991)
   double entrainment_A;
   double entrainment_scale;
-  bool rouse_profile; // scale E_s to the layer average by the Rouse ratio c_b / c_mean
+
+  // the suspension's vertical structure (docs/design.md section 2.3.8)
+  SuspensionProfile suspension_profile;
+  double suspension_diffusivity; // eps = coefficient x (Churchill's turbulent share) x u*_b x R_h
 
   // angle of repose of the bank: phi_r[deg] = a0 + a1 mu_s + a2 sqrt(mu_r), fitted to DEM
   // collapse tests (seed Table 5).

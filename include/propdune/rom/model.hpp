@@ -3,19 +3,27 @@
 //
 // PDEs, per unit aperture, x in [0, L], t >= 0:
 //   bed (Exner):      phi_b dh/dt = D - E - d(q_b + q_a)/dx
-//   suspension:       dm/dt + d(c Q/W)/dx = E - D,        m = c (H - h)
-// with D = w_s F(c) c (settling, hindered), E = a(h) w_s E_s(u*) / r0(P) (resuspension scaled
-// from the near-bed E_s to the layer average by the Rouse-profile ratio r0, P = w_s/(kappa u*)),
+//   suspension:       dm/dt + d(U m)/dx = E - D,           m = int c dz = c (H - h)
+//   its mean height:  dn/dt + d(U n)/dx = -w_s F c + (eps / G) (c_b - c_top),  n = int c sigma dz = m zeta
+// with sigma = (z - h) / G the height over the bank in gap units (G = H - h), U = Q / (W G) (all of
+// the flow passes over the bank, as a plug), D = w_s F(c_b) c_b the settling flux at the bank,
+// E = a(h) w_s E_s(u*) (E_s the near-bed concentration the flow holds), eps the vertical grain
+// diffusivity of the flow (0 in laminar flow), and (c_b, c_top) from the cloud profile of mean height
+// n / m (closures/suspension_profile.hpp, docs/design.md section 2.3.8). The well-mixed sets
+// (suspension.profile = rouse | uniform) settle at c_b = c instead (E scaled by the Rouse ratio r0
+// for rouse), with n = m / 2 throughout.
 // q_b = a(h) [q_salt(theta, theta_c(slope)) + q_creep(u*)] (bedload: saltation + the seed's
-// Eq. 27 creep), q_a the avalanche flux where |dh/dx| exceeds tan(phi_r), and the open-channel
-// velocity U = Q / (W (H - h)) (all of the flow passes over the bank).
-// BCs: c(0) = c_in(t), no bedload through x = 0, free outflow at x = L.
-// IC: empty slot, h = m = 0.
+// Eq. 27 creep), q_a the avalanche flux where |dh/dx| exceeds tan(phi_r).
+// BCs: m and n enter at c_in (H - h) and c_in (H - h) / 2 (slurry mixed over the inlet's height),
+// no bedload through x = 0, free outflow at x = L.
+// IC: empty slot, h = m = n = 0.
 //
-// Discretisation: N finite volumes of width dx; upwind suspension flux (flow is in +x);
+// Discretisation: N finite volumes of width dx; upwind suspension fluxes (flow is in +x), n through
+// zeta's advective form (model.cpp, rhs());
 // bedload at face i+1/2 from the upstream cell i with the face slope (h_{i+1} - h_i)/dx.
-// State (interleaved so the Jacobian is banded: upper bandwidth 2, lower 3):
-//   y = [h_0, m_0, h_1, m_1, ..., h_{N-1}, m_{N-1}, M_in, M_out]
+// State (interleaved per cell so the Jacobian is banded: upper bandwidth 3, lower 5):
+//   y = [h_0, m_0, n_0, h_1, m_1, n_1, ..., h_{N-1}, m_{N-1}, n_{N-1}, M_in, M_out]
+// (the well-mixed sets carry no n: y = [h_0, m_0, h_1, m_1, ..., M_in, M_out], bandwidths 2 and 3)
 // M_in, M_out: grain volume per unit aperture injected and flowed out (m^2), so the balance
 //   sum_i (phi_b h_i + m_i) dx + M_out - M_in = 0
 // is a linear invariant of the ODE that BDF preserves to round-off (the mass-balance check).
@@ -39,6 +47,7 @@ struct LocalTransport {
   double q_salt;   // m^2/s, saltation (with bed availability)
   double q_creep;  // m^2/s, creep (with bed availability)
   double entrain;  // m/s, resuspension volume flux per bed area
+  double mixing;   // m^2/s, vertical grain diffusivity eps of the flow over the bank (0: laminar)
 };
 
 /// Constants of one case prepared once (settling velocity, thresholds, coefficients) and the
@@ -48,7 +57,18 @@ public:
   SlotModel(const Case& c, const closures::ClosureSet& set);
 
   int cells() const { return N_; }
-  int state_size() const { return 2 * N_ + 2; }
+  int state_size() const { return per_cell_ * N_ + 2; }
+  // The state's layout (header comment): per cell h, m and (the cloud model only) n, then the two
+  // counters. The well-mixed sets carry no n (their cloud is uniform, n = m / 2 throughout).
+  int per_cell() const { return per_cell_; }
+  int height_index(int i) const { return per_cell_ * i; }          // h_i, m
+  int suspension_index(int i) const { return per_cell_ * i + 1; }  // m_i, m^2/m
+  int moment_index(int i) const { return per_cell_ * i + 2; }      // n_i, m^2/m (cloud model)
+  /// The Jacobian's bandwidths: row h_i reaches h_{i+1}; the last suspension row of cell i reaches h_{i-1}.
+  int upper_bandwidth() const { return per_cell_; }
+  int lower_bandwidth() const { return 2 * per_cell_ - 1; }
+  int injected_index() const { return per_cell_ * N_; }                        // M_in, m^2
+  int outflow_index() const { return per_cell_ * N_ + 1; }                     // M_out, m^2
   double dx() const { return dx_; }
   double x_center(int i) const { return (i + 0.5) * dx_; }
 
@@ -72,16 +92,21 @@ public:
   /// the "mean" partition the duct's mean shear on every wall). For checks against the bedload cell.
   closures::BedShear channel_friction(double h, double Q) const;
 
-  /// Equilibrium suspended fraction over a flat bed where E = D: smaller root of
-  /// c F(c) = a(h) E_s; capped at the maximum of the hindered settling flux. Used by the
-  /// instant estimate (rom/equilibrium.cpp), not by the right-hand side.
-  double equilibrium_concentration(double entrainment) const;
+  /// Equilibrium mean suspended fraction over a flat bank of height h with the local transport lt,
+  /// where E = D: c_b F(c_b) = E / w_s on the rising branch (capped at the maximum of the hindered
+  /// flux), and the mean c_b / r over the gap, r the bank-to-mean ratio of the equilibrium profile
+  /// (the exponential one for the cloud model: 0 in laminar flow, which holds nothing up; 1 for the
+  /// well-mixed sets). Used by the instant estimate (rom/equilibrium.cpp), not by the right-hand side.
+  double equilibrium_concentration(const LocalTransport& lt, double h) const;
 
   /// Right-hand side dy/dt under the forcing F (the autonomous system of one stage).
   void rhs(const Forcing& F, std::span<const double> y, std::span<double> ydot) const;
   /// Suspended volume fraction of cell i: m / (H - h), the gap floored at half a grain, capped
   /// at the packing fraction (the same value the RHS uses).
   double concentration(std::span<const double> y, int i) const;
+  /// Mean height of cell i's suspension over the bank, gap units: n / m, at most 1; 1/2, a uniform
+  /// cloud, where the cell holds none.
+  double cloud_height(std::span<const double> y, int i) const;
 
   /// Grain volume in the slot per unit aperture (m^2): bed + suspension.
   double bed_volume(std::span<const double> y) const;
@@ -108,12 +133,14 @@ public:
 private:
   // Pieces of the RHS for cell i: bedload + avalanche flux through face i+1/2 (and the cell's
   // resuspension) and the settling flux onto the bank at suspended fraction c.
-  double face_flux(double Q, std::span<const double> y, int i, double* entrain) const;
-  double deposition(double c) const; // settling flux w_s F(c) c onto the bank, m/s
+  double face_flux(double Q, std::span<const double> y, int i, LocalTransport* lt) const;
+  double gap(double h) const; // m, the open channel over a bank of height h (>= half a grain)
+  double settling_height(double zeta, double h) const; // the mean height the profile sees: >= a grain thick
   double mean_wall_shear(double U, double gap) const; // m^2/s^2: the smooth duct's mean tau / rho
 
   // Slot and grid.
   int N_;          // number of cells
+  int per_cell_;   // state values per cell: 3 with the cloud model's n, else 2
   double H_, W_;   // m, slot height and aperture
   double dx_;      // m, cell width
   double ks_;      // m, wall roughness k_s
@@ -140,7 +167,8 @@ private:
   double entrainment_A_;        // Garcia-Parker coefficient A of E_s
   double entrainment_scale_;    // multiplier of the resuspension rate
   double particle_reynolds_06_; // Re_p^0.6, Re_p = sqrt(R g d) d / nu: Garcia-Parker's Z = (u*/w_s) Re_p^0.6
-  bool rouse_profile_;          // E divided by the Rouse-profile ratio r0 (layer-averaged suspension)
+  closures::SuspensionProfile suspension_profile_; // the cloud model, or well mixed (rouse | uniform)
+  double diffusivity_coefficient_; // eps = coefficient x turbulent share x u*_b x R_h
   double avalanche_K_;          // m^2/s, avalanche flux coefficient K_a
   double avalanche_width_;      // softplus width of the avalanche onset, slope units
   double availability_height_;  // m, mobile-layer scale h_a of the availability a(h)
@@ -163,11 +191,11 @@ private:
   std::vector<Jet> jets_;
   // Pump schedule: end time (s), rate (m^3/s) and concentration (volume fraction) of each stage.
   std::vector<double> stage_ends_, stage_Q_, stage_c_;
-  // Scratch of rhs() (per-cell face flux, concentration, D - E): sized once, overwritten by each
+  // Scratch of rhs() (per-cell face flux, concentration, mean height, D - E, the source of n): sized once, overwritten by each
   // call, no state carried between calls. rhs() is therefore not re-entrant across threads;
   // CVODE calls it sequentially.
   struct Workspace {
-    std::vector<double> face_flux, concentration, net_deposition;
+    std::vector<double> face_flux, concentration, cloud_height, net_deposition, moment_source;
   };
   mutable Workspace work_;
 };

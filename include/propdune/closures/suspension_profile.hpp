@@ -1,0 +1,43 @@
+#pragma once
+// The vertical profile of the suspended cloud over the open gap (docs/design.md section 2.3.8).
+//
+// The ROM carries two moments of the suspension per cell: its volume m = int c dz and its
+// relative first moment n = int c sigma dz, sigma = (z - h) / G the height over the bank in units
+// of the open gap G. Their ratio zeta = n / m (0 .. 1/2) is the cloud's mean height. The profile
+// that closes the moment equations is a cloud uniform from the bank up to sigma = a with an
+// exponential tail of length l above it:
+//   c(sigma) = c_0            for sigma <= a,
+//   c(sigma) = c_0 exp(-(sigma - a) / l)   above,
+// with l^2 = lambda^2 + lambda a (1 - a), lambda = 1 / Pe = eps / (w_s G): the exact equilibrium
+// length lambda (the profile where settling balances mixing, w_s c + eps dc/dz = 0), widened by the
+// diffusion length sqrt(eps t) of the top edge of a cloud that has fallen (1 - a) G in the time
+// t = (1 - a) G / w_s, damped by a as the uniform part is used up, so that the landed cloud (a = 0)
+// is the equilibrium profile. (Without the factor a the mean height is not monotone in a near
+// a = 0, and the inversion below has two roots.) The family holds the three limits exactly:
+// A cloud lower than the equilibrium (grains just entrained from the bank) is a pure exponential
+// with a shorter length l' < lambda.
+// Limits: constant diffusivity over the gap (the depth mean of the eddy diffusivity); the shape
+// of the tail of a transient cloud is approximate (tests/test_suspension.cpp measures it against a
+// resolved solve over Pe = 0 .. infinity).
+namespace propdune::closures {
+
+struct CloudProfile {
+  double bed_ratio;      // c at the bank over the mean c (c_b / c_mean)
+  double top_ratio;      // c at the slot top (or the top of the gap) over the mean
+  double uniform_height; // a, gap units
+  double tail_length;    // l, gap units
+};
+
+/// The profile of a cloud of mean height zeta (gap units, floored at 1e-4) at the inverse Peclet
+/// number lambda = eps / (w_s G) >= 0 (0: no mixing). Above 1/2 (a cloud put in high), the bank ratio
+/// continues linearly, C1, to 0 at zeta = 1: 2 - 2 zeta (and the top ratio 2 zeta).
+CloudProfile cloud_profile(double mean_height, double inverse_peclet);
+
+/// c_b / c_mean of the equilibrium (exponential) profile over the gap: 1 / (lambda (1 - e^(-1/lambda)));
+/// infinite at lambda = 0 (no mixing: no suspension is held).
+double exponential_bed_ratio(double inverse_peclet);
+
+/// The mean height (gap units) of the equilibrium profile: lambda - e^(-1/lambda) / (1 - e^(-1/lambda)).
+double exponential_mean_height(double inverse_peclet);
+
+} // namespace propdune::closures

@@ -1,0 +1,113 @@
+// The suspended cloud's profile family and its inversion from the mean height (see the header).
+// The inversion is a safeguarded Newton iteration with the derivative carried by forward-mode dual
+// numbers: it runs once per cell in the ROM's right-hand side (a hot path), so it converges in a
+// few steps from the ballistic guess a = 2 zeta, and it never leaves its bracket.
+#include "propdune/closures/suspension_profile.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace propdune::closures {
+namespace {
+
+constexpr double kMinMeanHeight = 1e-4;     // gap units: a cloud thinner than this has landed
+constexpr double kMinInversePeclet = 1e-12; // below: no mixing (the exponential tail is gone)
+constexpr double kBallistic = 1e-9;         // below: no mixing, the top-hat in closed form
+constexpr double kTolerance = 1e-14;        // on a or l, gap units
+constexpr int kMaxIterations = 60;
+
+/// A value and its derivative (forward-mode automatic differentiation, one direction).
+struct Dual {
+  double v, d;
+};
+Dual operator+(Dual a, Dual b) { return {a.v + b.v, a.d + b.d}; }
+Dual operator-(Dual a, Dual b) { return {a.v - b.v, a.d - b.d}; }
+Dual operator*(Dual a, Dual b) { return {a.v * b.v, a.d * b.v + a.v * b.d}; }
+Dual operator/(Dual a, Dual b) { return {a.v / b.v, (a.d * b.v - a.v * b.d) / (b.v * b.v)}; }
+Dual constant(double c) { return {c, 0.0}; }
+Dual expm1(Dual a) { return {std::expm1(a.v), std::exp(a.v) * a.d}; }
+Dual sqrt(Dual a) { const double s = std::sqrt(a.v); return {s, s > 0 ? 0.5 * a.d / s : 0.0}; }
+
+/// Zeroth and first moments of the family (c_0 = 1) over [0, 1], and the top value e^(-b / l).
+struct Moments {
+  Dual mass, first, top;
+};
+Moments moments(Dual a, Dual l) {
+  const Dual b = constant(1.0) - a;                  // the tail's length in the gap
+  const Dual one_minus_top = constant(0.0) - expm1(constant(0.0) - b / l); // 1 - e^(-b/l), no cancellation
+  const Dual top = constant(1.0) - one_minus_top;
+  // int_0^b (a + u) e^(-u/l) du = a l (1 - E) + l^2 (1 - E) - l b E
+  const Dual mass = a + l * one_minus_top;
+  const Dual first = constant(0.5) * a * a + a * l * one_minus_top + l * l * one_minus_top - l * b * top;
+  return {mass, first, top};
+}
+
+/// The tail length of a cloud of uniform height a: l^2 = lambda^2 + lambda a (1 - a).
+Dual tail_length(Dual a, double lambda) {
+  return sqrt(constant(lambda * lambda) + constant(lambda) * a * (constant(1.0) - a));
+}
+
+/// Solve g(x) = target for x in [lo, hi], g increasing, from x0 (safeguarded Newton).
+template <class G>
+double solve_increasing(const G& g, double target, double lo, double hi, double x0) {
+  double x = std::clamp(x0, lo, hi);
+  for (int it = 0; it < kMaxIterations; ++it) {
+    const Dual r = g(Dual{x, 1.0});
+    const double f = r.v - target;
+    if (f > 0) hi = x; else lo = x;
+    double next = r.d > 0 ? x - f / r.d : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi); // Newton left the bracket: bisect
+    if (std::abs(next - x) < kTolerance || hi - lo < kTolerance) return next;
+    x = next;
+  }
+  return x;
+}
+
+} // namespace
+
+CloudProfile cloud_profile(double mean_height, double inverse_peclet) {
+  const double lambda = std::max(inverse_peclet, kMinInversePeclet);
+  if (mean_height >= 0.5) {
+    // Higher than a uniform cloud (grains put in near the top): the bank ratio continues on the
+    // slope it has at 1/2 in every member of the family (c_b / c = 1 + 2 (1/2 - zeta) + ...), so it
+    // is C1 there, and falls to 0 for a cloud at the top; the top ratio mirrors it.
+    const double z = std::min(mean_height, 1.0);
+    return {2.0 - 2.0 * z, 2.0 * z, 1.0, lambda};
+  }
+  const double zeta = std::max(mean_height, kMinMeanHeight);
+  if (inverse_peclet < kBallistic) return {0.5 / zeta, 0.0, 2.0 * zeta, 0.0}; // a top-hat of height 2 zeta
+  auto centroid = [&](Dual a) {
+    const Moments m = moments(a, tail_length(a, lambda));
+    return m.first / m.mass;
+  };
+  const Dual l0 = tail_length(constant(0.0), lambda);
+  const double zeta0 = centroid(constant(0.0)).v; // the equilibrium, the lowest cloud with a uniform part
+  double a = 0.0, l = l0.v;
+  if (zeta > zeta0) {
+    a = solve_increasing(centroid, zeta, 0.0, 1.0, 2.0 * zeta - 2.0 * l0.v);
+    l = tail_length(constant(a), lambda).v;
+  } else {
+    // Lower than the equilibrium: a pure exponential of length l' <= l(0) = lambda, whose centroid
+    // l' - E / (1 - E) rises monotonically from 0 (l' -> 0) to zeta0.
+    auto exp_centroid = [&](Dual ll) {
+      const Moments m = moments(constant(0.0), ll);
+      return m.first / m.mass;
+    };
+    l = solve_increasing(exp_centroid, zeta, kMinInversePeclet, l0.v, zeta);
+  }
+  const Moments m = moments(constant(a), constant(l));
+  return {1.0 / m.mass.v, m.top.v / m.mass.v, a, l};
+}
+
+double exponential_bed_ratio(double lambda) {
+  if (!(lambda > 0)) return INFINITY;
+  return 1.0 / (lambda * -std::expm1(-1.0 / lambda));
+}
+
+double exponential_mean_height(double lambda) {
+  if (!(lambda > 0)) return 0.0;
+  const double e = std::exp(-1.0 / lambda);
+  return lambda - e / -std::expm1(-1.0 / lambda);
+}
+
+} // namespace propdune::closures
