@@ -25,7 +25,7 @@ Dual operator-(Dual a, Dual b) { return {a.v - b.v, a.d - b.d}; }
 Dual operator*(Dual a, Dual b) { return {a.v * b.v, a.d * b.v + a.v * b.d}; }
 Dual operator/(Dual a, Dual b) { return {a.v / b.v, (a.d * b.v - a.v * b.d) / (b.v * b.v)}; }
 Dual constant(double c) { return {c, 0.0}; }
-Dual expm1(Dual a) { return {std::expm1(a.v), std::exp(a.v) * a.d}; }
+Dual expm1(Dual a) { const double e = std::expm1(a.v); return {e, (e + 1.0) * a.d}; } // one libm call
 Dual sqrt(Dual a) { const double s = std::sqrt(a.v); return {s, s > 0 ? 0.5 * a.d / s : 0.0}; }
 
 /// Zeroth and first moments of the family (c_0 = 1) over [0, 1], and the top value e^(-b / l).
