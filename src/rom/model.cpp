@@ -206,7 +206,8 @@ double SlotModel::equilibrium_concentration(const LocalTransport& lt, double h) 
     c_bed = brent_root([&](double c) { return flux(c) - Es; }, 0.0, cmax, kConcentrationTolerance,
                        "equilibrium concentration c F(c) = E_s");
   if (suspension_profile_ != cl::SuspensionProfile::cloud) return c_bed; // well mixed: c_b is the mean
-  const double lambda = lt.mixing / (w_s_ * gap(h));
+  // The exponential profile of settling w_s F(c_b) against mixing eps (model.cpp, rhs()).
+  const double lambda = lt.mixing / (w_s_ * cl::hindered_settling_factor(c_bed, n_rz_) * gap(h));
   return lambda > 0 ? c_bed / cl::exponential_bed_ratio(lambda) : 0.0;
 }
 
@@ -236,12 +237,14 @@ double SlotModel::cloud_height(std::span<const double> y, int i) const {
   if (per_cell_ < 3) return 0.5; // well mixed
   const double m = y[suspension_index(i)];
   if (!(m > 0)) return 0.5;
-  return std::min(y[moment_index(i)] / m, 1.0);
+  return std::clamp(y[moment_index(i)] / m, 0.0, 1.0);
 }
 
 double SlotModel::settling_height(double zeta, double h) const {
-  // A cloud is at least a grain thick (a top-hat of height d: mean height d / 2G), through a C1
-  // floor, so the last of a landing cloud settles in about d / w_s and not in no time.
+  // A cloud is at least a tenth of a grain thick (a top-hat of height d / 10: mean height d / 20G),
+  // through a C1 floor, so the last of a landing cloud settles in about d / (10 w_s), not in no
+  // time. (A whole grain, d / 2G, rounded the ballistic deposit's end off: 11.5 % L2 against 10 %
+  // at a tenth, tests/test_suspension.cpp before the advective form of n.)
   const double floor = 0.05 * d_ / gap(h), z = std::max(zeta, 0.0);
   return std::min(std::sqrt(z * z + floor * floor), 1.0);
 }
@@ -266,8 +269,15 @@ void SlotModel::rhs(const Forcing& F, std::span<const double> y, std::span<doubl
     if (cloud) {
       const double h = y[height_index(i)], G = gap(h);
       const double zeta_s = settling_height(zeta, h);
-      const cl::CloudProfile p = cl::cloud_profile(zeta_s, lt.mixing / (w_s_ * G));
-      const double c_bed = std::min(p.bed_ratio * c[i], phi_b_);
+      // The cloud settles at w_s F(c_b) (hindered at the bank), so its equilibrium length is
+      // eps / (w_s F G): F from the unhindered profile's c_b, then the profile at that length (one
+      // fixed-point pass; exact where F is 1). c_b is capped at the hindered flux's maximum
+      // 1 / (1 + n) (Kynch), as the instant estimate's.
+      const double lambda = lt.mixing / (w_s_ * G), c_kynch = 1.0 / (1.0 + n_rz_);
+      const double F0 = cl::hindered_settling_factor(
+          std::min(cl::cloud_profile(zeta_s, lambda).bed_ratio * c[i], c_kynch), n_rz_);
+      const cl::CloudProfile p = cl::cloud_profile(zeta_s, lambda / F0);
+      const double c_bed = std::min(p.bed_ratio * c[i], c_kynch);
       const double wF = w_s_ * cl::hindered_settling_factor(c_bed, n_rz_);
       net[i] = wF * c_bed - lt.entrain;
       // The cloud's grains fall at w_s F; a cloud held at the grain-thick floor falls in proportion

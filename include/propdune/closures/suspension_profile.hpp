@@ -3,7 +3,7 @@
 //
 // The ROM carries two moments of the suspension per cell: its volume m = int c dz and its
 // relative first moment n = int c sigma dz, sigma = (z - h) / G the height over the bank in units
-// of the open gap G. Their ratio zeta = n / m (0 .. 1/2) is the cloud's mean height. The profile
+// of the open gap G. Their ratio zeta = n / m (0 .. 1; 1/2 for a uniform cloud) is the cloud's mean height. The profile
 // that closes the moment equations is a cloud uniform from the bank up to sigma = a with an
 // exponential tail of length l above it:
 //   c(sigma) = c_0            for sigma <= a,
@@ -13,12 +13,19 @@
 // diffusion length sqrt(eps t) of the top edge of a cloud that has fallen (1 - a) G in the time
 // t = (1 - a) G / w_s, damped by a as the uniform part is used up, so that the landed cloud (a = 0)
 // is the equilibrium profile. (Without the factor a the mean height is not monotone in a near
-// a = 0, and the inversion below has two roots.) The family holds the three limits exactly:
+// a = 0, and the inversion below has two roots.) The family holds three limits exactly: no mixing
+// (lambda = 0), a top-hat of height a = 2 zeta that falls at w_s (ballistic settling); a fresh,
+// well-mixed slurry, a = 1, uniform over the gap; the equilibrium, a = 0 and l = lambda, the
+// exponential profile of constant diffusivity.
 // A cloud lower than the equilibrium (grains just entrained from the bank) is a pure exponential
 // with a shorter length l' < lambda.
+// Smoothness: c_b / c_mean is C1 in zeta at 1/2 (slope -2 on both sides) but only C0 at the
+// equilibrium zeta0 (the branch junction: the slopes differ by 3x to 30x); c_top / c_mean has an
+// infinite slope as zeta -> 1/2 from below (the top's diffusive layer, as in the exact solution).
 // Limits: constant diffusivity over the gap (the depth mean of the eddy diffusivity); the shape
 // of the tail of a transient cloud is approximate (tests/test_suspension.cpp measures it against a
-// resolved solve over Pe = 0 .. infinity).
+// resolved solve at Pe = 2, 20 and infinity). The closed forms cancel badly for lambda >> 1 (at
+// 1e12 the equilibrium's mean height is 0.49988, not 1/2); the ROM's lambda stays below ~0.1 u* / w_s.
 namespace propdune::closures {
 
 struct CloudProfile {
