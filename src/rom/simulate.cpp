@@ -1,8 +1,9 @@
 // CVODE driver for the slot model.
 //
 // Method: BDF (orders 1-5) with Newton iteration and a banded direct solver; the band Jacobian
-// (upper bandwidth 3, lower 5 with the cloud model, else 2 and 3: the stencil of model.hpp) is built by
-// difference quotients, 9 (or 6) RHS per Jacobian, so a step costs O(N). The crest filter's row (below) is the one row outside the band:
+// (upper bandwidth 3, lower 5 with the cloud model, else 2 and 3: the stencil of model.hpp) is built
+// by difference quotients, 9 (or 6) RHS per Jacobian, so a step costs O(N). The crest filter's row
+// (below) is the one row outside the band:
 // dz/dt depends on z and on the crest cell, anywhere in the slot. It is set analytically and the
 // linear solver takes its off-band entry exactly (CrestBandSolver: the model block does not
 // depend on z, so the band LU solves it, and z follows by one substitution); the Newton matrix is
@@ -279,7 +280,7 @@ std::vector<double> absolute_tolerances(const SlotModel& model, const Case& c) {
   for (int i = 0; i < N; ++i) {
     ap[model.height_index(i)] = rtol * h_scale;           // bank height
     ap[model.suspension_index(i)] = rtol * m_scale;       // suspended volume per area, ~ c (H - h)
-    if (model.per_cell() > 2) ap[model.moment_index(i)] = 0.5 * rtol * m_scale; // its moment n = m zeta, zeta <= 1/2
+    if (model.per_cell() > 2) ap[model.moment_index(i)] = 0.5 * rtol * m_scale; // its moment n = m zeta, ~ m / 2
   }
   ap[model.injected_index()] = ap[model.outflow_index()] = rtol * h_scale * L;
   ap[model.state_size()] = rtol * h_scale; // crest filter
@@ -298,7 +299,7 @@ void init_user_data(UserData& ud, const SlotModel& model, const Case& c, const s
   ud.inc_floor.assign(n, 0.0);
   for (int i = 0; i < N; ++i) {
     ud.weights[model.height_index(i)] = model.packing() * model.dx();
-    ud.weights[model.suspension_index(i)] = model.dx(); // n carries no mass: weight 0
+    ud.weights[model.suspension_index(i)] = model.dx(); // (the cloud model's n carries no mass: weight 0)
   }
   ud.weights[model.injected_index()] = -1.0; // M_in
   ud.weights[model.outflow_index()] = 1.0;   // M_out
