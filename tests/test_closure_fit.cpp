@@ -223,6 +223,65 @@ TEST_CASE("closure fit: a subset of coefficients, bad names and floors", "[closu
   CHECK_THROWS_WITH(calib::fit_closures(base, cells, o), Catch::Contains("relative_floor"));
 }
 
+TEST_CASE("closure fit: cells whose whole bed slides are excluded by the stated rule, not fitted", "[closurefit]") {
+  const auto truth = truth_set();
+  auto cells = synthetic_cells(truth, 11);
+  const auto base = closures::load_closure_set("default");
+  const double d = cells.front().c.proppant.diameter();
+  // A static base of 3 d under every lawful cell's transport layer.
+  for (auto& o : cells) o.r.transport_layer_bottom = calib::bedload_floor_top(o.c) + 3 * d;
+  // Four cells whose transport layer reaches the floor (0.5 d), carrying 5 times the law, in a
+  // wider gap than the lawful ones: a plug of the whole bed.
+  for (int k = 0; k < 4; ++k) {
+    auto o = cells[static_cast<std::size_t>(3 + 4 * k)];
+    o.id = "sliding" + std::to_string(k);
+    o.c.bedload.gap = o.r.gap = o.r.packed_gap = 10 * d;
+    o.r.height = o.r.bed_surface + o.r.gap;
+    o.c.bedload.flow_rate = o.r.flow_rate = 1.5 * o.r.gap;
+    o.r.flux = 5 * calib::predict_cell(o.c, o.r, truth).flux;
+    o.r.flux_stderr = 0.05 * o.r.flux;
+    o.r.transport_layer_bottom = calib::bedload_floor_top(o.c) + 0.5 * d;
+    cells.push_back(o);
+  }
+  auto o = synthetic_options();
+  o.hold_out.every = 5; // the rule and the hold-out together
+  o.hold_out.offset = 1;
+  const auto all = calib::fit_closures(base, cells, o);
+  o.static_base_diameters = 1.5;
+  const auto ruled = calib::fit_closures(base, cells, o);
+
+  CHECK(all.excluded_ids.empty());
+  REQUIRE(ruled.excluded_ids.size() == 4);
+  for (const auto& id : ruled.excluded_ids) {
+    CHECK(id.rfind("sliding", 0) == 0);
+    CHECK(std::find(ruled.fitted_ids.begin(), ruled.fitted_ids.end(), id) == ruled.fitted_ids.end());
+    CHECK(std::find(ruled.held_ids.begin(), ruled.held_ids.end(), id) == ruled.held_ids.end());
+  }
+  CHECK(ruled.fitted_ids.size() + ruled.held_ids.size() + 4 == cells.size());
+  CHECK(ruled.rows.size() == cells.size()); // reported all the same
+  CHECK(ruled.rows.back().excluded);
+  CHECK_FALSE(ruled.rows.back().held_out);
+  CHECK(ruled.rows.back().static_base == Approx(0.5).epsilon(1e-9));
+  CHECK(ruled.rows.front().static_base == Approx(3.0).epsilon(1e-9));
+  // With the rule the law's coefficients are recovered; without it the plugs pull K off.
+  const std::vector<double> expect{6.0, 2.0, 40.0};
+  for (std::size_t j = 0; j < 3; ++j) {
+    const auto& c = ruled.coefficients[j];
+    INFO(c.name << " = " << c.value << " +- " << c.standard_error << ", true " << expect[j]);
+    CHECK(std::abs(c.value - expect[j]) < 3 * c.standard_error);
+  }
+  CHECK(ruled.chi2_per_dof == Approx(1.0).margin(0.8));
+  CHECK(all.chi2_per_dof > 5 * ruled.chi2_per_dof);
+  // The range is the cells used: the plugs' 10 d gap lies outside it.
+  CHECK(ruled.range.gap_diameters.max == Approx(8.0));
+  CHECK(all.range.gap_diameters.max == Approx(10.0));
+  // The rule names its key and range.
+  o.static_base_diameters = -1;
+  CHECK_THROWS_WITH(calib::fit_closures(base, cells, o), Catch::Contains("static_base_diameters"));
+  o.static_base_diameters = 25;
+  CHECK_THROWS_WITH(calib::fit_closures(base, cells, o), Catch::Contains("static_base_diameters"));
+}
+
 TEST_CASE("closure fit: a fixed coefficient is held, written into the set, and never also free", "[closurefit]") {
   const auto truth = truth_set();
   const auto cells = synthetic_cells(truth, 5);
@@ -370,6 +429,7 @@ TEST_CASE("closure matrix: the example matrices read", "[closurefit]") {
   REQUIRE(full.fixed.size() == 1);
   CHECK(full.fixed[0].first == "creep.K");
   CHECK(full.fixed[0].second == 0.0);
+  CHECK(full.static_base_diameters == 1.5); // the validity rule of the bundled matrix
   const auto ci = calib::read_closure_matrix(dir / "matrix-ci.toml");
   REQUIRE(ci.runs.size() == 4);
   CHECK(ci.runs[3].c.bedload.duration == Approx(0.3));
@@ -408,6 +468,10 @@ TEST_CASE("closure matrix: an unknown key and a value out of range are named", "
   // The set cannot vary: one base set.
   const auto closures_axis = bad("[[axis]]\nkey = \"numerics.closures\"\nvalues = [\"default\", \"paper\", \"a\", \"b\"]\n");
   CHECK_THROWS_WITH(calib::read_closure_matrix(closures_axis), Catch::Contains("numerics.closures"));
+  const auto rule = bad("[[axis]]\nkey = \"contacts.pp_static_friction\"\nvalues = [0.3, 0.6, 0.8, 0.9]\n"
+                        "[fit]\nstatic_base_diameters = 40\n");
+  CHECK_THROWS_WITH(calib::read_closure_matrix(rule), Catch::Contains("fit.static_base_diameters") &&
+                                                          Catch::Contains("40") && Catch::Contains("[0, 20]"));
   const auto unknown_table = bad("[matrixx]\n");
   CHECK_THROWS_WITH(calib::read_closure_matrix(unknown_table), Catch::Contains("matrixx"));
 }

@@ -180,6 +180,8 @@ std::pair<double, double> flux_quantiles(const std::vector<double>& flux, double
 
 } // namespace
 
+double bedload_floor_top(const Case& c) { return floor_layer_height * c.proppant.sizes.largest_diameter(); }
+
 BedloadResult run_bedload(const Case& c, const ExperimentOptions& opt) {
   const auto wall_start = std::chrono::steady_clock::now();
   const BedloadCell& b = c.bedload;
@@ -198,7 +200,7 @@ BedloadResult run_bedload(const Case& c, const ExperimentOptions& opt) {
   const double d_max = c.proppant.sizes.largest_diameter();
   const double rho_f = c.fluid.density, rho_s = c.proppant.density, R = rho_s / rho_f - 1;
   const double g = c.numerics.gravity;
-  const double z_floor = floor_layer_height * d_max; // top of the glued layer's box
+  const double z_floor = bedload_floor_top(c);
   const double H = z_floor + b.bed_depth + b.gap;
   const double r_min = smallest_radius(c);
 

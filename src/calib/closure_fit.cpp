@@ -34,6 +34,8 @@ constexpr std::size_t kMaxSweepBytes = std::size_t{16} << 20;
 // Starts where the base set has no such law (K = 0, e.g. the "paper" set): the literature values
 // of default.toml (Meyer-Peter & Mueller 1948; seed Eq. 27).
 constexpr double kStartSaltationK = 8.0, kStartCreepK = 1.0;
+// The validity rule's static base (grain diameters): beyond this a cell has no bed to keep one.
+constexpr double kMaxStaticBase = 20.0;
 
 double logistic(double t) { return 1.0 / (1.0 + std::exp(-t)); }
 
@@ -207,6 +209,9 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     throw InputError(fmt::format("closure fit: no-transport resolution q*_0 = {}: allowed 0 .. 1 (exclusive)",
                                  opt.no_transport_flux_star));
   if (cells.empty()) throw InputError("closure fit: no runs to fit");
+  if (!(opt.static_base_diameters >= 0 && opt.static_base_diameters <= kMaxStaticBase))
+    throw InputError(fmt::format("fit.static_base_diameters: {} is out of range: allowed 0 .. {}",
+                                 opt.static_base_diameters, kMaxStaticBase));
   for (const auto& [name, value] : opt.fixed) {
     if (!known_free(name))
       throw InputError(fmt::format("fit.fixed: '{}' is not a coefficient the fit may set; allowed: {}, {}, {}",
@@ -224,6 +229,7 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
   out.base_set = base.name;
   out.relative_floor = opt.relative_floor;
   out.no_transport_flux_star = opt.no_transport_flux_star;
+  out.static_base_diameters = opt.static_base_diameters;
   closures::ClosureSet set = base;
   for (const auto& [name, value] : opt.fixed) set_coefficient(set, name, value);
   out.fixed = opt.fixed;
@@ -232,6 +238,17 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     set.repose_a1 = opt.repose->a1;
     set.repose_a2 = opt.repose->a2;
     out.repose = opt.repose;
+  }
+
+  // The validity rule (see the header): the static base under each cell's transport layer.
+  std::vector<double> static_base(cells.size(), 0.0);
+  std::vector<bool> excluded(cells.size(), false);
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    const auto& o = cells[i];
+    const bool transport = o.r.flux / sqrt_rgd3(o) >= opt.no_transport_flux_star;
+    if (!transport) continue;
+    static_base[i] = (o.r.transport_layer_bottom - bedload_floor_top(o.c)) / o.c.proppant.diameter();
+    excluded[i] = opt.static_base_diameters > 0 && static_base[i] < opt.static_base_diameters;
   }
 
   // Observations and their weights.
@@ -263,7 +280,7 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     return predict_cell(cells[i].c, cells[i].r, s).flux;
   };
 
-  const HoldOutFit hf = fit_with_hold_out(pr, opt.hold_out);
+  const HoldOutFit hf = fit_with_hold_out(pr, opt.hold_out, excluded);
   const LeastSquaresFit& f = hf.fit;
   const double birge2 = f.dof > 0 ? std::max(1.0, f.chi2 / static_cast<double>(f.dof)) : 1.0; // see the header
   for (std::size_t j = 0; j < free.size(); ++j) {
@@ -292,16 +309,21 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
   out.hold_out_max_relative = hf.held_max_relative;
   for (std::size_t i : hf.kept) out.fitted_ids.push_back(cells[i].id);
   for (std::size_t i : hf.held) out.held_ids.push_back(cells[i].id);
+  for (std::size_t i = 0; i < cells.size(); ++i)
+    if (excluded[i]) out.excluded_ids.push_back(cells[i].id);
 
-  // Every run at the fitted coefficients, and the range the runs cover.
+  // Every run at the fitted coefficients, and the range the runs used cover.
   closures::SetInputRange& rg = out.range;
+  bool first = true;
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const auto& o = cells[i];
     const auto p = predict_cell(o.c, o.r, set);
     const double d = o.c.proppant.diameter();
     CellFitRow row;
     row.id = o.id;
-    row.held_out = opt.hold_out.held_out(i);
+    row.excluded = excluded[i];
+    row.held_out = !excluded[i] && opt.hold_out.held_out(i);
+    row.static_base = static_base[i];
     row.flux = o.r.flux;
     row.flux_stderr = o.r.flux_stderr;
     row.flux_star = o.r.flux / sqrt_rgd3(o);
@@ -322,7 +344,7 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     row.cell_bed_shear = o.r.bed_shear;
     row.rom_bed_shear = rho_f * p.friction.tau_bank_over_rho;
     out.rows.push_back(row);
-    const bool first = i == 0;
+    if (excluded[i]) continue;
     const Contacts& k = o.c.contacts;
     rg.gap_diameters = widen(rg.gap_diameters, row.gap_diameters, first);
     rg.flow_rate = widen(rg.flow_rate, row.flow_rate, first);
@@ -335,6 +357,7 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     rg.pw_static_friction = widen(rg.pw_static_friction, k.pw_static_friction, first);
     rg.pw_rolling_friction = widen(rg.pw_rolling_friction, k.pw_rolling_friction, first);
     rg.pw_restitution = widen(rg.pw_restitution, k.pw_restitution, first);
+    first = false;
   }
   return out;
 }
@@ -403,9 +426,10 @@ std::string fitted_set_toml(const ClosureFit& fit, std::string_view base_text, c
       "provenance",
       fmt::format("propdune {} (commit {}) calibrate closures {} on {}: {} fitted by weighted least squares in the "
                   "ROM's variables to {} periodic bedload cell runs ({} held out: rms {:.3g} m^2/s, max relative "
-                  "{:.3g}); {}; every other coefficient from the base set '{}'",
+                  "{:.3g}; {} excluded by the validity rule: transport layer within {:g} d of the floor); {}; every other coefficient from the base set '{}'",
                   prov.version, prov.git_commit, prov.matrix, prov.date, fitted, fit.fitted_ids.size(),
-                  fit.held_ids.size(), fit.hold_out_rms, fit.hold_out_max_relative, repose_words, fit.base_set));
+                  fit.held_ids.size(), fit.hold_out_rms, fit.hold_out_max_relative, fit.excluded_ids.size(),
+                  fit.static_base_diameters, repose_words, fit.base_set));
 
   toml::table ft;
   for (const auto& c : fit.coefficients) {
@@ -427,6 +451,8 @@ std::string fitted_set_toml(const ClosureFit& fit, std::string_view base_text, c
   ft.insert_or_assign("runs_held_out", static_cast<int64_t>(fit.held_ids.size()));
   ft.insert_or_assign("run_ids", id_array(fit.fitted_ids));
   ft.insert_or_assign("held_out_ids", id_array(fit.held_ids));
+  ft.insert_or_assign("static_base_diameters", fit.static_base_diameters);
+  ft.insert_or_assign("excluded_ids", id_array(fit.excluded_ids));
   root.insert_or_assign("fit", std::move(ft));
 
   const auto& r = fit.range;
@@ -479,6 +505,8 @@ json closure_fit_json(const ClosureFit& fit) {
     rows.push_back({{"id", r.id},
                     {"held_out", r.held_out},
                     {"no_transport", r.no_transport},
+                    {"excluded", r.excluded},
+                    {"static_base_diameters", r.static_base},
                     {"gap_diameters", r.gap_diameters},
                     {"flow_rate_m2_per_s", r.flow_rate},
                     {"shields_cell", r.shields_cell},
@@ -510,6 +538,7 @@ json closure_fit_json(const ClosureFit& fit) {
             {"hold_out_max_relative", fit.hold_out_max_relative},
             {"fitted_ids", fit.fitted_ids},
             {"held_out_ids", fit.held_ids},
+            {"validity", {{"static_base_diameters", fit.static_base_diameters}, {"excluded_ids", fit.excluded_ids}}},
             {"runs", rows}};
   if (fit.repose)
     j["repose"] = {{"a0_deg", fit.repose->a0},       {"a1_deg", fit.repose->a1},       {"a2_deg", fit.repose->a2},

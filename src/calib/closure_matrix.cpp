@@ -292,7 +292,7 @@ ClosureMatrix read_closure_matrix(const std::filesystem::path& file) {
   if (const toml::node* fn = root.get("fit")) {
     const toml::table* t = fn->as_table();
     if (!t) rd.fail("[fit] must be a table (free, relative_floor)");
-    rd.keys(*t, "fit", {"free", "relative_floor", "fixed"});
+    rd.keys(*t, "fit", {"free", "relative_floor", "fixed", "static_base_diameters"});
     if (const toml::node* f = t->get("fixed")) {
       // Coefficients held at a stated value instead of the base set's (a term the data rule out).
       const toml::table* ft = f->as_table();
@@ -331,6 +331,14 @@ ClosureMatrix read_closure_matrix(const std::filesystem::path& file) {
         rd.fail(fmt::format("fit.relative_floor{}: {} is out of range: allowed a number in [0, 1)", where(*f),
                             text_of(*f)));
       m.relative_floor = *d;
+    }
+    if (const toml::node* f = t->get("static_base_diameters")) {
+      auto d = f->value<double>();
+      if (!d || f->is_boolean() || f->is_string() || !(*d >= 0 && *d <= 20))
+        rd.fail(fmt::format("fit.static_base_diameters{}: {} is out of range: allowed a number in [0, 20] (grain "
+                            "diameters; 0 keeps every cell)",
+                            where(*f), text_of(*f)));
+      m.static_base_diameters = *d;
     }
   }
 
@@ -563,6 +571,7 @@ ClosureCalibration calibrate_closures(io::OutputDir& out, const ClosureMatrix& m
   ClosureFitOptions fo;
   fo.free = m.free;
   fo.relative_floor = m.relative_floor;
+  fo.static_base_diameters = m.static_base_diameters;
   fo.fixed = m.fixed;
   fo.hold_out = m.hold_out;
   fo.repose = repose;
@@ -599,7 +608,7 @@ std::string closure_matrix_csv(const ClosureMatrix& m, const ClosureCalibration&
   for (const auto& r : m.runs)
     for (const auto& o : r.overrides)
       if (std::find(keys.begin(), keys.end(), o.key) == keys.end()) keys.push_back(o.key);
-  std::string csv = "id,held_out";
+  std::string csv = "id,held_out,excluded,static_base_diameters";
   for (const auto& k : keys) {
     csv += ',';
     csv += io::csv_field(k);
@@ -612,6 +621,7 @@ std::string closure_matrix_csv(const ClosureMatrix& m, const ClosureCalibration&
     const auto& row = cal.fit.rows[i];
     csv += io::csv_field(row.id);
     csv += row.held_out ? ",1" : ",0";
+    csv += fmt::format(",{},{:.4g}", row.excluded ? 1 : 0, row.static_base);
     for (const auto& k : keys) {
       std::string v;
       for (const auto& o : run.run.overrides)
@@ -656,7 +666,9 @@ json closure_matrix_json(const ClosureMatrix& m, const ClosureCalibration& cal) 
     runs.push_back({{"id", r.run.id},
                     {"index", r.run.index},
                     {"overrides", overrides_json(r.run.overrides)},
-                    {"held_out", m.hold_out.held_out(r.run.index)},
+                    {"held_out", m.hold_out.held_out(r.run.index) &&
+                                     std::find(cal.fit.excluded_ids.begin(), cal.fit.excluded_ids.end(), r.run.id) ==
+                                         cal.fit.excluded_ids.end()},
                     {"done_before", r.done_before},
                     {"saved", "runs/" + r.run.id + ".json"},
                     {"bedload", b}});

@@ -121,10 +121,15 @@ LeastSquaresFit fit_least_squares(const LeastSquaresProblem& pr) {
   return fit;
 }
 
-HoldOutFit fit_with_hold_out(const LeastSquaresProblem& pr, const HoldOut& split) {
+HoldOutFit fit_with_hold_out(const LeastSquaresProblem& pr, const HoldOut& split, const std::vector<bool>& excluded) {
   check_problem(pr);
+  if (!excluded.empty() && excluded.size() != pr.observed.size())
+    throw InputError(fmt::format("least squares: {} exclusion flags for {} points", excluded.size(), pr.observed.size()));
   HoldOutFit out;
-  for (std::size_t i = 0; i < pr.observed.size(); ++i) (split.held_out(i) ? out.held : out.kept).push_back(i);
+  for (std::size_t i = 0; i < pr.observed.size(); ++i) {
+    if (!excluded.empty() && excluded[i]) continue;
+    (split.held_out(i) ? out.held : out.kept).push_back(i);
+  }
   const std::vector<std::size_t>& kept = out.kept;
   LeastSquaresProblem sub = pr;
   sub.observed.clear();

@@ -68,12 +68,16 @@ int cmd_closures(const CalibrateOptions& o) {
   const auto cal = calib::calibrate_closures(out, m, opt, o.write_set);
   const auto& f = cal.fit;
 
-  fmt::print("\n{:<4} {:<44} {:>8} {:>10} {:>11} {:>11} {:>11} {:>9}\n", "", "run", "gap/d", "flow m2/s", "ROM theta",
-             "q_s m2/s", "q_pred", "resid/sd");
+  fmt::print("\n{:<4} {:<44} {:>8} {:>10} {:>11} {:>11} {:>11} {:>9} {:>7}\n", "", "run", "gap/d", "flow m2/s",
+             "ROM theta", "q_s m2/s", "q_pred", "resid/sd", "base/d");
   for (const auto& r : f.rows)
-    fmt::print("{:<4} {:<44} {:>8.3g} {:>10.3g} {:>11.3g} {:>11.3g} {:>11.3g} {:>9.2f}\n",
-               r.held_out ? "out" : (r.no_transport ? "zero" : ""), printable(r.id), r.gap_diameters, r.flow_rate,
-               r.rom_shields, r.flux, r.predicted, r.residual / r.sigma);
+    fmt::print("{:<4} {:<44} {:>8.3g} {:>10.3g} {:>11.3g} {:>11.3g} {:>11.3g} {:>9.2f} {:>7.2f}\n",
+               r.excluded ? "excl" : r.held_out ? "out" : (r.no_transport ? "zero" : ""), printable(r.id),
+               r.gap_diameters, r.flow_rate, r.rom_shields, r.flux, r.predicted, r.residual / r.sigma, r.static_base);
+  if (f.static_base_diameters > 0)
+    fmt::print("excl: {} runs whose transport layer reaches the glued floor (static base under {:g} d; base/d is the 5 %\n"
+               "      flux quantile over the floor layer's top): the whole bed slides, outside the ROM's law; not fitted\n",
+               f.excluded_ids.size(), f.static_base_diameters);
   fmt::print("\n{:<40} {:>12} {:>12} {:>12}\n", "coefficient", "fitted", "std. error", "base");
   for (const auto& c : f.coefficients)
     fmt::print("{:<40} {:>12.5g} {:>12.3g} {:>12.5g}\n", c.name, c.value, c.standard_error, c.start);

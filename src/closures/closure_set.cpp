@@ -136,9 +136,9 @@ void read_array_key(const Spec& p, io::detail::ParamReader<ClosureSet>& r) {
   if (!n) return; // a required one is named by the table's rule
   ClosureSet& s = r.target();
   const toml::array* a = n->as_array();
-  if (p.key == "run_ids" || p.key == "held_out_ids") {
+  if (p.key == "run_ids" || p.key == "held_out_ids" || p.key == "excluded_ids") {
     if (!a) r.fail(p.key, "expected an array of run ids (strings)");
-    auto& ids = p.key == "run_ids" ? s.fit->run_ids : s.fit->held_out_ids;
+    auto& ids = p.key == "run_ids" ? s.fit->run_ids : p.key == "held_out_ids" ? s.fit->held_out_ids : s.fit->excluded_ids;
     for (const auto& e : *a) {
       if (!e.is_string()) r.fail(p.key, fmt::format("expected strings, got {}", io::detail::text_of(e)));
       ids.push_back(r.string_of(p.key, e));
@@ -288,7 +288,12 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
            integer("runs_held_out", 0, 1e6, "Runs held out (not fitted; their error is hold_out_*).",
                    SET_FIT_INT(runs_held_out)),
            special("run_ids", 0, 0, "Ids of the fitted runs (an array of strings)."),
-           special("held_out_ids", 0, 0, "Ids of the held-out runs (an array of strings).")},
+           special("held_out_ids", 0, 0, "Ids of the held-out runs (an array of strings)."),
+           optional_number("static_base_diameters", 0, 20,
+                           "(optional) The cells' validity rule: a cell whose transport layer lies less than this "
+                           "many grain diameters above its glued floor was excluded (0: none).",
+                           SET_FIT(static_base_diameters)),
+           special("excluded_ids", 0, 0, "(optional) Ids of the runs the validity rule excluded (an array of strings).")},
           {"rms_residual_m2_per_s", "chi2_per_dof", "hold_out_rms_m2_per_s", "hold_out_max_relative", "runs_fitted",
            "runs_held_out", "run_ids", "held_out_ids"}),
       optional_table(

@@ -107,6 +107,10 @@ struct BedloadResult {
   double wall_seconds = 0;
 };
 
+/// m, the top of the cell's glued floor layer (its box: 1.05 d_max), the base every bed height
+/// of the cell is measured from.
+double bedload_floor_top(const Case& c);
+
 /// Runs the cell of the case's [bedload] table. Writes (when opt.out_dir is set) bedload.csv
 /// (time series), bedload_profiles.csv, VTK frames, checkpoints (a killed run resumes) and
 /// bedload_summary.json (the commit marker, last).

@@ -27,6 +27,12 @@
 // and the cell's finite size leave unmeasured) and an absolute one at the no-transport resolution
 // q*_0 (1e-4). Cells where transport never started (q* < q*_0) stay in the fit as observations
 // of about 0 with that sigma: the threshold is fitted there.
+// Validity of a cell (optional, ClosureFitOptions::static_base_diameters = s > 0): a cell whose
+// transport layer reaches its glued floor, i.e. whose 5 % flux quantile lies less than s d above
+// the floor layer's top, is excluded (neither fitted nor held out): there the whole mobile bed
+// slides as a plug, its flux is set by the cell's finite bed (bed_depth) and the channel it opens,
+// while the ROM's law is the transport over a deep bank with a static base (docs/design.md
+// section 6.4). Cells without transport stay (they observe the threshold).
 // Repose law (optional): phi_r = a0 + a1 mu_s + a2 sqrt(mu_r) (deg) fitted to a repose sweep's
 // runs at rest with standard errors (the scatter estimated from the residuals), before the
 // transport fit, which then sees the new phi_r.
@@ -113,6 +119,8 @@ struct ClosureFitOptions {
   std::optional<ReposeLawFit> repose{};   // applied to the set before the transport fit
   /// Coefficients held at a stated value (not the base set's, not fitted): a term the data rule out.
   std::vector<std::pair<std::string, double>> fixed{};
+  /// s of the validity rule (see the header), in grain diameters; 0: every cell is used.
+  double static_base_diameters = 0;
 };
 
 struct FittedCoefficient {
@@ -125,6 +133,8 @@ struct CellFitRow {
   std::string id;
   bool held_out = false;
   bool no_transport = false;   // q* < q*_0
+  bool excluded = false;       // outside the validity rule: not fitted, not held out
+  double static_base = 0;      // (transport-layer bottom - floor-layer top) / d; 0 without transport
   double gap_diameters = 0;    // the cell's packed gap H - h (the ROM's open gap) / d
   double flow_rate = 0;        // m^2/s
   double shields_cell = 0;     // the cell's theta
@@ -156,9 +166,10 @@ struct ClosureFit {
   std::size_t dof = 0;
   int iterations = 0;
   double hold_out_rms = 0, hold_out_max_relative = 0;
-  std::vector<std::string> fitted_ids, held_ids;
+  std::vector<std::string> fitted_ids, held_ids, excluded_ids;
+  double static_base_diameters = 0; // the validity rule's s (0: none)
   std::vector<std::pair<std::string, double>> fixed; // held at these values (written into the set)
-  closures::SetInputRange range; // of every run (fitted and held out)
+  closures::SetInputRange range; // of the runs fitted and held out (not the excluded ones)
   double relative_floor = 0, no_transport_flux_star = 0;
 };
 

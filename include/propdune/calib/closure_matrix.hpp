@@ -17,6 +17,8 @@
 //                                        set reports with the fit's errors (calib/closure_report.hpp)
 //   [fit]     free = ["saltation.K", ...] (optional) the coefficients fitted; all three by default
 //             relative_floor = 0.05      (optional) the weights' relative floor
+//             static_base_diameters = 1.5 (optional) exclude cells whose transport layer reaches
+//                                        the glued floor (closure_fit.hpp; 0 = off, the default)
 //             fixed = { "creep.K" = 0 }  (optional) coefficients held at a value (a term the data
 //                                        rule out), not the base set's
 // Each override sets a key the case file declares (core/params.hpp) in the base case's parsed TOML,
@@ -80,6 +82,7 @@ struct ClosureMatrix {
   std::vector<std::string> free; // empty: default_free_coefficients()
   std::vector<std::pair<std::string, double>> fixed; // [fit] fixed: held at these values, not fitted
   double relative_floor = 0.05;
+  double static_base_diameters = 0; // [fit] static_base_diameters: the cells' validity rule (0: off)
   Case base;
 };
 

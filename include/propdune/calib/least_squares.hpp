@@ -57,7 +57,10 @@ struct HoldOutFit {
   double held_max_relative = 0;        // max |y_i - f_i| / |y_i| on them (y_i != 0)
 };
 
-/// Fits on the points `split` keeps and evaluates the model on the ones it holds out.
-HoldOutFit fit_with_hold_out(const LeastSquaresProblem& problem, const HoldOut& split);
+/// Fits on the points `split` keeps and evaluates the model on the ones it holds out. Points with
+/// `excluded[i]` true (an empty mask: none) are neither fitted nor held out: outside what the
+/// model describes, by a rule stated before the fit.
+HoldOutFit fit_with_hold_out(const LeastSquaresProblem& problem, const HoldOut& split,
+                             const std::vector<bool>& excluded = {});
 
 } // namespace propdune::calib

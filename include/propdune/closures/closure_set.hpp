@@ -44,6 +44,10 @@ struct SetFitRecord {
   int runs_fitted = 0, runs_held_out = 0;
   std::vector<std::string> run_ids;  // fitted runs
   std::vector<std::string> held_out_ids;
+  // The cells' validity rule (calib/closure_fit.hpp): the static base it asked for (grain
+  // diameters; 0: none) and the runs it excluded (neither fitted nor held out).
+  double static_base_diameters = 0;
+  std::vector<std::string> excluded_ids;
 };
 
 /// [range] of a fitted set: the range of each input its matrix covered. The ROM warns outside it.
