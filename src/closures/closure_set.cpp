@@ -100,6 +100,12 @@ Spec optional_number(std::string_view key, double lo, double hi, std::string_vie
   p.derive = [](const SetScope&) { return std::optional<ParamValue>{}; };
   return p;
 }
+/// A key that may be absent, read as `absent` says (the field's default value).
+Spec with_default(Spec p, std::string_view absent) {
+  p.default_text = absent;
+  p.derive = [](const SetScope&) { return std::optional<ParamValue>{}; };
+  return p;
+}
 /// A key read by the set's own code (an array): a [min, max] pair or a list of run ids.
 Spec special(std::string_view key, double lo, double hi, std::string_view doc) {
   return Spec{key, K::special, units::Dim::dimensionless, {}, lo, hi, doc, {}, "required", {}};
@@ -289,11 +295,13 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
                    SET_FIT_INT(runs_held_out)),
            special("run_ids", 0, 0, "Ids of the fitted runs (an array of strings)."),
            special("held_out_ids", 0, 0, "Ids of the held-out runs (an array of strings)."),
-           optional_number("static_base_diameters", 0, 20,
-                           "(optional) The cells' validity rule: a cell whose transport layer lies less than this "
-                           "many grain diameters above its glued floor was excluded (0: none).",
-                           SET_FIT(static_base_diameters)),
-           special("excluded_ids", 0, 0, "(optional) Ids of the runs the validity rule excluded (an array of strings).")},
+           with_default(number("static_base_diameters", 0, 20,
+                               "The cells' validity rule: a cell whose transport layer lies less than this many "
+                               "grain diameters above its glued floor was excluded.",
+                               SET_FIT(static_base_diameters)),
+                        "0: no rule"),
+           with_default(special("excluded_ids", 0, 0, "Ids of the runs the validity rule excluded (an array of strings)."),
+                        "none")},
           {"rms_residual_m2_per_s", "chi2_per_dof", "hold_out_rms_m2_per_s", "hold_out_max_relative", "runs_fitted",
            "runs_held_out", "run_ids", "held_out_ids"}),
       optional_table(
