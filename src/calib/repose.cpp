@@ -35,8 +35,6 @@ constexpr double margin = 0.002, top_margin = 0.005; // m: the DEM domain around
 // Threads pay only on a large pile: below this many grains their synchronisation costs more
 // than the contacts (measured on 2 cores), so "all cores" means one thread here.
 constexpr std::size_t threads_from_grains = 2000;
-constexpr double rest_quantile = 0.99; // of the grains' speeds, below repose.rest_speed at rest
-constexpr double rest_after_gate = 0.05; // s after the gate before a pile may count as at rest
 constexpr double crest_fraction = 0.95; // the slope starts where the top falls below 95 % of H
 constexpr double fit_from = 0.15, fit_to = 0.85; // the line fit's band, fractions of H
 } // namespace
@@ -99,12 +97,16 @@ double speed_percentile(const dem::System& s, double q) {
   std::vector<double> v;
   v.reserve(s.particles().size());
   for (const auto& u : s.particles().v) v.push_back(u.norm());
+  return speed_quantile(std::move(v), q);
+}
+} // namespace
+
+double speed_quantile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1));
   std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
   return v[k];
 }
-} // namespace
 
 ReposeBuild build_repose(const Case& c) {
   const ReposeTest& t = c.repose;

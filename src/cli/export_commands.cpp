@@ -38,6 +38,10 @@ int cmd_import(const PeerCli& o) {
   fmt::print("propdune {} import liggghts: collapse test of case '{}' from {} (step {}, {:.4g} s after the gate, {} "
              "grains)\n",
              PROPDUNE_VERSION, printable(c.name), printable(o.dir), r.step, r.time, r.grains);
+  if (!r.complete)
+    fmt::print("  warning: the last dump is step {} of the deck's {}: LIGGGHTS stopped before the end (killed, or "
+               "still running?); the pile is measured where it stopped\n",
+               r.step, r.deck_steps);
   if (r.lost > 0) fmt::print("  note: {} grains of the build are not in the dump (they left the domain)\n", r.lost);
   fmt::print("  angle of repose: Eq. 5 {:.2f} deg, surface fit {:.2f} deg (pile height {:.4g} m, slope length {:.4g} "
              "m)\n  99th-percentile speed {:.3g} m/s: {}\n",
@@ -54,6 +58,8 @@ int cmd_import(const PeerCli& o) {
                               {"p99_speed_m_s", r.p99_speed},
                               {"time_after_gate_s", r.time},
                               {"step", r.step},
+                              {"deck_steps", r.deck_steps},
+                              {"complete", r.complete},
                               {"grains", r.grains},
                               {"lost", r.lost}}}};
   io::OutputDir out(o.dir);

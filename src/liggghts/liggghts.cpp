@@ -24,7 +24,6 @@ constexpr double liggghts_min_young = 5e6; // Pa: LIGGGHTS refuses a softer mate
 // the seed's centre-to-contact distance (dem/contact_law.hpp). The grain-grain coefficient is
 // written doubled so that the two torques are equal; on a wall both levers are the grain's R.
 constexpr double rolling_lever_factor = 2.0;
-constexpr double min_time_after_gate = 0.05; // s: as calib::run_repose, a pile is not at rest before it
 
 /// Shortest text that reads back to the same double.
 std::string exact(double v) { return fmt::format("{}", v); }
@@ -55,6 +54,20 @@ std::string wall_id(const std::string& name) {
 
 } // namespace
 
+namespace {
+/// The deck's steps: with the gate, after it, and between dumps (export and import agree on them).
+struct DeckSchedule {
+  long settle_steps, run_steps, dump_every;
+};
+DeckSchedule deck_schedule(const Case& c, double dt) {
+  const ReposeTest& t = c.repose;
+  const long settle = std::lround(t.settle_time / dt);
+  const long run = std::lround((t.settle_time + t.max_time) / dt) - settle;
+  const double interval = c.dem.output_interval > 0 ? c.dem.output_interval : (t.settle_time + t.max_time) / 50;
+  return {settle, run, std::max(1L, std::lround(interval / dt))};
+}
+} // namespace
+
 ExportedDeck export_deck(const Case& c, Experiment experiment, const fs::path& dir) {
   (void)experiment; // one experiment so far: the collapse test
   const calib::ReposeBuild b = calib::build_repose(c);
@@ -77,11 +90,7 @@ ExportedDeck export_deck(const Case& c, Experiment experiment, const fs::path& d
   io::make_folder(dir);
   ExportedDeck out;
   const double dt = e.settings.dt;
-  const ReposeTest& t = c.repose;
-  const long settle_steps = std::lround(t.settle_time / dt);
-  const long run_steps = std::lround((t.settle_time + t.max_time) / dt) - settle_steps;
-  const double interval = c.dem.output_interval > 0 ? c.dem.output_interval : (t.settle_time + t.max_time) / 50;
-  const long dump_every = std::max(1L, std::lround(interval / dt));
+  const auto [settle_steps, run_steps, dump_every] = deck_schedule(c, dt);
   out.steps = settle_steps + run_steps;
   out.grains = b.grains.size();
 
@@ -283,10 +292,13 @@ ImportedRepose import_repose(const Case& c, const fs::path& dir) {
   ImportedRepose r;
   r.step = f.step;
   r.time = static_cast<double>(f.step) * b.engine.settings.dt - c.repose.settle_time;
-  if (r.time < min_time_after_gate)
+  if (r.time < calib::rest_after_gate)
     throw InputError(fmt::format("{}: the last dump is {:.3g} s after the gate is lifted; a pile is measured from "
                                  "{:g} s after it (propdune's rule): run the deck to its end",
-                                 files.back().string(), r.time, min_time_after_gate));
+                                 files.back().string(), r.time, calib::rest_after_gate));
+  const DeckSchedule sched = deck_schedule(c, b.engine.settings.dt);
+  r.deck_steps = sched.settle_steps + sched.run_steps;
+  r.complete = f.step + sched.dump_every > r.deck_steps; // the deck's last dump (or its very last step)
   r.lost = b.grains.size() - f.x.size();
   r.grains = f.x.size();
   std::vector<dem::Vec3> x;
@@ -301,11 +313,7 @@ ImportedRepose import_repose(const Case& c, const fs::path& dir) {
   r.angle_fit = a.angle_fit;
   r.H = a.H;
   r.L = a.L;
-  if (!speed.empty()) {
-    const auto k = static_cast<std::size_t>(0.99 * static_cast<double>(speed.size() - 1));
-    std::nth_element(speed.begin(), speed.begin() + static_cast<long>(k), speed.end());
-    r.p99_speed = speed[k];
-  }
+  r.p99_speed = calib::speed_quantile(std::move(speed), calib::rest_quantile);
   r.at_rest = r.p99_speed < c.repose.rest_speed;
   return r;
 }

@@ -56,6 +56,15 @@ awk -v n="$n" -v step="$steps" 'BEGIN {print "ITEM: TIMESTEP"; print step; print
 "$bin" import liggghts "$tmp/run" --case "$tmp/small.toml" >"$tmp/imp.txt" 2>&1 || fail "import exited $?: $(cat "$tmp/imp.txt")"
 grep -q "step $steps" "$tmp/imp.txt" && grep -q "at rest" "$tmp/imp.txt" || fail "import: $(cat "$tmp/imp.txt")"
 [[ -s "$tmp/run/import_summary.json" ]] || fail "import wrote no import_summary.json"
+! grep -q "stopped before the end" "$tmp/imp.txt" || fail "a complete run warned: $(cat "$tmp/imp.txt")"
+# A run that stopped half-way after the gate: measured, and warned of.
+read -r settle run < <(awk '/^run /{r[n++] = $2} END {print r[0], r[1]}' "$deck")
+half=$((settle + run / 2))
+mkdir -p "$tmp/half"
+sed "2s/.*/$half/" "$tmp/run/dump.$steps.liggghts" >"$tmp/half/dump.$half.liggghts"
+"$bin" import liggghts "$tmp/half" --case "$tmp/small.toml" >"$tmp/half.txt" 2>&1 || fail "half run: exit $?: $(cat "$tmp/half.txt")"
+grep -q "step $half of the deck's $steps: LIGGGHTS stopped before the end" "$tmp/half.txt" || fail "half run: $(cat "$tmp/half.txt")"
+grep -q '"complete": false' "$tmp/half/import_summary.json" || fail "half run: summary $(cat "$tmp/half/import_summary.json")"
 # Before the gate is lifted (step 100) a pile is not measured.
 mkdir -p "$tmp/early"
 sed '2s/.*/100/' "$tmp/run/dump.$steps.liggghts" >"$tmp/early/dump.100.liggghts"

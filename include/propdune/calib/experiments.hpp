@@ -101,4 +101,12 @@ struct PileAngles {
 };
 PileAngles pile_angles(const std::vector<double>& profile, double bin, double grain_diameter);
 
+/// The collapse test's rule for a pile at rest, one rule for every engine: from `rest_after_gate`
+/// after the gate is lifted, the `rest_quantile` of the grains' speeds below repose.rest_speed (a
+/// few rattlers at the surface may still move).
+inline constexpr double rest_quantile = 0.99;
+inline constexpr double rest_after_gate = 0.05; // s
+/// The `q`-quantile of `speeds` (m/s; reordered); 0 when empty.
+double speed_quantile(std::vector<double> speeds, double q);
+
 } // namespace propdune::calib

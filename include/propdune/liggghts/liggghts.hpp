@@ -62,6 +62,8 @@ std::vector<std::filesystem::path> dump_files(const std::filesystem::path& dir);
 /// than 0.05 s after the gate (propdune's rule).
 struct ImportedRepose {
   long step = 0;
+  long deck_steps = 0;         // the steps the case's deck runs
+  bool complete = false;       // the last dump is the deck's last: LIGGGHTS ran to the end
   double time = 0;             // s after the gate was lifted
   std::size_t grains = 0;
   std::size_t lost = 0;        // grains of the build not in the dump (left the domain)
