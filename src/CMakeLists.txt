@@ -77,3 +77,9 @@ install(TARGETS propdune)
 # from /proc/self/exe (an uninstalled build falls back to the source tree's closures/).
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/closures/ DESTINATION share/propdune/closures
         FILES_MATCHING PATTERN "*.toml")
+# The validation cases and references that `propdune validate` reads (validate::validation_dir(),
+# the same lookup): case files, reference CSVs, the bedload matrices; not the measured results.
+# Some suites run the bundled examples (../examples from validation/), installed beside it.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/validation/ DESTINATION share/propdune/validation
+        FILES_MATCHING PATTERN "*.toml" PATTERN "*.csv" PATTERN "results" EXCLUDE)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/examples/ DESTINATION share/propdune/examples FILES_MATCHING PATTERN "*.toml")

@@ -373,18 +373,7 @@ CreepParams ClosureSet::creep_params(const Case& c) const {
                      c.numerics.gravity};
 }
 
-std::filesystem::path closures_dir() {
-  if (const char* env = std::getenv("PROPDUNE_CLOSURES"); env && *env) return env;
-  // Installed: <prefix>/bin/propdune next to <prefix>/share/propdune/closures.
-  std::error_code ec;
-  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    const auto installed = exe.parent_path().parent_path() / "share" / "propdune" / "closures";
-    if (std::filesystem::is_directory(installed, ec)) return installed;
-  }
-  // An uninstalled build: the source tree's closures/.
-  return std::filesystem::path(PROPDUNE_SOURCE_DIR) / "closures";
-}
+std::filesystem::path closures_dir() { return io::bundled_data_dir("closures", "PROPDUNE_CLOSURES"); }
 
 std::vector<std::string> available_closure_sets() {
   std::vector<std::string> names;

@@ -2,6 +2,7 @@
 // followed, exclusive creation, fsync of file and folder, advisory lock) are not in <filesystem>.
 #include "propdune/io/files.hpp"
 
+#include <cstdlib>
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
@@ -230,6 +231,17 @@ void make_folder(const std::filesystem::path& dir) {
   if (ec) throw FileError(fmt::format("{}: cannot create the folder: {}", printable(dir.string()), ec.message()));
   if (!std::filesystem::is_directory(dir, ec))
     throw FileError(fmt::format("{}: cannot create the folder: a file of that name is in the way", printable(dir.string())));
+}
+
+std::filesystem::path bundled_data_dir(std::string_view folder, const char* env_var) {
+  if (const char* env = std::getenv(env_var); env && *env) return env;
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const auto installed = exe.parent_path().parent_path() / "share" / "propdune" / folder;
+    if (std::filesystem::is_directory(installed, ec)) return installed;
+  }
+  return std::filesystem::path(PROPDUNE_SOURCE_DIR) / folder;
 }
 
 } // namespace propdune::io

@@ -514,15 +514,6 @@ const QuantityDecl* find_quantity(const Suite& suite, std::string_view quantity)
   return nullptr;
 }
 
-fs::path validation_dir() {
-  if (const char* env = std::getenv("PROPDUNE_VALIDATION"); env && *env) return env;
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    const auto installed = exe.parent_path().parent_path() / "share" / "propdune" / "validation";
-    if (fs::is_directory(installed, ec)) return installed;
-  }
-  return fs::path(PROPDUNE_SOURCE_DIR) / "validation";
-}
+fs::path validation_dir() { return io::bundled_data_dir("validation", "PROPDUNE_VALIDATION"); }
 
 } // namespace propdune::validate
