@@ -164,6 +164,15 @@ TEST_CASE("closure fit: the ROM's coefficients recovered from cells of its own l
     CHECK(std::abs(c.start - expect[j]) > 3 * c.standard_error); // the fit had to move
   }
   CHECK(fit.chi2_per_dof == Approx(1.0).margin(0.8));
+  // The base set as it stands misfits cells of another law; the truth as the base fits as well as the fit.
+  CHECK(fit.base_error.chi2_per_dof > 10 * fit.chi2_per_dof);
+  CHECK(fit.base_error.rms > 2 * fit.rms);
+  {
+    const auto from_truth = calib::fit_closures(truth, cells, synthetic_options());
+    // The fit is the weighted least-squares minimum: no set, the truth included, has a smaller chi2.
+    CHECK(from_truth.base_error.chi2_per_dof >= from_truth.chi2_per_dof * (1 - 1e-9));
+    CHECK(from_truth.base_error.chi2_per_dof == Approx(from_truth.chi2_per_dof).epsilon(0.3));
+  }
   // The fitted set is the ROM's: its prediction at a cell is the fit's row.
   const auto p = calib::predict_cell(cells[4].c, cells[4].r, fit.set);
   CHECK(p.flux == Approx(fit.rows[4].predicted).epsilon(1e-12));

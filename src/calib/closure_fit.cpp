@@ -312,6 +312,25 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
   for (std::size_t i = 0; i < cells.size(); ++i)
     if (excluded[i]) out.excluded_ids.push_back(cells[i].id);
 
+  // The base set as it stands, on the same runs and weights.
+  {
+    double sum2 = 0, chi2 = 0, held2 = 0;
+    for (std::size_t i : hf.kept) {
+      const double r = cells[i].r.flux - predict_cell(cells[i].c, cells[i].r, base).flux;
+      sum2 += r * r;
+      chi2 += (r / sigma[i]) * (r / sigma[i]);
+    }
+    for (std::size_t i : hf.held) {
+      const double r = cells[i].r.flux - predict_cell(cells[i].c, cells[i].r, base).flux;
+      held2 += r * r;
+      if (cells[i].r.flux != 0)
+        out.base_error.hold_out_max_relative = std::max(out.base_error.hold_out_max_relative, std::abs(r / cells[i].r.flux));
+    }
+    if (!hf.kept.empty()) out.base_error.rms = std::sqrt(sum2 / static_cast<double>(hf.kept.size()));
+    if (f.dof > 0) out.base_error.chi2_per_dof = chi2 / static_cast<double>(f.dof);
+    if (!hf.held.empty()) out.base_error.hold_out_rms = std::sqrt(held2 / static_cast<double>(hf.held.size()));
+  }
+
   // Every run at the fitted coefficients, and the range the runs used cover.
   closures::SetInputRange& rg = out.range;
   bool first = true;
@@ -539,6 +558,10 @@ json closure_fit_json(const ClosureFit& fit) {
             {"fitted_ids", fit.fitted_ids},
             {"held_out_ids", fit.held_ids},
             {"validity", {{"static_base_diameters", fit.static_base_diameters}, {"excluded_ids", fit.excluded_ids}}},
+            {"base_set_error", {{"rms_residual_m2_per_s", fit.base_error.rms},
+                                {"chi2_per_dof", fit.base_error.chi2_per_dof},
+                                {"hold_out_rms_m2_per_s", fit.base_error.hold_out_rms},
+                                {"hold_out_max_relative", fit.base_error.hold_out_max_relative}}},
             {"runs", rows}};
   if (fit.repose)
     j["repose"] = {{"a0_deg", fit.repose->a0},       {"a1_deg", fit.repose->a1},       {"a2_deg", fit.repose->a2},

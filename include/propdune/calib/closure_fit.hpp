@@ -170,6 +170,12 @@ struct ClosureFit {
   double static_base_diameters = 0; // the validity rule's s (0: none)
   std::vector<std::pair<std::string, double>> fixed; // held at these values (written into the set)
   closures::SetInputRange range; // of the runs fitted and held out (not the excluded ones)
+  /// The base set as it stands (no coefficient fitted or fixed) on the same runs and weights: is
+  /// the fit better than the set a user would otherwise run?
+  struct BaseSetError {
+    double rms = 0, chi2_per_dof = 0;                  // on the runs fitted (dof as the fit's)
+    double hold_out_rms = 0, hold_out_max_relative = 0; // on the runs held out
+  } base_error;
   double relative_floor = 0, no_transport_flux_star = 0;
 };
 
