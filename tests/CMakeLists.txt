@@ -65,5 +65,11 @@ add_test(NAME peer_collapse_liggghts
 add_test(NAME peer_collapse_liggghts_cdt
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/peer/collapse.sh $<TARGET_FILE:propdune> ${PROJECT_SOURCE_DIR}
                  constant-torque)
-set_tests_properties(peer_collapse_liggghts peer_collapse_liggghts_cdt PROPERTIES LABELS peer TIMEOUT 900
-                     SKIP_RETURN_CODE 77)
+# The bounce test in both engines, at the case's pw restitution (0.6) and at 0.24: the
+# restitution within 1 % (tests/peer/bounce.sh; a few seconds each).
+add_test(NAME peer_bounce_liggghts
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/peer/bounce.sh $<TARGET_FILE:propdune> ${PROJECT_SOURCE_DIR})
+add_test(NAME peer_bounce_liggghts_e024
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/peer/bounce.sh $<TARGET_FILE:propdune> ${PROJECT_SOURCE_DIR} 0.24)
+set_tests_properties(peer_collapse_liggghts peer_collapse_liggghts_cdt peer_bounce_liggghts peer_bounce_liggghts_e024
+                     PROPERTIES LABELS peer TIMEOUT 900 SKIP_RETURN_CODE 77)

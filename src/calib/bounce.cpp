@@ -31,10 +31,11 @@ constexpr double margin = 0.05;     // m: the DEM domain around the grain's path
 constexpr double time_margin = 0.01; // s: run past the deeper landing's free-fall time
 } // namespace
 
-BounceResult run_bounce(const Case& c, const ExperimentOptions& opt) {
+BounceBuild build_bounce(const Case& c) {
   const double d = c.proppant.diameter(), r = 0.5 * d;
   const BounceTest& b = c.bounce;
-  EngineSetup e = engine_setup(c, r);
+  BounceBuild out{engine_setup(c, r), {}, Vec3::Zero(), r, 0.0};
+  EngineSetup& e = out.engine;
   const double g = c.numerics.gravity;
   // The grain's path: it falls H, rebounds, and crosses the depths H1 and H2 below the impact.
   const double reach = 4 * (b.drop_height + b.depth2) + margin;
@@ -57,20 +58,31 @@ BounceResult run_bounce(const Case& c, const ExperimentOptions& opt) {
       e.settings.dt = e.derived.dt = t_c / steps_per_contact;
     }
   }
-  dem::System s = e.make_system();
   const double th = b.plate_angle;
-  dem::Wall plate;
+  dem::Wall& plate = out.plate;
   plate.name = "inclined plate";
   plate.material = 1;
   plate.normal = Vec3(std::sin(th), 0, std::cos(th)); // rebound towards +x
   plate.u_axis = Vec3(std::cos(th), 0, -std::sin(th));
   plate.half_u = plate.half_w = 3 * d; // a small plate: the grain cannot come back to it
-  s.add_wall(plate);
   const double z_contact = r / std::cos(th); // centre height at first touch, on the line x = 0
-  s.add_particle(Vec3(0, 0, z_contact + b.drop_height), Vec3::Zero(), r, 0);
+  out.start = Vec3(0, 0, z_contact + b.drop_height);
+  out.duration = std::sqrt(2 * b.drop_height / g) + 4 * std::sqrt(2 * (b.depth2 + b.drop_height) / g) + time_margin;
+  return out;
+}
+
+BounceResult run_bounce(const Case& c, const ExperimentOptions& opt) {
+  const BounceTest& b = c.bounce;
+  BounceBuild build = build_bounce(c);
+  const EngineSetup& e = build.engine;
+  const double g = c.numerics.gravity;
+  const double th = b.plate_angle;
+  dem::System s = e.make_system();
+  const dem::Wall& plate = build.plate;
+  s.add_wall(plate);
+  s.add_particle(build.start, Vec3::Zero(), build.radius, 0);
   Recorder rec(opt, c, "bounce", {"t_s", "x_m", "z_m", "vx_m_s", "vz_m_s"});
-  const double fall = std::sqrt(2 * b.drop_height / g);
-  const double total = fall + 4 * std::sqrt(2 * (b.depth2 + b.drop_height) / g) + time_margin;
+  const double total = build.duration;
   const double dt_out = interval_or(c.dem.output_interval, total / default_outputs_per_run);
   bool touched = false, left = false;
   Vec3 x_c = Vec3::Zero(), v_in = Vec3::Zero(), v_out = Vec3::Zero();

@@ -20,20 +20,56 @@ struct PeerCli {
 
 constexpr double to_deg = 180 / std::numbers::pi;
 
+liggghts::Experiment experiment_of(const std::string& name) {
+  return name == "bounce" ? liggghts::Experiment::bounce : liggghts::Experiment::repose;
+}
+const char* experiment_words(const std::string& name) { return name == "bounce" ? "bounce test" : "collapse test"; }
+
+/// import_summary.json in the run folder (the import's commit marker).
+int write_import_summary(const std::string& dir, const nlohmann::json& j) {
+  io::OutputDir out(dir);
+  out.begin_set("import_summary.json");
+  out.commit(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+  fmt::print("wrote {}/import_summary.json\n", printable(dir));
+  return 0;
+}
+
 int cmd_export(const PeerCli& o) {
   const Case c = io::read_case(o.case_file, io::CaseUse::dem);
   io::OutputDir out(o.dir); // locked while the deck is written
-  const auto d = liggghts::export_deck(c, liggghts::Experiment::repose, out.path());
-  fmt::print("propdune {} export liggghts: collapse test of case '{}', {} grains, {} steps\n", PROPDUNE_VERSION,
-             printable(c.name), d.grains, d.steps);
+  const auto d = liggghts::export_deck(c, experiment_of(o.experiment), out.path());
+  fmt::print("propdune {} export liggghts: {} of case '{}', {} grains, {} steps\n", PROPDUNE_VERSION,
+             experiment_words(o.experiment), printable(c.name), d.grains, d.steps);
   for (const auto& n : d.notes) fmt::print("  note: {}\n", printable(n));
   fmt::print("wrote {}/{{{}}}; run it with: mpirun -np N liggghts -in in.liggghts (from that folder)\n",
              printable(out.path().string()), fmt::join(d.files, ", "));
   return 0;
 }
 
+int cmd_import_bounce(const PeerCli& o, const Case& c) {
+  const auto r = liggghts::import_bounce(c, o.dir);
+  fmt::print("propdune {} import liggghts: bounce test of case '{}' from {} ({} dumped states)\n", PROPDUNE_VERSION,
+             printable(c.name), printable(o.dir), r.frames);
+  fmt::print("  virtual lab: S1 = {:.6g} m, S2 = {:.6g} m; Eq. 2: V0 = {:.4g} m/s\n", r.S1, r.S2, r.V0);
+  fmt::print("  e measured (Eqs 2-4) = {:.4f}   given (pw) = {:.4f}   (from the grain's velocity: {:.4f})\n",
+             r.e_measured, r.e_given, r.e_direct);
+  const nlohmann::json j = {{"engine", "LIGGGHTS"},
+                            {"case", c.name},
+                            {"experiment", "bounce"},
+                            {"result",
+                             {{"e_given", r.e_given},
+                              {"e_measured_eqs_2_4", r.e_measured},
+                              {"e_direct", r.e_direct},
+                              {"S1_m", r.S1},
+                              {"S2_m", r.S2},
+                              {"V0_m_s", r.V0},
+                              {"frames", r.frames}}}};
+  return write_import_summary(o.dir, j);
+}
+
 int cmd_import(const PeerCli& o) {
   const Case c = io::read_case(o.case_file, io::CaseUse::dem);
+  if (o.experiment == "bounce") return cmd_import_bounce(o, c);
   const auto r = liggghts::import_repose(c, o.dir);
   fmt::print("propdune {} import liggghts: collapse test of case '{}' from {} (step {}, {:.4g} s after the gate, {} "
              "grains)\n",
@@ -62,11 +98,7 @@ int cmd_import(const PeerCli& o) {
                               {"complete", r.complete},
                               {"grains", r.grains},
                               {"lost", r.lost}}}};
-  io::OutputDir out(o.dir);
-  out.begin_set("import_summary.json");
-  out.commit(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
-  fmt::print("wrote {}/import_summary.json\n", printable(o.dir));
-  return 0;
+  return write_import_summary(o.dir, j);
 }
 
 } // namespace
@@ -75,19 +107,28 @@ void register_export_commands(CLI::App& app, Action& action) {
   static PeerCli o;
   auto* ex = app.add_subcommand("export", "Write a DEM experiment as an input deck for another engine.");
   ex->require_subcommand(1);
-  auto* el = ex->add_subcommand("liggghts", "The collapse test (repose) of a case as a LIGGGHTS deck (in.liggghts, "
-                                            "grains.data: the same grains), run with mpirun -np N liggghts.");
+  auto* el = ex->add_subcommand("liggghts", "A DEM experiment of a case as a LIGGGHTS deck: the collapse test (repose: "
+                                            "in.liggghts, grains.data, the same grains; mpirun -np N liggghts) or the "
+                                            "bounce test (bounce: one grain on the inclined plate, plate.stl).");
   el->add_option("case", o.case_file, "Case file (TOML)")->required()->check(CLI::ExistingFile);
   el->add_option("--out", o.dir, "Output folder")->required();
-  el->add_option("--experiment", o.experiment, "The experiment (repose)")->check(CLI::IsMember({"repose"}));
+  el->add_option("--experiment", o.experiment, "The experiment: repose (default) or bounce")
+      ->check(CLI::IsMember({"repose", "bounce"}));
   el->callback([&action] { action = [] { return cmd_export(o); }; });
 
   auto* im = app.add_subcommand("import", "Read another engine's run back into propdune's measures.");
   im->require_subcommand(1);
-  auto* il = im->add_subcommand("liggghts", "Measure the pile of a LIGGGHTS collapse run (its last dump) as propdune's "
-                                            "collapse test does: Eq. 5 and the surface fit; writes import_summary.json");
-  il->add_option("dir", o.dir, "The LIGGGHTS run folder (dump.<step>.liggghts)")->required()->check(CLI::ExistingDirectory);
+  auto* il = im->add_subcommand("liggghts", "Measure a LIGGGHTS run of an exported deck as propdune measures its own: "
+                                            "the collapse test's pile (its last dump; Eq. 5 and the surface fit) or "
+                                            "the bounce test's restitution (seed Eqs 2-4); writes import_summary.json");
+  il->add_option("dir", o.dir, "The LIGGGHTS run folder (dump.<step>.liggghts, or trajectory.liggghts for bounce)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   il->add_option("--case", o.case_file, "The case file the deck was exported from")->required()->check(CLI::ExistingFile);
+  il->add_option("--experiment", o.experiment,
+                 "The exported experiment: repose (default; the last dump.<step>.liggghts) or bounce "
+                 "(trajectory.liggghts, seed Eqs 2-4)")
+      ->check(CLI::IsMember({"repose", "bounce"}));
   il->callback([&action] { action = [] { return cmd_import(o); }; });
 }
 

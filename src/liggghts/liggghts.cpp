@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "propdune/calib/experiments.hpp"
+#include "propdune/calib/lab_reduction.hpp"
 #include "propdune/core/error.hpp"
 #include "propdune/io/files.hpp"
 
@@ -46,6 +47,9 @@ std::string primitive(const dem::Wall& w) {
   throw InputError(fmt::format("export liggghts: wall '{}' is not axis-aligned (no LIGGGHTS primitive plane)", w.name));
 }
 
+/// The pair and wall contact model: Hertz with tangential history and the case's rolling law.
+std::string contact_model(const dem::EngineSetup& e) { return "model hertz tangential history" + rolling_model(e.settings); }
+
 std::string wall_id(const std::string& name) {
   std::string id;
   for (char ch : name) id += std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
@@ -66,12 +70,9 @@ DeckSchedule deck_schedule(const Case& c, double dt) {
   const double interval = c.dem.output_interval > 0 ? c.dem.output_interval : (t.settle_time + t.max_time) / 50;
   return {settle, run, std::max(1L, std::lround(interval / dt))};
 }
-} // namespace
 
-ExportedDeck export_deck(const Case& c, Experiment experiment, const fs::path& dir) {
-  (void)experiment; // one experiment so far: the collapse test
-  const calib::ReposeBuild b = calib::build_repose(c);
-  const auto& e = b.engine;
+/// What LIGGGHTS refuses or has no equivalent of, named by the case key.
+void check_exportable(const dem::EngineSetup& e) {
   const auto& grain = e.materials.at(0);
   const auto& wall = e.materials.at(1);
   if (grain.young_modulus < liggghts_min_young)
@@ -87,6 +88,65 @@ ExportedDeck export_deck(const Case& c, Experiment experiment, const fs::path& d
                      "R*^2 with k_n = 4/3 E* sqrt(R* delta), propdune's 2.25 S_n mu_r^2 R_r^2 with S_n = 2 E* "
                      "sqrt(R* delta): no one coefficient matches both the torque limit and the stiffness (the peer "
                      "collapse test differs by 2 deg). Export with dem.rolling_model = \"constant-torque\" or \"none\"");
+}
+
+/// The deck's materials, contact model, time step and gravity (one for every experiment).
+std::string deck_physics(const dem::EngineSetup& e) {
+  const auto& grain = e.materials.at(0);
+  const auto& wall = e.materials.at(1);
+  const auto& pp = e.pp;
+  const auto& pw = e.pw;
+  auto pair = [](double grains, double walls) {
+    return fmt::format("{} {} {} {}", exact(grains), exact(walls), exact(walls), exact(walls));
+  };
+  std::string deck = fmt::format(
+      "fix m1 all property/global youngsModulus peratomtype {} {}\n"
+      "fix m2 all property/global poissonsRatio peratomtype {} {}\n"
+      "fix m3 all property/global coefficientRestitution peratomtypepair 2 {}\n"
+      "fix m4 all property/global coefficientFriction peratomtypepair 2 {}\n"
+      "fix m5 all property/global coefficientRollingFriction peratomtypepair 2 {}\n",
+      exact(grain.young_modulus), exact(wall.young_modulus), exact(grain.poisson_ratio), exact(wall.poisson_ratio),
+      pair(pp.restitution, pw.restitution), pair(pp.static_friction, pw.static_friction),
+      pair(rolling_lever_factor * pp.rolling_friction, pw.rolling_friction));
+  deck += fmt::format("pair_style gran {}\npair_coeff * *\ntimestep {}\n", contact_model(e), exact(e.settings.dt));
+  const auto& gv = e.settings.gravity;
+  deck += fmt::format("fix gravity all gravity {} vector {} {} {}\n", exact(gv.norm()), exact(gv.x() / gv.norm()),
+                      exact(gv.y() / gv.norm()), exact(gv.z() / gv.norm()));
+  return deck;
+}
+
+/// grains.data (atom_style granular: id type diameter density x y z) in the engine's domain.
+std::string data_file(const Case& c, const dem::EngineSetup& e, std::string_view what,
+                      const std::vector<dem::Sphere>& grains) {
+  const auto& lo = e.settings.domain_lo;
+  const auto& hi = e.settings.domain_hi;
+  std::string data = fmt::format("LIGGGHTS data file written by propdune {}: {} of case '{}'\n\n{} atoms\n"
+                                 "2 atom types\n\n{} {} xlo xhi\n{} {} ylo yhi\n{} {} zlo zhi\n\nAtoms\n\n",
+                                 PROPDUNE_VERSION, what, printable(c.name), grains.size(), exact(lo.x()), exact(hi.x()),
+                                 exact(lo.y()), exact(hi.y()), exact(lo.z()), exact(hi.z()));
+  const double density = e.materials.at(0).density;
+  for (std::size_t i = 0; i < grains.size(); ++i) {
+    const auto& g = grains[i];
+    data += fmt::format("{} 1 {} {} {} {} {}\n", i + 1, exact(g.diameter), exact(density), exact(g.x.x()),
+                        exact(g.x.y()), exact(g.x.z()));
+  }
+  return data;
+}
+
+/// A deck's opening: its comment (what it is, how to run it), the atom style and the data file,
+/// the neighbour list, and deck_physics.
+std::string deck_head(std::string_view comment, const dem::EngineSetup& e) {
+  return fmt::format("{}atom_style granular\natom_modify map array\nboundary f f f\nnewton off\n"
+                     "communicate single vel yes\nunits si\nread_data grains.data\nneighbor {} bin\n"
+                     "neigh_modify delay 0\n",
+                     comment, exact(e.settings.skin)) +
+         deck_physics(e);
+}
+
+ExportedDeck export_repose(const Case& c, const fs::path& dir) {
+  const calib::ReposeBuild b = calib::build_repose(c);
+  const auto& e = b.engine;
+  check_exportable(e);
   io::make_folder(dir);
   ExportedDeck out;
   const double dt = e.settings.dt;
@@ -94,44 +154,15 @@ ExportedDeck export_deck(const Case& c, Experiment experiment, const fs::path& d
   out.steps = settle_steps + run_steps;
   out.grains = b.grains.size();
 
-  // grains.data: atom_style granular, columns id type diameter density x y z.
-  const auto& lo = e.settings.domain_lo;
-  const auto& hi = e.settings.domain_hi;
-  std::string data = fmt::format("LIGGGHTS data file written by propdune {}: the collapse test of case '{}'\n\n{} atoms\n"
-                                 "2 atom types\n\n{} {} xlo xhi\n{} {} ylo yhi\n{} {} zlo zhi\n\nAtoms\n\n",
-                                 PROPDUNE_VERSION, printable(c.name), b.grains.size(), exact(lo.x()), exact(hi.x()),
-                                 exact(lo.y()), exact(hi.y()), exact(lo.z()), exact(hi.z()));
-  for (std::size_t i = 0; i < b.grains.size(); ++i) {
-    const auto& g = b.grains[i];
-    data += fmt::format("{} 1 {} {} {} {} {}\n", i + 1, exact(g.diameter), exact(grain.density), exact(g.x.x()),
-                        exact(g.x.y()), exact(g.x.z()));
-  }
-  io::write_file_atomic(dir / "grains.data", data);
-
-  const auto& pp = e.pp;
-  const auto& pw = e.pw;
-  auto pair = [](double grains, double walls) {
-    return fmt::format("{} {} {} {}", exact(grains), exact(walls), exact(walls), exact(walls));
-  };
-  const std::string model = "model hertz tangential history" + rolling_model(e.settings);
-  std::string deck = fmt::format(
-      "# LIGGGHTS input written by propdune {} (`propdune export liggghts`): the collapse test (seed\n"
-      "# Energies 2020, 13, 2099, Fig. 5) of the case in grains.data. Run: mpirun -np N liggghts -in in.liggghts\n"
-      "# Type 1: grains; type 2: walls. The 2-2 pair values are never used (no wall-wall contact).\n"
-      "atom_style granular\natom_modify map array\nboundary f f f\nnewton off\ncommunicate single vel yes\n"
-      "units si\nread_data grains.data\nneighbor {} bin\nneigh_modify delay 0\n"
-      "fix m1 all property/global youngsModulus peratomtype {} {}\n"
-      "fix m2 all property/global poissonsRatio peratomtype {} {}\n"
-      "fix m3 all property/global coefficientRestitution peratomtypepair 2 {}\n"
-      "fix m4 all property/global coefficientFriction peratomtypepair 2 {}\n"
-      "fix m5 all property/global coefficientRollingFriction peratomtypepair 2 {}\n",
-      PROPDUNE_VERSION, exact(e.settings.skin), exact(grain.young_modulus), exact(wall.young_modulus),
-      exact(grain.poisson_ratio), exact(wall.poisson_ratio), pair(pp.restitution, pw.restitution),
-      pair(pp.static_friction, pw.static_friction), pair(rolling_lever_factor * pp.rolling_friction, pw.rolling_friction));
-  deck += fmt::format("pair_style gran {}\npair_coeff * *\ntimestep {}\n", model, exact(dt));
-  const auto& gv = e.settings.gravity;
-  deck += fmt::format("fix gravity all gravity {} vector {} {} {}\n", exact(gv.norm()), exact(gv.x() / gv.norm()),
-                      exact(gv.y() / gv.norm()), exact(gv.z() / gv.norm()));
+  io::write_file_atomic(dir / "grains.data", data_file(c, e, "the collapse test", b.grains));
+  const std::string model = contact_model(e);
+  std::string deck = deck_head(
+      fmt::format("# LIGGGHTS input written by propdune {} (`propdune export liggghts`): the collapse test (seed\n"
+                  "# Energies 2020, 13, 2099, Fig. 5) of the case in grains.data. Run: mpirun -np N liggghts -in "
+                  "in.liggghts\n# Type 1: grains; type 2: walls. The 2-2 pair values are never used (no wall-wall "
+                  "contact).\n",
+                  PROPDUNE_VERSION),
+      e);
   std::string gate;
   for (const auto& w : b.walls) {
     deck += fmt::format("fix {} all wall/gran {} primitive type 2 {}\n", wall_id(w.name), model, primitive(w));
@@ -175,6 +206,83 @@ ExportedDeck export_deck(const Case& c, Experiment experiment, const fs::path& d
   return out;
 }
 
+// The bounce test's trajectory is dumped every kBounceDumpInterval (s): the free flights between
+// dumps are parabolas, which import solves exactly, so the interval sets only the file's size.
+constexpr double kBounceDumpInterval = 2e-4;
+constexpr const char* kBounceTrajectory = "trajectory.liggghts";
+
+/// The finite plate as an ASCII STL of two triangles (LIGGGHTS fix mesh/surface), wound about its normal.
+std::string plate_stl(const dem::Wall& w) {
+  const dem::Vec3 n = w.normal, u = w.u_axis, v = n.cross(u);
+  const dem::Vec3 a = w.point - w.half_u * u - w.half_w * v, b = w.point + w.half_u * u - w.half_w * v,
+                  cc = w.point + w.half_u * u + w.half_w * v, d = w.point - w.half_u * u + w.half_w * v;
+  auto vertex = [](const dem::Vec3& x) { return fmt::format("      vertex {} {} {}\n", exact(x.x()), exact(x.y()), exact(x.z())); };
+  auto facet = [&](const dem::Vec3& p, const dem::Vec3& q, const dem::Vec3& r) {
+    return fmt::format("  facet normal {} {} {}\n    outer loop\n{}{}{}    endloop\n  endfacet\n", exact(n.x()),
+                       exact(n.y()), exact(n.z()), vertex(p), vertex(q), vertex(r));
+  };
+  return "solid plate\n" + facet(a, b, cc) + facet(a, cc, d) + "endsolid plate\n";
+}
+
+ExportedDeck export_bounce(const Case& c, const fs::path& dir) {
+  const calib::BounceBuild b = calib::build_bounce(c);
+  const auto& e = b.engine;
+  check_exportable(e);
+  if (!std::isfinite(b.plate.half_u) || !std::isfinite(b.plate.half_w))
+    throw InputError("export liggghts: the bounce plate must be finite (a mesh of two triangles)");
+  io::make_folder(dir);
+  ExportedDeck out;
+  const double dt = e.settings.dt;
+  const long steps = std::lround(b.duration / dt);
+  const long dump_every = std::max(1L, std::lround(kBounceDumpInterval / dt));
+  out.steps = steps;
+  out.grains = 1;
+  io::write_file_atomic(dir / "grains.data",
+                        data_file(c, e, "the bounce test", {dem::Sphere{b.start, 2 * b.radius, 0}}));
+  io::write_file_atomic(dir / "plate.stl", plate_stl(b.plate));
+  const std::string model = contact_model(e);
+  std::string deck = deck_head(
+      fmt::format("# LIGGGHTS input written by propdune {} (`propdune export liggghts --experiment bounce`): the "
+                  "bounce\n# test (seed Energies 2020, 13, 2099, section 2.1.3, Fig. 4) of the case: one grain "
+                  "dropped from rest on\n# the inclined plate (plate.stl). Run: liggghts -in in.liggghts (one grain: "
+                  "one rank).\n# Type 1: the grain; type 2: the plate.\n",
+                  PROPDUNE_VERSION),
+      e);
+  deck += fmt::format("fix plate all mesh/surface file plate.stl type 2\n"
+                      "fix walls all wall/gran {} mesh n_meshes 1 meshes plate\n"
+                      "fix integrate all nve/sphere\n"
+                      "thermo_style custom step atoms ke\nthermo_modify lost ignore norm no\nthermo {}\n"
+                      "dump path all custom {} {} id type radius x y z vx vy vz\n"
+                      "dump_modify path format \"%d %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g\"\n"
+                      "run {}\n",
+                      model, std::max(1L, steps / 20), dump_every, kBounceTrajectory, steps);
+  io::write_file_atomic(dir / "in.liggghts", deck);
+  out.notes.push_back(fmt::format("the grain's path is dumped every {} steps ({:g} s) into {}; import solves the "
+                                  "free flights between dumps exactly (gravity only: no air drag in either engine)",
+                                  dump_every, static_cast<double>(dump_every) * dt, kBounceTrajectory));
+  out.notes.push_back("the plate is a mesh of two triangles (propdune: a finite plane face, no edges)");
+  std::string readme = fmt::format(
+      "# LIGGGHTS deck of propdune's bounce test, case '{}'\n\nWritten by propdune {} (`propdune export liggghts "
+      "--experiment bounce`).\nOne grain, time step {} s, {} steps.\n\nRun, from this folder:\n\n    liggghts -in "
+      "in.liggghts\n\nThen measure the bounce as propdune does (seed Eqs 2-4):\n\n    propdune import liggghts "
+      "THIS_FOLDER --case CASE.toml --experiment bounce\n\nNotes:\n\n",
+      printable(c.name), PROPDUNE_VERSION, exact(dt), steps);
+  for (const auto& n : out.notes) readme += "- " + n + "\n";
+  io::write_file_atomic(dir / "README.md", readme);
+  out.files = {"in.liggghts", "grains.data", "plate.stl", "README.md"};
+  return out;
+}
+
+} // namespace
+
+ExportedDeck export_deck(const Case& c, Experiment experiment, const fs::path& dir) {
+  switch (experiment) {
+  case Experiment::repose: return export_repose(c, dir);
+  case Experiment::bounce: return export_bounce(c, dir);
+  }
+  throw InputError("export liggghts: unknown experiment");
+}
+
 namespace {
 
 std::optional<double> number(std::string_view s) {
@@ -186,8 +294,10 @@ std::optional<double> number(std::string_view s) {
 
 } // namespace
 
-DumpFrame read_dump(const fs::path& file, std::size_t max_bytes) {
-  const std::string text = io::read_regular_file(file, max_bytes, "LIGGGHTS dump");
+namespace {
+/// The frames of a dump file's text, the first only or all of them.
+std::vector<DumpFrame> parse_dump(const fs::path& file, const std::string& text, bool all_frames) {
+  std::vector<DumpFrame> frames;
   std::istringstream in(text);
   std::string line;
   int line_no = 0;
@@ -226,7 +336,6 @@ DumpFrame read_dump(const fs::path& file, std::size_t max_bytes) {
         if (it == names.end()) throw fail(fmt::format("the dump has no column '{}' (export's deck writes it)", want[k]));
         at[k] = static_cast<int>(it - names.begin());
       }
-      std::vector<double*> dst;
       for (std::size_t i = 0; i < n; ++i) {
         if (!next()) throw fail(fmt::format("{} atoms announced, {} read", n, i));
         std::istringstream row(line);
@@ -252,10 +361,24 @@ DumpFrame read_dump(const fs::path& file, std::size_t max_bytes) {
         f.vy.push_back(v[7]);
         f.vz.push_back(v[8]);
       }
-      return f;
+      frames.push_back(std::move(f));
+      if (!all_frames) return frames;
+      f = DumpFrame{};
+      have_n = false;
     }
   }
-  throw InputError(fmt::format("{}: no ITEM: ATOMS section (not a LIGGGHTS dump custom file)", file.string()));
+  if (frames.empty())
+    throw InputError(fmt::format("{}: no ITEM: ATOMS section (not a LIGGGHTS dump custom file)", file.string()));
+  return frames;
+}
+} // namespace
+
+DumpFrame read_dump(const fs::path& file, std::size_t max_bytes) {
+  return parse_dump(file, io::read_regular_file(file, max_bytes, "LIGGGHTS dump"), false).front();
+}
+
+std::vector<DumpFrame> read_dump_frames(const fs::path& file, std::size_t max_bytes) {
+  return parse_dump(file, io::read_regular_file(file, max_bytes, "LIGGGHTS dump"), true);
 }
 
 std::vector<fs::path> dump_files(const fs::path& dir) {
@@ -316,6 +439,103 @@ ImportedRepose import_repose(const Case& c, const fs::path& dir) {
   r.p99_speed = calib::speed_quantile(std::move(speed), calib::rest_quantile);
   r.at_rest = r.p99_speed < c.repose.rest_speed;
   return r;
+}
+
+namespace {
+
+/// A dumped state of the bounce test's grain (s, m, m/s).
+struct GrainState {
+  double t;
+  dem::Vec3 x, v;
+};
+
+/// The smallest tau >= 0 with c0 + b tau + a tau^2 = 0 (a free flight's distance or height as a
+/// function of the time from a state), or nothing. The stable form of the roots (no cancellation).
+std::optional<double> first_root(double a, double b, double c0) {
+  if (a == 0) {
+    if (b == 0) return std::nullopt;
+    const double t = -c0 / b;
+    return t >= 0 ? std::optional<double>(t) : std::nullopt;
+  }
+  const double disc = b * b - 4 * a * c0;
+  if (disc < 0) return std::nullopt;
+  const double q = -0.5 * (b + std::copysign(std::sqrt(disc), b));
+  std::optional<double> best;
+  for (double t : {q / a, q != 0 ? c0 / q : -1.0})
+    if (t >= 0 && (!best || t < *best)) best = t;
+  return best;
+}
+
+} // namespace
+
+ImportedBounce import_bounce(const Case& c, const fs::path& dir) {
+  const calib::BounceBuild b = calib::build_bounce(c);
+  const fs::path file = dir / kBounceTrajectory;
+  // One grain a frame, a few hundred bytes each: 64 MiB holds far more than the deck dumps.
+  const auto frames = read_dump_frames(file, std::size_t{64} << 20);
+  const double dt = b.engine.settings.dt;
+  const dem::Vec3 g = b.engine.settings.gravity;
+  const dem::Vec3 n = b.plate.normal;
+  const double plane = n.dot(b.plate.point), r = b.radius;
+  std::vector<GrainState> path;
+  for (const auto& f : frames) {
+    if (f.x.empty()) break; // the grain left the domain
+    if (f.x.size() != 1)
+      throw InputError(fmt::format("{}: step {} holds {} grains; the bounce deck has one", file.string(), f.step,
+                                   f.x.size()));
+    path.push_back({static_cast<double>(f.step) * dt, dem::Vec3(f.x[0], f.y[0], f.z[0]),
+                    dem::Vec3(f.vx[0], f.vy[0], f.vz[0])});
+  }
+  auto gap = [&](const GrainState& s) { return n.dot(s.x) - plane - r; }; // > 0: not touching
+  // The impact: the last free state moving into the plate before the first free state moving out.
+  std::optional<std::size_t> before, after;
+  for (std::size_t i = 0; i < path.size() && !after; ++i) {
+    if (gap(path[i]) < 0) continue;
+    const double vn = n.dot(path[i].v);
+    if (vn < 0) before = i;
+    else if (vn > 0 && before) after = i;
+  }
+  if (!before || !after)
+    throw InputError(fmt::format("{}: no impact on the plate in {} frames (the run stopped early, or is not this case's "
+                                 "bounce deck)",
+                                 file.string(), path.size()));
+  const double gn = n.dot(g);
+  const GrainState& sb = path[*before];
+  const GrainState& sa = path[*after];
+  // Forward from the last state before: the touch. Backward from the first state after: the end of
+  // the contact, the virtual lab's collision point x_c.
+  const auto tb = first_root(0.5 * gn, n.dot(sb.v), gap(sb));
+  const auto ta = first_root(0.5 * gn, -n.dot(sa.v), gap(sa));
+  if (!tb || !ta) throw InputError(fmt::format("{}: the flights either side of the impact do not meet the plate", file.string()));
+  const dem::Vec3 v_in = sb.v + g * *tb;
+  const dem::Vec3 x_c = sa.x - sa.v * *ta + 0.5 * g * (*ta * *ta);
+  const dem::Vec3 v_out = sa.v - g * *ta;
+  ImportedBounce out;
+  out.frames = static_cast<long>(path.size());
+  out.e_given = c.contacts.pw_restitution;
+  out.e_direct = n.dot(v_out) / -n.dot(v_in);
+  // The landings: the flight from the last state above each depth, solved for the crossing.
+  auto landing = [&](double depth) -> double {
+    const double z = x_c.z() - depth;
+    for (std::size_t i = *after + 1; i < path.size(); ++i) {
+      if (path[i].x.z() > z) continue;
+      const GrainState& s = path[i - 1];
+      const auto t = first_root(0.5 * g.z(), s.v.z(), s.x.z() - z);
+      if (!t) break;
+      return s.x.x() + s.v.x() * *t + 0.5 * g.x() * *t * *t - x_c.x();
+    }
+    throw InputError(fmt::format("{}: the grain does not fall {:g} m below the collision point within the dumps "
+                                 "(the run stopped early?)",
+                                 file.string(), depth));
+  };
+  const BounceTest& bt = c.bounce;
+  out.S1 = landing(bt.depth1);
+  out.S2 = landing(bt.depth2);
+  const auto red = calib::reduce_bounce({bt.drop_height, bt.depth1, bt.depth2, out.S1, out.S2, bt.plate_angle,
+                                         c.numerics.gravity});
+  out.e_measured = red.e;
+  out.V0 = red.V0;
+  return out;
 }
 
 } // namespace propdune::liggghts

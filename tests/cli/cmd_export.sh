@@ -85,5 +85,62 @@ rc=0
 err=$("$bin" import liggghts "$tmp/run" --case "$tmp/small.toml" 2>&1) || rc=$?
 [[ $rc == 2 ]] && grep -q "not a regular file" <<<"$err" || fail "a FIFO dump: exit $rc: $err"
 
+# The bounce test: the deck (one grain, the plate as a mesh), and an import of a trajectory made
+# here with a known restitution: a ballistic fall, an impact of no duration at the touch that
+# keeps the tangential velocity and reverses the normal one times E, the ballistic flight after.
+# Eqs 2-4 and the normal-speed ratio must give E back to round-off, from dumps at the deck's
+# interval (the flights between dumps are solved exactly, not interpolated).
+bcase=$src/examples/dem/calibration-plexiglass.toml
+"$bin" export liggghts "$bcase" --out "$tmp/bounce" --experiment bounce >"$tmp/bexp.txt" 2>&1 || fail "bounce export: $(cat "$tmp/bexp.txt")"
+for want in "fix plate all mesh/surface file plate.stl type 2" "mesh n_meshes 1 meshes plate" "trajectory.liggghts"; do
+  grep -qF -- "$want" "$tmp/bounce/in.liggghts" || fail "bounce in.liggghts has no '$want'"
+done
+[[ $(grep -c "facet normal 0.7071" "$tmp/bounce/plate.stl") == 2 ]] || fail "plate.stl: $(cat "$tmp/bounce/plate.stl")"
+python3 - "$tmp/bounce" 0.37 <<'PY' || fail "could not write the synthetic trajectory"
+import math, re, sys
+d, e = sys.argv[1], float(sys.argv[2])
+deck = open(f"{d}/in.liggghts").read()
+dt = float(re.search(r"^timestep (\S+)", deck, re.M).group(1))
+every = int(re.search(r"^dump path all custom (\d+)", deck, re.M).group(1))
+atom = [l.split() for l in open(f"{d}/grains.data") if re.match(r"^1 1 ", l)][0]
+r, x0, z0 = float(atom[2]) / 2, float(atom[4]), float(atom[6])
+g, s = 9.81, math.sqrt(0.5)
+nx, nz = s, s
+t_touch = math.sqrt(2 * (z0 - r / s) / g)          # falls to z = r / cos 45 on the line x = 0
+v_touch = -g * t_touch
+vn, vt = v_touch * nz, v_touch * (-s)              # normal (into the plate < 0) and along u = (cos, 0, -sin)
+vn2 = -e * vn
+vx1, vz1 = vn2 * nx + vt * s, vn2 * nz + vt * (-s)
+xc, zc = 0.0, r / s
+with open(f"{d}/trajectory.liggghts", "w") as f:
+    step = 0
+    while True:
+        t = step * dt
+        if t < t_touch:
+            x, z, vx, vz = x0, z0 - 0.5 * g * t * t, 0.0, -g * t
+        else:
+            tau = t - t_touch
+            x, z, vx, vz = xc + vx1 * tau, zc + vz1 * tau - 0.5 * g * tau * tau, vx1, vz1 - g * tau
+        if z < -0.2:
+            break
+        f.write(f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS ff ff ff\n-1 1\n-1 1\n-1 1\n"
+                f"ITEM: ATOMS id type radius x y z vx vy vz\n1 1 {r!r} {x!r} 0 {z!r} {vx!r} 0 {vz!r}\n")
+        step += every
+PY
+"$bin" import liggghts "$tmp/bounce" --case "$bcase" --experiment bounce >"$tmp/bimp.txt" 2>&1 || fail "bounce import: $(cat "$tmp/bimp.txt")"
+python3 - "$tmp/bounce/import_summary.json" 0.37 <<'PY' || fail "bounce import: $(cat "$tmp/bimp.txt")"
+import json, sys
+r = json.load(open(sys.argv[1]))["result"]
+e = float(sys.argv[2])
+ok = abs(r["e_measured_eqs_2_4"] - e) < 1e-9 and abs(r["e_direct"] - e) < 1e-9
+print(f"synthetic bounce, e = {e}: Eqs 2-4 {r['e_measured_eqs_2_4']!r}, direct {r['e_direct']!r}")
+sys.exit(0 if ok else 1)
+PY
+# A trajectory that never meets the plate: refused, naming the file.
+sed -i 's/^1 1 \(\S*\) \(\S*\) 0 \(\S*\) .*/1 1 \1 0.5 0 \3 0 0 -1/' "$tmp/bounce/trajectory.liggghts"
+rc=0
+err=$("$bin" import liggghts "$tmp/bounce" --case "$bcase" --experiment bounce 2>&1) || rc=$?
+[[ $rc == 2 ]] && grep -q "trajectory.liggghts: no impact" <<<"$err" || fail "bounce without an impact: exit $rc: $err"
+
 ((fails == 0)) && echo "cmd_export.sh: all checks passed"
 exit $((fails > 0))

@@ -64,6 +64,19 @@ struct BounceResult {
 };
 BounceResult run_bounce(const Case& c, const ExperimentOptions& opt = {});
 
+/// The bounce test as run_bounce builds it: the engine (its time step resolving the impact), the
+/// inclined plate, the grain's start (at rest, drop_height above its first touch on the line x = 0)
+/// and the run's length. `propdune export liggghts --experiment bounce` writes the same build.
+struct BounceBuild {
+  dem::EngineSetup engine;
+  dem::Wall plate;
+  dem::Vec3 start;
+  double radius = 0;   // m
+  double duration = 0; // s: past the deeper landing's free fall
+};
+BounceBuild build_bounce(const Case& c);
+
+
 struct ReposeResult {
   double mu_s = 0, mu_r = 0;  // pp pair of the run
   double angle_eq5 = 0;       // rad, atan(H / L)

@@ -19,6 +19,9 @@
 // LIGGGHTS refuses a Young's modulus below 5e6 Pa in SI: the export refuses it too, naming the key.
 // Import reads the dumps (dump.<step>.liggghts in the run folder) and measures the pile as propdune's own
 // collapse test does (calib::surface_profile, calib::pile_angles: Eq. 5 and the line fit).
+// The bounce test (Experiment::bounce): grains.data with the one grain of calib::build_bounce,
+// plate.stl (the inclined plate as two triangles: fix mesh/surface, fix wall/gran ... mesh), the
+// grain's path dumped into trajectory.liggghts; import_bounce measures it by seed Eqs 2-4.
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -28,7 +31,7 @@
 namespace propdune::liggghts {
 
 /// The experiments that can be exported.
-enum class Experiment { repose };
+enum class Experiment { repose, bounce };
 
 struct ExportedDeck {
   std::vector<std::string> files; // written, relative to the folder
@@ -53,6 +56,8 @@ struct DumpFrame {
 /// InputError naming the file and line on anything else (a step, id or type that is not a whole
 /// number in range, a radius <= 0, a non-finite value, a short row or frame).
 DumpFrame read_dump(const std::filesystem::path& file, std::size_t max_bytes);
+/// All frames of a dump file that holds many (the bounce test's trajectory), same checks.
+std::vector<DumpFrame> read_dump_frames(const std::filesystem::path& file, std::size_t max_bytes);
 /// The dump files of a run folder (dump.<step>.liggghts), in step order; one that is not a
 /// regular file is refused.
 std::vector<std::filesystem::path> dump_files(const std::filesystem::path& dir);
@@ -73,5 +78,22 @@ struct ImportedRepose {
   bool at_rest = false;        // p99_speed < repose.rest_speed
 };
 ImportedRepose import_repose(const Case& c, const std::filesystem::path& dir);
+
+/// The bounce test measured from LIGGGHTS' trajectory (trajectory.liggghts) as calib::run_bounce
+/// measures its own: the impact is the dump interval in which the grain's normal velocity turns
+/// from into the plate to out of it; the free flights either side are parabolas under gravity,
+/// solved exactly for the touch (the impact speed), the end of the contact (the collision point
+/// x_c and the rebound speed) and the crossings of the depths H1, H2 below x_c (S1, S2); then
+/// seed Eqs 2-4 (calib::reduce_bounce). InputError when the file holds no impact or the grain
+/// does not reach both depths.
+struct ImportedBounce {
+  long frames = 0;
+  double e_given = 0;    // the case's pw restitution
+  double e_measured = 0; // Eqs 2-4 from S1, S2
+  double e_direct = 0;   // normal rebound speed / normal impact speed
+  double S1 = 0, S2 = 0; // m
+  double V0 = 0;         // m/s, impact speed (Eq. 2)
+};
+ImportedBounce import_bounce(const Case& c, const std::filesystem::path& dir);
 
 } // namespace propdune::liggghts
