@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# propdune's DEM against LIGGGHTS on the identical collapse test (issue 15's DEM target; issue
+# 14's README figure): the seed's Table 5 collapse case (validation/dem/repose-table5.toml, about
+# 6000 polydisperse grains, E = 5e6 Pa, side walls), run to the same end (settle 0.12 s + 0.93 s;
+# repose.rest_speed at its floor so propdune does not stop early) in both engines from the same
+# grains (`propdune export liggghts`), on 1 and 2 cores (propdune's OpenMP threads, LIGGGHTS' MPI
+# ranks). Prints per engine and core count: grains, steps, wall time, particle-steps per second,
+# the peak resident memory per grain (the whole process: /usr/bin/time), the surface-fit angle
+# (`import liggghts` for LIGGGHTS), and the ratio propdune / LIGGGHTS against the target 1.5.
+# A benchmark, not a test: a whole run takes about 10 minutes on 2 cores. Without liggghts on
+# the PATH only propdune runs.
+# Usage: bench/dem_vs_liggghts.sh [PROPDUNE_BINARY] [CASE.toml] [CORES...]
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+bin=${1:-$here/build/bin/propdune}
+case_in=${2:-$here/validation/dem/repose-table5.toml}
+shift $(($# > 2 ? 2 : $#)) || true
+cores=("$@")
+((${#cores[@]})) || cores=(1 2)
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+sed -e '/^\[repose\]/a max_time = "0.93 s"\nrest_speed = "1e-6 m/s"' "$case_in" >"$tmp/case.toml"
+have_liggghts=0
+command -v liggghts >/dev/null && have_liggghts=1
+echo "machine: $(lscpu | sed -n 's/^Model name: *//p' | head -1), $(nproc) cores; $(date -u +%Y-%m-%dT%H:%MZ)"
+echo "case: $case_in (max_time 0.93 s, rest_speed 1e-6 m/s)"
+if ((have_liggghts)); then
+  "$bin" export liggghts "$tmp/case.toml" --out "$tmp/deck" >"$tmp/export.txt"
+fi
+printf '%-9s %5s %7s %8s %9s %16s %13s %10s\n' engine cores grains steps "wall s" "particle-steps/s" "RSS B/grain" "angle deg"
+declare -A rate
+for n in "${cores[@]}"; do
+  sed "/^\[dem\]/a threads = $n" "$tmp/case.toml" >"$tmp/case-$n.toml"
+  /usr/bin/time -f '%M' -o "$tmp/rss-p$n" "$bin" dem repose "$tmp/case-$n.toml" --out "$tmp/p$n" --quiet >/dev/null
+  read -r grains steps wall angle < <(python3 -c "
+import json; r = json.load(open('$tmp/p$n/repose_summary.json'))['result']
+print(r['grains'], r['steps'], r['wall_seconds'], r['angle_fit_deg'])")
+  rss=$(cat "$tmp/rss-p$n")
+  rate[p$n]=$(python3 -c "print($grains * $steps / $wall)")
+  printf '%-9s %5s %7s %8s %9.1f %16.3g %13.0f %10.2f\n' propdune "$n" "$grains" "$steps" "$wall" "${rate[p$n]}" \
+    "$(python3 -c "print($rss * 1024 / $grains)")" "$angle"
+  if ((have_liggghts)); then
+    rm -rf "$tmp/l$n" && cp -r "$tmp/deck" "$tmp/l$n"
+    launcher=()
+    ((n > 1)) && launcher=(mpirun --allow-run-as-root --oversubscribe -np "$n")
+    start=$(date +%s.%N)
+    (cd "$tmp/l$n" && /usr/bin/time -f '%M' -o rss "${launcher[@]}" liggghts -in in.liggghts >log.txt 2>&1) ||
+      { tail -20 "$tmp/l$n/log.txt"; exit 1; }
+    end=$(date +%s.%N)
+    "$bin" import liggghts "$tmp/l$n" --case "$tmp/case.toml" >"$tmp/import-$n.txt"
+    read -r lgrains lsteps langle < <(python3 -c "
+import json; r = json.load(open('$tmp/l$n/import_summary.json'))['result']
+print(r['grains'], r['deck_steps'], r['angle_fit_deg'])")
+    lwall=$(python3 -c "print($end - $start)")
+    rate[l$n]=$(python3 -c "print($lgrains * $lsteps / $lwall)")
+    # With mpirun, /usr/bin/time measures the launcher, not the ranks: no figure then.
+    lrss=$( ((n == 1)) && python3 -c "print(f'{$(cat "$tmp/l$n/rss") * 1024 / $lgrains:.0f}')" || echo "-")
+    printf '%-9s %5s %7s %8s %9.1f %16.3g %13s %10.2f\n' LIGGGHTS "$n" "$lgrains" "$lsteps" "$lwall" "${rate[l$n]}" \
+      "$lrss" "$langle"
+  fi
+done
+echo "(steps: propdune stops once 99 % of the grains are slower than rest_speed, LIGGGHTS runs the deck to its"
+echo " end; the rates are per step. LIGGGHTS' ranks split the cell along x, where the column fills the first"
+echo " quarter: the deck has no fix balance.)"
+if ((have_liggghts)); then
+  for n in "${cores[@]}"; do
+    python3 -c "
+r = ${rate[p$n]} / ${rate[l$n]}
+print(f'ratio propdune / LIGGGHTS on $n core(s): {r:.2f} (target >= 1.5: {\"met\" if r >= 1.5 else \"not met\"})')"
+  done
+fi
