@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
 # propdune's DEM against LIGGGHTS on the identical collapse test (issue 15's DEM target; issue
-# 14's README figure): the seed's Table 5 collapse case (validation/dem/repose-table5.toml, about
-# 6000 polydisperse grains, E = 5e6 Pa, side walls), run to the same end (settle 0.12 s + 0.93 s;
-# repose.rest_speed at its floor so propdune does not stop early) in both engines from the same
-# grains (`propdune export liggghts`), on 1 and 2 cores (propdune's OpenMP threads, LIGGGHTS' MPI
-# ranks). Prints per engine and core count: grains, steps, wall time, particle-steps per second,
-# the peak resident memory per grain (the whole process: /usr/bin/time), the surface-fit angle
-# (`import liggghts` for LIGGGHTS), and the ratio propdune / LIGGGHTS against the target 1.5.
+# 14's README figure): the seed's Table 5 collapse case (validation/dem/repose-table5.toml, 5159
+# polydisperse grains, E = 5e6 Pa, side walls) in both engines from the same grains (`propdune
+# export liggghts`), on 1 and 2 cores (propdune's OpenMP threads, LIGGGHTS' MPI ranks). The deck
+# runs to 1.05 s (settle 0.12 s + max_time 0.93 s); propdune stops once its pile is at rest (with
+# rest_speed at 1e-6 m/s, at about 0.9 s), so the rates are per step and average over slightly
+# different phases. propdune's wall time is its own (the run's wall_seconds), LIGGGHTS' is its
+# process's (start-up included). Prints per engine and core count: grains, steps, wall time,
+# particle-steps per second, the peak resident memory per grain (the whole process:
+# /usr/bin/time; not for mpirun), the surface-fit angle (`import liggghts` for LIGGGHTS), and
+# the ratio propdune / LIGGGHTS against the target 1.5. The CASE must not set repose.max_time,
+# repose.rest_speed or dem.threads (the script sets them).
 # A benchmark, not a test: a whole run takes about 10 minutes on 2 cores. Without liggghts on
 # the PATH only propdune runs.
 # Usage: bench/dem_vs_liggghts.sh [PROPDUNE_BINARY] [CASE.toml] [CORES...]
@@ -44,7 +48,7 @@ print(r['grains'], r['steps'], r['wall_seconds'], r['angle_fit_deg'])")
     launcher=()
     ((n > 1)) && launcher=(mpirun --allow-run-as-root --oversubscribe -np "$n")
     start=$(date +%s.%N)
-    (cd "$tmp/l$n" && /usr/bin/time -f '%M' -o rss "${launcher[@]}" liggghts -in in.liggghts >log.txt 2>&1) ||
+    (cd "$tmp/l$n" && /usr/bin/time -f '%M' -o rss ${launcher[@]+"${launcher[@]}"} liggghts -in in.liggghts >log.txt 2>&1) ||
       { tail -20 "$tmp/l$n/log.txt"; exit 1; }
     end=$(date +%s.%N)
     "$bin" import liggghts "$tmp/l$n" --case "$tmp/case.toml" >"$tmp/import-$n.txt"

@@ -165,13 +165,14 @@ TEST_CASE("closure fit: the ROM's coefficients recovered from cells of its own l
   }
   CHECK(fit.chi2_per_dof == Approx(1.0).margin(0.8));
   // The base set as it stands misfits cells of another law; the truth as the base fits as well as the fit.
-  CHECK(fit.base_error.chi2_per_dof > 10 * fit.chi2_per_dof);
+  CHECK(fit.base_error.chi2_per_point > 10 * fit.chi2_per_dof);
   CHECK(fit.base_error.rms > 2 * fit.rms);
   {
     const auto from_truth = calib::fit_closures(truth, cells, synthetic_options());
     // The fit is the weighted least-squares minimum: no set, the truth included, has a smaller chi2.
-    CHECK(from_truth.base_error.chi2_per_dof >= from_truth.chi2_per_dof * (1 - 1e-9));
-    CHECK(from_truth.base_error.chi2_per_dof == Approx(from_truth.chi2_per_dof).epsilon(0.3));
+    const double fit_per_run = from_truth.chi2 / static_cast<double>(from_truth.fitted_ids.size());
+    CHECK(from_truth.base_error.chi2_per_point >= fit_per_run * (1 - 1e-9));
+    CHECK(from_truth.base_error.chi2_per_point == Approx(fit_per_run).epsilon(0.3));
   }
   // The fitted set is the ROM's: its prediction at a cell is the fit's row.
   const auto p = calib::predict_cell(cells[4].c, cells[4].r, fit.set);
@@ -284,6 +285,20 @@ TEST_CASE("closure fit: cells whose whole bed slides are excluded by the stated 
   // The range is the cells used: the plugs' 10 d gap lies outside it.
   CHECK(ruled.range.gap_diameters.max == Approx(8.0));
   CHECK(all.range.gap_diameters.max == Approx(10.0));
+  // The written set carries the rule and the excluded runs, and reads them back.
+  {
+    TempDir tmp;
+    const std::string text = calib::fitted_set_toml(ruled, io::read_regular_file(base.path, 1 << 20, "closure set"),
+                                                    calib::fit_provenance(tmp.path / "m.toml"), "dem", "test");
+    const auto set = calib::write_fitted_set(tmp.path / "ruled.toml", text);
+    REQUIRE(set.fit);
+    CHECK(set.fit->static_base_diameters == 1.5);
+    CHECK(set.fit->excluded_ids == ruled.excluded_ids);
+    CHECK(set.provenance.find("4 excluded by the validity rule") != std::string::npos);
+    const std::string no_rule = calib::fitted_set_toml(all, io::read_regular_file(base.path, 1 << 20, "closure set"),
+                                                       calib::fit_provenance(tmp.path / "m.toml"), "dem", "test");
+    CHECK(no_rule.find("validity rule") == std::string::npos);
+  }
   // The rule names its key and range.
   o.static_base_diameters = -1;
   CHECK_THROWS_WITH(calib::fit_closures(base, cells, o), Catch::Contains("static_base_diameters"));

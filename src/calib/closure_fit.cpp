@@ -327,7 +327,7 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
         out.base_error.hold_out_max_relative = std::max(out.base_error.hold_out_max_relative, std::abs(r / cells[i].r.flux));
     }
     if (!hf.kept.empty()) out.base_error.rms = std::sqrt(sum2 / static_cast<double>(hf.kept.size()));
-    if (f.dof > 0) out.base_error.chi2_per_dof = chi2 / static_cast<double>(f.dof);
+    if (!hf.kept.empty()) out.base_error.chi2_per_point = chi2 / static_cast<double>(hf.kept.size());
     if (!hf.held.empty()) out.base_error.hold_out_rms = std::sqrt(held2 / static_cast<double>(hf.held.size()));
   }
 
@@ -445,10 +445,14 @@ std::string fitted_set_toml(const ClosureFit& fit, std::string_view base_text, c
       "provenance",
       fmt::format("propdune {} (commit {}) calibrate closures {} on {}: {} fitted by weighted least squares in the "
                   "ROM's variables to {} periodic bedload cell runs ({} held out: rms {:.3g} m^2/s, max relative "
-                  "{:.3g}; {} excluded by the validity rule: transport layer within {:g} d of the floor); {}; every other coefficient from the base set '{}'",
+                  "{:.3g}{}); {}; every other coefficient from the base set '{}'",
                   prov.version, prov.git_commit, prov.matrix, prov.date, fitted, fit.fitted_ids.size(),
-                  fit.held_ids.size(), fit.hold_out_rms, fit.hold_out_max_relative, fit.excluded_ids.size(),
-                  fit.static_base_diameters, repose_words, fit.base_set));
+                  fit.held_ids.size(), fit.hold_out_rms, fit.hold_out_max_relative,
+                  fit.static_base_diameters > 0
+                      ? fmt::format("; {} excluded by the validity rule: transport layer within {:g} d of the floor",
+                                    fit.excluded_ids.size(), fit.static_base_diameters)
+                      : std::string(),
+                  repose_words, fit.base_set));
 
   toml::table ft;
   for (const auto& c : fit.coefficients) {
@@ -559,7 +563,7 @@ json closure_fit_json(const ClosureFit& fit) {
             {"held_out_ids", fit.held_ids},
             {"validity", {{"static_base_diameters", fit.static_base_diameters}, {"excluded_ids", fit.excluded_ids}}},
             {"base_set_error", {{"rms_residual_m2_per_s", fit.base_error.rms},
-                                {"chi2_per_dof", fit.base_error.chi2_per_dof},
+                                {"chi2_per_run", fit.base_error.chi2_per_point},
                                 {"hold_out_rms_m2_per_s", fit.base_error.hold_out_rms},
                                 {"hold_out_max_relative", fit.base_error.hold_out_max_relative}}},
             {"runs", rows}};

@@ -588,7 +588,10 @@ ClosureCalibration calibrate_closures(io::OutputDir& out, const ClosureMatrix& m
     std::vector<Case> cs;
     std::vector<BedloadResult> rs;
     std::vector<std::string> ids;
+    // The runs the validity rule excluded measure the cell, not a transport law: not here either.
+    const auto& excl = cal.fit.excluded_ids;
     for (const auto& r : cal.runs) {
+      if (std::find(excl.begin(), excl.end(), r.run.id) != excl.end()) continue;
       cs.push_back(r.run.c);
       rs.push_back(r.result);
       ids.push_back(r.run.id);

@@ -224,6 +224,15 @@ std::string plate_stl(const dem::Wall& w) {
   return "solid plate\n" + facet(a, b, cc) + facet(a, cc, d) + "endsolid plate\n";
 }
 
+/// The bounce deck's steps and dump interval (export and import agree on them).
+struct BounceSchedule {
+  long steps, dump_every;
+};
+BounceSchedule bounce_schedule(const calib::BounceBuild& b) {
+  const double dt = b.engine.settings.dt;
+  return {std::lround(b.duration / dt), std::max(1L, std::lround(kBounceDumpInterval / dt))};
+}
+
 ExportedDeck export_bounce(const Case& c, const fs::path& dir) {
   const calib::BounceBuild b = calib::build_bounce(c);
   const auto& e = b.engine;
@@ -233,8 +242,7 @@ ExportedDeck export_bounce(const Case& c, const fs::path& dir) {
   io::make_folder(dir);
   ExportedDeck out;
   const double dt = e.settings.dt;
-  const long steps = std::lround(b.duration / dt);
-  const long dump_every = std::max(1L, std::lround(kBounceDumpInterval / dt));
+  const auto [steps, dump_every] = bounce_schedule(b);
   out.steps = steps;
   out.grains = 1;
   io::write_file_atomic(dir / "grains.data",
@@ -311,13 +319,14 @@ std::vector<DumpFrame> parse_dump(const fs::path& file, const std::string& text,
   };
   DumpFrame f;
   std::size_t n = 0;
-  bool have_n = false;
+  bool have_n = false, have_step = false;
   while (next()) {
     if (line.rfind("ITEM: TIMESTEP", 0) == 0) {
       if (!next()) throw fail("no step after ITEM: TIMESTEP");
       const auto v = number(line);
       if (!v || *v < 0 || *v > 1e15 || *v != std::floor(*v)) throw fail("the step is not a whole number in [0, 1e15]");
       f.step = static_cast<long>(*v);
+      have_step = true;
     } else if (line.rfind("ITEM: NUMBER OF ATOMS", 0) == 0) {
       if (!next()) throw fail("no count after ITEM: NUMBER OF ATOMS");
       const auto v = number(line);
@@ -326,6 +335,7 @@ std::vector<DumpFrame> parse_dump(const fs::path& file, const std::string& text,
       have_n = true;
     } else if (line.rfind("ITEM: ATOMS", 0) == 0) {
       if (!have_n) throw fail("ITEM: ATOMS before ITEM: NUMBER OF ATOMS");
+      if (!have_step) throw fail("ITEM: ATOMS before ITEM: TIMESTEP");
       std::istringstream cols(line.substr(11));
       std::vector<std::string> names;
       for (std::string w; cols >> w;) names.push_back(w);
@@ -364,7 +374,7 @@ std::vector<DumpFrame> parse_dump(const fs::path& file, const std::string& text,
       frames.push_back(std::move(f));
       if (!all_frames) return frames;
       f = DumpFrame{};
-      have_n = false;
+      have_n = have_step = false;
     }
   }
   if (frames.empty())
@@ -471,18 +481,29 @@ std::optional<double> first_root(double a, double b, double c0) {
 ImportedBounce import_bounce(const Case& c, const fs::path& dir) {
   const calib::BounceBuild b = calib::build_bounce(c);
   const fs::path file = dir / kBounceTrajectory;
-  // One grain a frame, a few hundred bytes each: 64 MiB holds far more than the deck dumps.
-  const auto frames = read_dump_frames(file, std::size_t{64} << 20);
+  std::error_code ec;
+  if (fs::symlink_status(file, ec).type() == fs::file_type::symlink)
+    throw InputError(fmt::format("{}: a link, not the run's own trajectory: refused", file.string()));
+  // One grain a frame, a few hundred bytes each: at most 1 KiB a frame the deck can write.
+  const auto sched = bounce_schedule(b);
+  const auto max_frames = static_cast<std::size_t>(sched.steps / sched.dump_every + 2);
+  const auto frames = read_dump_frames(file, (std::size_t{64} << 10) + 1024 * max_frames);
   const double dt = b.engine.settings.dt;
   const dem::Vec3 g = b.engine.settings.gravity;
   const dem::Vec3 n = b.plate.normal;
   const double plane = n.dot(b.plate.point), r = b.radius;
   std::vector<GrainState> path;
+  long last_step = -1;
   for (const auto& f : frames) {
     if (f.x.empty()) break; // the grain left the domain
     if (f.x.size() != 1)
       throw InputError(fmt::format("{}: step {} holds {} grains; the bounce deck has one", file.string(), f.step,
                                    f.x.size()));
+    if (f.step <= last_step || f.id[0] != 1)
+      throw InputError(fmt::format("{}: step {} (grain id {}) after step {}: the steps must rise and the grain be the "
+                                   "deck's one (an appended or restarted run?)",
+                                   file.string(), f.step, f.id[0], last_step));
+    last_step = f.step;
     path.push_back({static_cast<double>(f.step) * dt, dem::Vec3(f.x[0], f.y[0], f.z[0]),
                     dem::Vec3(f.vx[0], f.vy[0], f.vz[0])});
   }

@@ -132,7 +132,7 @@ python3 - "$tmp/bounce/import_summary.json" 0.37 <<'PY' || fail "bounce import: 
 import json, sys
 r = json.load(open(sys.argv[1]))["result"]
 e = float(sys.argv[2])
-ok = abs(r["e_measured_eqs_2_4"] - e) < 1e-9 and abs(r["e_direct"] - e) < 1e-9
+ok = abs(r["e_measured_eqs_2_4"] - e) < 1e-12 and abs(r["e_direct"] - e) < 1e-12
 print(f"synthetic bounce, e = {e}: Eqs 2-4 {r['e_measured_eqs_2_4']!r}, direct {r['e_direct']!r}")
 sys.exit(0 if ok else 1)
 PY

@@ -32,7 +32,7 @@
 // the floor layer's top, is excluded (neither fitted nor held out): there the whole mobile bed
 // slides as a plug, its flux is set by the cell's finite bed (bed_depth) and the channel it opens,
 // while the ROM's law is the transport over a deep bank with a static base (docs/design.md
-// section 6.4). Cells without transport stay (they observe the threshold).
+// section 6). Cells without transport stay (they observe the threshold).
 // Repose law (optional): phi_r = a0 + a1 mu_s + a2 sqrt(mu_r) (deg) fitted to a repose sweep's
 // runs at rest with standard errors (the scatter estimated from the residuals), before the
 // transport fit, which then sees the new phi_r.
@@ -173,7 +173,7 @@ struct ClosureFit {
   /// The base set as it stands (no coefficient fitted or fixed) on the same runs and weights: is
   /// the fit better than the set a user would otherwise run?
   struct BaseSetError {
-    double rms = 0, chi2_per_dof = 0;                  // on the runs fitted (dof as the fit's)
+    double rms = 0, chi2_per_point = 0;                // on the runs fitted: chi2 / runs (it fits nothing)
     double hold_out_rms = 0, hold_out_max_relative = 0; // on the runs held out
   } base_error;
   double relative_floor = 0, no_transport_flux_star = 0;

@@ -42,13 +42,13 @@ void make_folder(const std::filesystem::path& dir);
 /// itself may be a link: that one is the user's choice, made with make_folder / OutputDir.)
 void make_subfolder(const std::filesystem::path& dir);
 
-/// Read a whole input file: a regular file (not a device, FIFO or folder) of at most `max_bytes`.
-/// `what` names it in errors ("case file", "closure set"); InputError on any refusal.
 /// A folder of the data propdune ships (`closures`, `validation`): the environment variable
 /// `env_var` when set; installed, <prefix>/share/propdune/<folder> beside <prefix>/bin/propdune
 /// (found from /proc/self/exe); an uninstalled build, the source tree's <folder>.
 std::filesystem::path bundled_data_dir(std::string_view folder, const char* env_var);
 
+/// Read a whole input file: a regular file (not a device, FIFO or folder) of at most `max_bytes`.
+/// `what` names it in errors ("case file", "closure set"); InputError on any refusal.
 std::string read_regular_file(const std::filesystem::path& file, std::size_t max_bytes, std::string_view what);
 /// The first `n` bytes of a regular file (fewer when it is shorter) and its size in bytes: lets a
 /// reader check a header's declared size against the file before reading the rest.
