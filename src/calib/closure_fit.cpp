@@ -34,8 +34,6 @@ constexpr std::size_t kMaxSweepBytes = std::size_t{16} << 20;
 // Starts where the base set has no such law (K = 0, e.g. the "paper" set): the literature values
 // of default.toml (Meyer-Peter & Mueller 1948; seed Eq. 27).
 constexpr double kStartSaltationK = 8.0, kStartCreepK = 1.0;
-// The validity rule's static base (grain diameters): beyond this a cell has no bed to keep one.
-constexpr double kMaxStaticBase = 20.0;
 
 double logistic(double t) { return 1.0 / (1.0 + std::exp(-t)); }
 
@@ -209,9 +207,9 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     throw InputError(fmt::format("closure fit: no-transport resolution q*_0 = {}: allowed 0 .. 1 (exclusive)",
                                  opt.no_transport_flux_star));
   if (cells.empty()) throw InputError("closure fit: no runs to fit");
-  if (!(opt.static_base_diameters >= 0 && opt.static_base_diameters <= kMaxStaticBase))
+  if (!(opt.static_base_diameters >= 0 && opt.static_base_diameters <= kMaxStaticBaseDiameters))
     throw InputError(fmt::format("fit.static_base_diameters: {} is out of range: allowed 0 .. {}",
-                                 opt.static_base_diameters, kMaxStaticBase));
+                                 opt.static_base_diameters, kMaxStaticBaseDiameters));
   for (const auto& [name, value] : opt.fixed) {
     if (!known_free(name))
       throw InputError(fmt::format("fit.fixed: '{}' is not a coefficient the fit may set; allowed: {}, {}, {}",

@@ -334,10 +334,10 @@ ClosureMatrix read_closure_matrix(const std::filesystem::path& file) {
     }
     if (const toml::node* f = t->get("static_base_diameters")) {
       auto d = f->value<double>();
-      if (!d || f->is_boolean() || f->is_string() || !(*d >= 0 && *d <= 20))
-        rd.fail(fmt::format("fit.static_base_diameters{}: {} is out of range: allowed a number in [0, 20] (grain "
+      if (!d || f->is_boolean() || f->is_string() || !(*d >= 0 && *d <= kMaxStaticBaseDiameters))
+        rd.fail(fmt::format("fit.static_base_diameters{}: {} is out of range: allowed a number in [0, {:g}] (grain "
                             "diameters; 0 keeps every cell)",
-                            where(*f), text_of(*f)));
+                            where(*f), text_of(*f), kMaxStaticBaseDiameters));
       m.static_base_diameters = *d;
     }
   }
@@ -589,12 +589,11 @@ ClosureCalibration calibrate_closures(io::OutputDir& out, const ClosureMatrix& m
     std::vector<BedloadResult> rs;
     std::vector<std::string> ids;
     // The runs the validity rule excluded measure the cell, not a transport law: not here either.
-    const auto& excl = cal.fit.excluded_ids;
-    for (const auto& r : cal.runs) {
-      if (std::find(excl.begin(), excl.end(), r.run.id) != excl.end()) continue;
-      cs.push_back(r.run.c);
-      rs.push_back(r.result);
-      ids.push_back(r.run.id);
+    for (std::size_t i = 0; i < cal.runs.size(); ++i) {
+      if (cal.fit.rows[i].excluded) continue; // the fit's rows are the runs, in order
+      cs.push_back(cal.runs[i].run.c);
+      rs.push_back(cal.runs[i].result);
+      ids.push_back(cal.runs[i].run.id);
     }
     cal.eq27 = check_eq27(cs, rs, ids, given_set);
     cal.eq27_plot_message = write_eq27_check(out.path(), cal.eq27, given_set.name);
@@ -663,15 +662,15 @@ json report_json(const ClosureMatrix& m, const ClosureCalibration& cal) {
 
 json closure_matrix_json(const ClosureMatrix& m, const ClosureCalibration& cal) {
   json runs = json::array();
-  for (const auto& r : cal.runs) {
+  for (std::size_t i = 0; i < cal.runs.size(); ++i) {
+    const auto& r = cal.runs[i];
     json b = bedload_result_to_json(r.result);
     b.erase("profiles"); // in runs/<id>.json
     runs.push_back({{"id", r.run.id},
                     {"index", r.run.index},
                     {"overrides", overrides_json(r.run.overrides)},
-                    {"held_out", m.hold_out.held_out(r.run.index) &&
-                                     std::find(cal.fit.excluded_ids.begin(), cal.fit.excluded_ids.end(), r.run.id) ==
-                                         cal.fit.excluded_ids.end()},
+                    {"held_out", i < cal.fit.rows.size() && cal.fit.rows[i].held_out},
+                    {"excluded", i < cal.fit.rows.size() && cal.fit.rows[i].excluded},
                     {"done_before", r.done_before},
                     {"saved", "runs/" + r.run.id + ".json"},
                     {"bedload", b}});

@@ -295,7 +295,7 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
                    SET_FIT_INT(runs_held_out)),
            special("run_ids", 0, 0, "Ids of the fitted runs (an array of strings)."),
            special("held_out_ids", 0, 0, "Ids of the held-out runs (an array of strings)."),
-           with_default(number("static_base_diameters", 0, 20,
+           with_default(number("static_base_diameters", 0, 20, // calib::kMaxStaticBaseDiameters (closures sits below calib)
                                "The cells' validity rule: a cell whose transport layer lies less than this many "
                                "grain diameters above its glued floor was excluded.",
                                SET_FIT(static_base_diameters)),

@@ -59,6 +59,8 @@ inline constexpr std::string_view kFitSaltationK = "saltation.K";
 inline constexpr std::string_view kFitCreepK = "creep.K";
 inline constexpr std::string_view kFitReferenceAngle = "shields.reference_friction_angle_deg";
 std::vector<std::string> default_free_coefficients();
+/// The validity rule's largest static base (grain diameters): beyond it a cell has no bed to keep one.
+inline constexpr double kMaxStaticBaseDiameters = 20.0;
 
 /// One run of a matrix as the fit sees it.
 struct CellObservation {
