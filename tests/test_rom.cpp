@@ -89,6 +89,48 @@ TEST_CASE("ROM right-hand side telescopes: w^T f = 0 for arbitrary states", "[ro
   }
 }
 
+TEST_CASE("ROM right-hand side is a pure function of the state: its per-cell memo reuses exact inputs only",
+          "[rom][rhs]") {
+  // The right-hand side keeps each cell's last two terms with their inputs (model.hpp) for the
+  // difference-quotient Jacobian. Whatever was evaluated before, f(y) must equal a fresh model's
+  // f(y) bit for bit; a memo keyed on too few inputs (the next cell's bank, the rate) would not.
+  const Case c = load_case(kPaper, {{"cells = 250", "cells = 30"}});
+  const auto set = closures::load_closure_set("default");
+  const rom::SlotModel warm(c, set);
+  const auto F = warm.stage_forcing(0);
+  const auto n = static_cast<std::size_t>(warm.state_size());
+  auto state = [&](int k) {
+    std::vector<double> y(n);
+    for (int i = 0; i < warm.cells(); ++i) {
+      y[warm.height_index(i)] = 0.04 * std::abs(std::sin(1.3 * i + k));
+      y[warm.suspension_index(i)] = 0.003 * std::abs(std::cos(0.7 * i + k));
+      if (warm.per_cell() > 2) y[warm.moment_index(i)] = y[warm.suspension_index(i)] * 0.4 * std::abs(std::sin(0.3 * i + 2 * k));
+    }
+    return y;
+  };
+  const std::vector<double> base = state(0);
+  std::vector<double> f(n), f_fresh(n), scratch(n);
+  for (int k = 0; k < 12; ++k) {
+    std::vector<double> y = base;
+    // A perturbation of one state in every ninth (as a Jacobian column group), of a bank only (the
+    // upstream cell's face slope sees it), or a whole new state.
+    if (k % 3 == 0) for (std::size_t j = static_cast<std::size_t>(k % 9); j + 2 < n; j += 9) y[j] *= 1.0 + 1e-7;
+    if (k % 3 == 1) y[static_cast<std::size_t>(warm.height_index(k % warm.cells()))] += 1e-9;
+    if (k % 3 == 2) y = state(k);
+    warm.rhs(F, base, scratch);
+    warm.rhs(F, y, f);
+    const rom::SlotModel fresh(c, set);
+    fresh.rhs(F, y, f_fresh);
+    CHECK(f == f_fresh);
+    // The rate is an input too: the same state at another rate is a miss.
+    rom::SlotModel::Forcing slow = F;
+    slow.Q *= 0.5;
+    warm.rhs(slow, y, f);
+    fresh.rhs(slow, y, f_fresh);
+    CHECK(f == f_fresh);
+  }
+}
+
 TEST_CASE("grid convergence of the transient crest height at t = 2 s", "[rom][convergence]") {
   std::vector<double> h;
   for (int N : {100, 200, 400}) {

@@ -148,6 +148,7 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
   work_.cloud_height.resize(N_);
   work_.moment_source.resize(N_);
   work_.stream_deposit.resize(N_);
+  work_.memo.resize(static_cast<std::size_t>(N_));
   double t = 0;
   double Q_max = 0;
   for (const auto& s : c.schedule) {
@@ -379,44 +380,78 @@ double SlotModel::inlet_clearing(double Q, double h0) const {
   return phi_b_ * e * e / (e + 0.1 * d_) * sweep / dx_;
 }
 
+SlotModel::CellInputs SlotModel::cell_inputs(double Q, std::span<const double> y, int i) const {
+  const bool cloud = per_cell_ > 2;
+  return {y[height_index(i)], i + 1 < N_ ? y[height_index(i + 1)] : 0.0, y[suspension_index(i)],
+          cloud ? y[moment_index(i)] : 0.0, Q};
+}
+
+SlotModel::CellTerms SlotModel::cell_terms(double Q, std::span<const double> y, int i) const {
+  // The flux through the cell's downstream face, its suspended fraction c and mean height zeta
+  // (what the flow carries on), its net settling D - E, and the source of n: settling lowers the
+  // cloud at w_s F, mixing lifts it by (eps / G) (c_b - c_top).
+  CellTerms t{};
+  LocalTransport lt;
+  t.face_flux = face_flux(Q, y, i, &lt);
+  t.concentration = concentration(y, i);
+  const double zeta = cloud_height(y, i), ci = t.concentration;
+  t.cloud_height = zeta;
+  if (suspension_profile_ == cl::SuspensionProfile::cloud) {
+    const double h = y[height_index(i)], G = gap(h);
+    const double zeta_s = settling_height(zeta, h);
+    // The cloud settles at w_s F(c_b) (hindered at the bank), so its equilibrium length is
+    // eps / (w_s F G): F from the unhindered profile's c_b, then the profile at that length (one
+    // fixed-point pass; exact where F is 1). c_b is capped at the hindered flux's maximum
+    // 1 / (1 + n) (Kynch), as the instant estimate's.
+    const double lambda = lt.mixing / (w_s_ * G), c_kynch = 1.0 / (1.0 + n_rz_);
+    const double F0 = cl::hindered_settling_factor(
+        std::min(cl::cloud_profile(zeta_s, lambda).bed_ratio * ci, c_kynch), n_rz_);
+    const cl::CloudProfile p = cl::cloud_profile(zeta_s, lambda / F0);
+    const double c_bed = std::min(p.bed_ratio * ci, c_kynch);
+    const double wF = w_s_ * cl::hindered_settling_factor(c_bed, n_rz_);
+    t.net_deposition = wF * c_bed - lt.entrain;
+    // The cloud's grains fall at w_s F; a cloud held at the grain-thick floor falls in proportion
+    // zeta / zeta_s, so n tends to 0 with m (and returns to it from rounding's n < 0).
+    t.moment_source = -wF * ci * (zeta / zeta_s) + lt.mixing / G * (c_bed - p.top_ratio * ci);
+  } else {
+    // Well mixed: the suspension settles at its mean (a uniform cloud; no n is carried).
+    t.net_deposition = w_s_ * cl::hindered_settling_factor(ci, n_rz_) * ci - lt.entrain;
+  }
+  return t;
+}
+
 void SlotModel::rhs(const Forcing& F, std::span<const double> y, std::span<double> ydot) const {
-  tabulate_bed_shear();
-  // Pass 1, per cell and independent: the flux through the cell's downstream face, its suspended
-  // fraction c and mean height zeta (what the flow carries on), its net settling D - E, and the
-  // source of n: settling lowers the cloud at w_s F, mixing lifts it by (eps / G) (c_b - c_top).
+  tabulate_bed_shear(); // before any cell's terms: a memo never holds a value of the direct solve
+  // Pass 1, per cell and independent: cell_terms().
   std::vector<double>& q = work_.face_flux;
   std::vector<double>& c = work_.concentration;
   std::vector<double>& zh = work_.cloud_height;
   std::vector<double>& net = work_.net_deposition;
   std::vector<double>& n_src = work_.moment_source;
-  const bool cloud = suspension_profile_ == cl::SuspensionProfile::cloud;
+  const bool cloud = per_cell_ > 2;
   for (int i = 0; i < N_; ++i) {
-    LocalTransport lt;
-    q[i] = face_flux(F.Q, y, i, &lt);
-    c[i] = concentration(y, i);
-    const double zeta = cloud_height(y, i);
-    zh[i] = zeta;
-    if (cloud) {
-      const double h = y[height_index(i)], G = gap(h);
-      const double zeta_s = settling_height(zeta, h);
-      // The cloud settles at w_s F(c_b) (hindered at the bank), so its equilibrium length is
-      // eps / (w_s F G): F from the unhindered profile's c_b, then the profile at that length (one
-      // fixed-point pass; exact where F is 1). c_b is capped at the hindered flux's maximum
-      // 1 / (1 + n) (Kynch), as the instant estimate's.
-      const double lambda = lt.mixing / (w_s_ * G), c_kynch = 1.0 / (1.0 + n_rz_);
-      const double F0 = cl::hindered_settling_factor(
-          std::min(cl::cloud_profile(zeta_s, lambda).bed_ratio * c[i], c_kynch), n_rz_);
-      const cl::CloudProfile p = cl::cloud_profile(zeta_s, lambda / F0);
-      const double c_bed = std::min(p.bed_ratio * c[i], c_kynch);
-      const double wF = w_s_ * cl::hindered_settling_factor(c_bed, n_rz_);
-      net[i] = wF * c_bed - lt.entrain;
-      // The cloud's grains fall at w_s F; a cloud held at the grain-thick floor falls in proportion
-      // zeta / zeta_s, so n tends to 0 with m (and returns to it from rounding's n < 0).
-      n_src[i] = -wF * c[i] * (zeta / zeta_s) + lt.mixing / G * (c_bed - p.top_ratio * c[i]);
-    } else {
-      // Well mixed: the suspension settles at its mean (a uniform cloud; no n is carried).
-      net[i] = w_s_ * cl::hindered_settling_factor(c[i], n_rz_) * c[i] - lt.entrain;
+    // A cell's terms depend on its own state, the next cell's bank and the rate only. The
+    // difference-quotient Jacobian perturbs a few states per call, each call a different group
+    // about the same base state, so most cells' inputs equal the base's or the last call's bit for
+    // bit: those reuse the terms computed then (the same values, not an approximation).
+    CellMemo& memo = work_.memo[static_cast<std::size_t>(i)];
+    const CellInputs in = cell_inputs(F.Q, y, i);
+    int k = memo.recent;
+    if (!(memo.valid[k] && memo.in[k] == in)) {
+      k = 1 - k;
+      if (!(memo.valid[k] && memo.in[k] == in)) { // a miss: overwrite the older entry
+        memo.terms[k] = cell_terms(F.Q, y, i);
+        memo.in[k] = in;
+        memo.valid[k] = true;
+      }
     }
+    memo.recent = k;
+    const CellTerms& t = memo.terms[k];
+    q[i] = t.face_flux;
+    c[i] = t.concentration;
+    zh[i] = t.cloud_height;
+    net[i] = t.net_deposition;
+    n_src[i] = t.moment_source;
   }
   net[0] -= inlet_clearing(F.Q, y[height_index(0)]);
   // Pass 2: finite-volume balances. No bedload enters at x = 0; the suspension enters at c_in,

@@ -229,11 +229,30 @@ private:
   double landed_fraction(int stage, std::size_t jet, int i, double h) const; // of the jet's lines below h at x_i
   // Pump schedule: end time (s), rate (m^3/s) and concentration (volume fraction) of each stage.
   std::vector<double> stage_ends_, stage_Q_, stage_c_;
-  // Scratch of rhs() (per-cell face flux, concentration, mean height, D - E, the source of n): sized once, overwritten by each
-  // call, no state carried between calls. rhs() is therefore not re-entrant across threads;
-  // CVODE calls it sequentially.
+  // Scratch of rhs() (per-cell face flux, concentration, mean height, D - E, the source of n): sized
+  // once, overwritten by each call. What it carries between calls is each cell's last two terms with
+  // their inputs, reused only for identical inputs, so rhs() stays a pure function of (F, y). It is
+  // not re-entrant across threads; CVODE calls it sequentially.
+  // Pass 1 of rhs(), one cell: what the cell's terms depend on (its h, m, n, the next cell's h,
+  // the rate; the rest is fixed per case and cell), and the terms.
+  struct CellInputs {
+    double h, h_next, m, n, Q;
+    bool operator==(const CellInputs&) const = default; // exact: a memo reuses identical inputs only
+  };
+  struct CellTerms {
+    double face_flux, concentration, cloud_height, net_deposition, moment_source;
+  };
+  CellInputs cell_inputs(double Q, std::span<const double> y, int i) const;
+  CellTerms cell_terms(double Q, std::span<const double> y, int i) const;
+  struct CellMemo { // the two most recent distinct inputs and their terms
+    CellInputs in[2];
+    CellTerms terms[2];
+    bool valid[2] = {false, false};
+    int recent = 0; // the entry used last
+  };
   struct Workspace {
     std::vector<double> face_flux, concentration, cloud_height, net_deposition, moment_source, stream_deposit;
+    std::vector<CellMemo> memo; // per cell, the terms of its two most recent inputs
   };
   mutable Workspace work_;
 };
