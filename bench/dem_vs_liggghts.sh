@@ -13,6 +13,7 @@
 # repose.rest_speed or dem.threads (the script sets them).
 # A benchmark, not a test: a whole run takes about 10 minutes on 2 cores. Without liggghts on
 # the PATH only propdune runs.
+# Last, the settled-bed figure of propdune_bench on 2 threads against its target.
 # Usage: bench/dem_vs_liggghts.sh [PROPDUNE_BINARY] [CASE.toml] [CORES...]
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -72,4 +73,17 @@ if ((have_liggghts)); then
 r = ${rate[p$n]} / ${rate[l$n]}
 print(f'ratio propdune / LIGGGHTS on $n core(s): {r:.2f} (target >= 1.5: {\"met\" if r >= 1.5 else \"not met\"})')"
   done
+fi
+# The settled bed of 6000 grains on 2 threads (propdune_bench BM_dem_settled_bed/2; issue 15's
+# target >= 1.7e7 particle-steps/s), when the benchmark binary is beside propdune.
+bench_bin=$(dirname "$bin")/propdune_bench
+if [[ -x "$bench_bin" ]]; then
+  (cd "$here" && "$bench_bin" --benchmark_filter='BM_dem_settled_bed/2/' --benchmark_format=json </dev/null) >"$tmp/settled.json"
+  python3 - "$tmp/settled.json" <<'PY'
+import json, sys
+b = json.load(open(sys.argv[1]))["benchmarks"][0]
+r = b["items_per_second"]
+print(f"settled bed, {b['particles']:.0f} grains, 2 threads: {r:.3g} particle-steps/s, "
+      f"{b['bytes_per_particle']:.0f} B/grain (target >= 1.7e7: {'met' if r >= 1.7e7 else 'not met'})")
+PY
 fi
