@@ -437,9 +437,9 @@ void SlotModel::rhs(const Forcing& F, std::span<const double> y, std::span<doubl
     CellMemo& memo = work_.memo[static_cast<std::size_t>(i)];
     const CellInputs in = cell_inputs(F.Q, y, i);
     int k = memo.recent;
-    if (!(memo.valid[k] && memo.in[k] == in)) {
+    if (!(memo.valid[k] && memo.in[k].same_bits(in))) {
       k = 1 - k;
-      if (!(memo.valid[k] && memo.in[k] == in)) { // a miss: overwrite the older entry
+      if (!(memo.valid[k] && memo.in[k].same_bits(in))) { // a miss: overwrite the older entry
         memo.terms[k] = cell_terms(F.Q, y, i);
         memo.in[k] = in;
         memo.valid[k] = true;

@@ -30,6 +30,8 @@
 // M_in, M_out: grain volume per unit aperture injected and flowed out (m^2), so the balance
 //   sum_i (phi_b h_i + m_i) dx + M_out - M_in = 0
 // is a linear invariant of the ODE that BDF preserves to round-off (the mass-balance check).
+#include <bit>
+#include <cstdint>
 #include <optional>
 #include <span>
 #include <vector>
@@ -72,7 +74,8 @@ std::vector<double> stream_heights(double z0, const JetKinematics& jet, double w
                                    std::span<const double> xs);
 
 /// Constants of one case prepared once (settling velocity, thresholds, coefficients) and the
-/// right-hand side. Pure functions of (t, y): no state is kept between calls.
+/// right-hand side. Pure functions of (t, y): what is kept between calls (a per-cell memo of the
+/// right-hand side's terms) is reused for bit-identical inputs only.
 class SlotModel {
 public:
   SlotModel(const Case& c, const closures::ClosureSet& set);
@@ -237,7 +240,11 @@ private:
   // the rate; the rest is fixed per case and cell), and the terms.
   struct CellInputs {
     double h, h_next, m, n, Q;
-    bool operator==(const CellInputs&) const = default; // exact: a memo reuses identical inputs only
+    // Bit for bit (not ==, which equates -0.0 and 0.0): a memo reuses identical inputs only.
+    bool same_bits(const CellInputs& o) const {
+      auto eq = [](double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); };
+      return eq(h, o.h) && eq(h_next, o.h_next) && eq(m, o.m) && eq(n, o.n) && eq(Q, o.Q);
+    }
   };
   struct CellTerms {
     double face_flux, concentration, cloud_height, net_deposition, moment_source;
