@@ -76,7 +76,7 @@ print(f'ratio propdune / LIGGGHTS on $n core(s): {r:.2f} (target >= 1.5: {\"met\
 fi
 # The settled bed of 6000 grains on 2 threads (propdune_bench BM_dem_settled_bed/2; issue 15's
 # target >= 1.7e7 particle-steps/s), when the benchmark binary is beside propdune.
-bench_bin=$(dirname "$bin")/propdune_bench
+bench_bin=$(cd "$(dirname "$bin")" && pwd)/propdune_bench
 if [[ -x "$bench_bin" ]]; then
   (cd "$here" && "$bench_bin" --benchmark_filter='BM_dem_settled_bed/2/' --benchmark_format=json </dev/null) >"$tmp/settled.json"
   python3 - "$tmp/settled.json" <<'PY'

@@ -9,7 +9,7 @@
 #   - the step count within +-15 % of the default's over rel_tol = 0.8 ... 1.2e-4 and over output
 #     intervals (paper slot, whole-process runs);
 #   - with --compare, the CFD-DEM / ROM wall-time ratio of `propdune compare
-#     validation/cfd-dem/vertical.toml` at least 1e4 (a 2-4 min CFD-DEM run on 2 threads).
+#     validation/cfd-dem/vertical.toml` at least 1e4 (a CFD-DEM run of about 2 min on 2 threads).
 # Prints the machine, the commit and a table; exits 0 whether or not the targets are met (a
 # benchmark reports, it does not gate). Run on a quiet machine: the figures are wall times.
 # Usage: bench/rom_targets.sh [--compare] [--quick] [build folder (default build)]
@@ -22,7 +22,7 @@ for a in "$@"; do
     --compare) compare=1 ;;
     --quick) quick=1 ;;
     -*) echo "rom_targets.sh: unknown option '$a' (allowed: --compare, --quick)" >&2; exit 2 ;;
-    *) build=$a ;;
+    *) build=$(cd "$a" && pwd) || { echo "rom_targets.sh: no folder '$a'" >&2; exit 2; } ;;
   esac
 done
 for exe in propdune propdune_bench; do
@@ -95,9 +95,7 @@ wall, steps = simulate("examples/field-design.toml", "field")
 row("field job, whole `propdune simulate`", f"{wall:.2f} s, {steps} steps", "< 1.5 s", wall < 1.5)
 
 # Scaling in N: least-squares slope of log(cost) and log(steps) on log N.
-scaling = google_bench("BM_FieldScaling")
-if quick:
-    scaling = [b for b in scaling if int(b["cells"]) <= 2000]
+scaling = google_bench("BM_FieldScaling/(500|1000|2000)/" if quick else "BM_FieldScaling")
 def slope(xs, ys):
     lx, ly = [math.log(x) for x in xs], [math.log(y) for y in ys]
     mx, my = statistics.fmean(lx), statistics.fmean(ly)
@@ -115,15 +113,18 @@ row("paper slot, whole `propdune simulate`", f"{base_wall:.2f} s, {base_steps} s
 tols = ["0.8e-4", "1.0e-4", "1.2e-4"] if quick else ["0.8e-4", "0.9e-4", "1.0e-4", "1.1e-4", "1.2e-4"]
 tol_steps = [simulate(case_with("examples/paper-slot-vertical.toml", f"tol{t}.toml", {"rel_tol": t}), f"tol{t}")[1]
              for t in tols]
-spread = max(abs(s / base_steps - 1) for s in tol_steps)
+def worst(steps):
+    """The signed deviation from the default run's steps of largest magnitude."""
+    return max((s / base_steps - 1 for s in steps), key=abs)
+spread = worst(tol_steps)
 row("paper slot steps over rel_tol " + " ".join(tols), " ".join(map(str, tol_steps)) + f" (worst {100 * spread:+.0f} %)",
-    "within 15 %", spread <= 0.15)
+    "within 15 %", abs(spread) <= 0.15)
 intervals = ['"0.1 s"', '"0.5 s"', '"2 s"']
 int_steps = [simulate(case_with("examples/paper-slot-vertical.toml", f"out{k}.toml", {"output_interval": v}), f"out{k}")[1]
              for k, v in enumerate(intervals)]
-spread = max(abs(s / base_steps - 1) for s in int_steps)
+spread = worst(int_steps)
 row("paper slot steps over output_interval " + " ".join(v.strip('"') for v in intervals),
-    " ".join(map(str, int_steps)) + f" (worst {100 * spread:+.0f} %)", "within 15 %", spread <= 0.15)
+    " ".join(map(str, int_steps)) + f" (worst {100 * spread:+.0f} %)", "within 15 %", abs(spread) <= 0.15)
 
 if with_compare:
     out = os.path.join(work, "compare")

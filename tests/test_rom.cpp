@@ -110,22 +110,36 @@ TEST_CASE("ROM right-hand side is a pure function of the state: its per-cell mem
   };
   const std::vector<double> base = state(0);
   std::vector<double> f(n), f_fresh(n), scratch(n);
-  for (int k = 0; k < 12; ++k) {
+  // Every column group of the Jacobian's nine (each perturbs one state in nine: banks, suspensions
+  // and moments alike), in the Jacobian's order about one base, then a bank alone (the upstream
+  // cell's face slope sees it) and whole new states.
+  std::vector<std::vector<double>> ys;
+  for (std::size_t g = 0; g < 9; ++g) {
     std::vector<double> y = base;
-    // A perturbation of one state in every ninth (as a Jacobian column group), of a bank only (the
-    // upstream cell's face slope sees it), or a whole new state.
-    if (k % 3 == 0) for (std::size_t j = static_cast<std::size_t>(k % 9); j + 2 < n; j += 9) y[j] *= 1.0 + 1e-7;
-    if (k % 3 == 1) y[static_cast<std::size_t>(warm.height_index(k % warm.cells()))] += 1e-9;
-    if (k % 3 == 2) y = state(k);
-    warm.rhs(F, base, scratch);
+    for (std::size_t j = g; j + 2 < n; j += 9) y[j] = y[j] * (1.0 + 1e-7) + 1e-12;
+    ys.push_back(y);
+  }
+  for (int k = 0; k < 3; ++k) {
+    std::vector<double> y = base;
+    y[static_cast<std::size_t>(warm.height_index(7 * k + 1))] += 1e-9;
+    ys.push_back(y);
+    ys.push_back(state(k + 1));
+  }
+  warm.rhs(F, base, scratch);
+  for (const std::vector<double>& y : ys) {
     warm.rhs(F, y, f);
     const rom::SlotModel fresh(c, set);
     fresh.rhs(F, y, f_fresh);
     CHECK(f == f_fresh);
-    // The rate is an input too: the same state at another rate is a miss.
-    rom::SlotModel::Forcing slow = F;
-    slow.Q *= 0.5;
+  }
+  // The rate is an input too: the same state at another rate is a miss (against a model that has
+  // evaluated nothing before).
+  rom::SlotModel::Forcing slow = F;
+  slow.Q *= 0.5;
+  for (const std::vector<double>& y : ys) {
+    warm.rhs(F, y, scratch);
     warm.rhs(slow, y, f);
+    const rom::SlotModel fresh(c, set);
     fresh.rhs(slow, y, f_fresh);
     CHECK(f == f_fresh);
   }
