@@ -65,8 +65,8 @@ print(r['grains'], r['deck_steps'], r['angle_fit_deg'])")
   fi
 done
 echo "(steps: propdune stops once 99 % of the grains are slower than rest_speed, LIGGGHTS runs the deck to its"
-echo " end; the rates are per step. LIGGGHTS' ranks split the cell along x, where the column fills the first"
-echo " quarter: the deck has no fix balance.)"
+echo " end; the rates are per step. The deck puts LIGGGHTS' ranks along the cell's aperture, which the grains"
+echo " fill throughout: equal shares, at the price of ghost grains on the cut.)"
 if ((have_liggghts)); then
   for n in "${cores[@]}"; do
     python3 -c "

@@ -133,14 +133,28 @@ std::string data_file(const Case& c, const dem::EngineSetup& e, std::string_view
   return data;
 }
 
-/// A deck's opening: its comment (what it is, how to run it), the atom style and the data file,
-/// the neighbour list, and deck_physics.
-std::string deck_head(std::string_view comment, const dem::EngineSetup& e) {
+/// A deck's opening: its comment (what it is, how to run it), the atom style, the ranks' grid
+/// (`processors`, before the box exists; empty: LIGGGHTS' default), the data file, the neighbour
+/// list, and deck_physics.
+std::string deck_head(std::string_view comment, const dem::EngineSetup& e, std::string_view processors = {}) {
   return fmt::format("{}atom_style granular\natom_modify map array\nboundary f f f\nnewton off\n"
-                     "communicate single vel yes\nunits si\nread_data grains.data\nneighbor {} bin\n"
+                     "communicate single vel yes\nunits si\n{}read_data grains.data\nneighbor {} bin\n"
                      "neigh_modify delay 0\n",
-                     comment, exact(e.settings.skin)) +
+                     comment, processors.empty() ? std::string() : fmt::format("processors {}\n", processors),
+                     exact(e.settings.skin)) +
          deck_physics(e);
+}
+
+/// The ranks' grid of a slot-like domain: all ranks along its narrowest axis (the slot's aperture),
+/// which the grains fill at every stage, so the ranks hold equal shares as a pile collapses or a
+/// bank grows; along the long axis (LIGGGHTS' default for 2 ranks) the grains sit in one rank's
+/// part. LIGGGHTS-PUBLIC 3.8 has no balance command to shift the cuts as the grains move.
+std::string aperture_decomposition(const dem::EngineSetup& e) {
+  const dem::Vec3 extent = e.settings.domain_hi - e.settings.domain_lo;
+  int axis = 0;
+  for (int k = 1; k < 3; ++k)
+    if (extent[k] < extent[axis]) axis = k;
+  return axis == 0 ? "* 1 1" : axis == 1 ? "1 * 1" : "1 1 *";
 }
 
 ExportedDeck export_repose(const Case& c, const fs::path& dir) {
@@ -162,7 +176,7 @@ ExportedDeck export_repose(const Case& c, const fs::path& dir) {
                   "in.liggghts\n# Type 1: grains; type 2: walls. The 2-2 pair values are never used (no wall-wall "
                   "contact).\n",
                   PROPDUNE_VERSION),
-      e);
+      e, aperture_decomposition(e));
   std::string gate;
   for (const auto& w : b.walls) {
     deck += fmt::format("fix {} all wall/gran {} primitive type 2 {}\n", wall_id(w.name), model, primitive(w));
@@ -193,6 +207,10 @@ ExportedDeck export_repose(const Case& c, const fs::path& dir) {
                         "whole normal force");
   out.notes.push_back("grains leaving the domain: propdune removes them, LIGGGHTS loses them (thermo_modify lost "
                       "ignore)");
+  out.notes.push_back(fmt::format("ranks: `processors {}` puts them all along the domain's narrowest axis, which the "
+                                  "grains fill throughout (no balance command in LIGGGHTS 3.8); more ranks than the "
+                                  "axis holds grain diameters make each rank mostly ghosts",
+                                  aperture_decomposition(e)));
   std::string readme = fmt::format(
       "# LIGGGHTS deck of propdune's collapse test, case '{}'\n\nWritten by propdune {} (`propdune export liggghts`).\n"
       "{} grains, time step {} s, {} steps ({} with the gate, then {}), a dump every {} steps.\n\n"

@@ -24,6 +24,10 @@ for want in "read_data grains.data" "pair_style gran model hertz tangential hist
             "primitive type 2 xplane 0.005" "unfix wall_gate" "check/timestep/gran" "dump grains all custom"; do
   grep -qF -- "$want" "$deck" || fail "in.liggghts has no '$want'"
 done
+# The ranks go along the narrowest axis of the box (the cell's depth y here: 3 mm against 20 mm and the
+# column's height), before the box is read.
+grep -n -- "^processors 1 \* 1$" "$deck" | cut -d: -f1 | { read -r p; r=$(grep -n "^read_data" "$deck" | cut -d: -f1)
+  [[ -n "$p" && -n "$r" && "$p" -lt "$r" ]]; } || fail "in.liggghts: no 'processors 1 * 1' before read_data"
 n=$(grep -oE '^[0-9]+ atoms' "$tmp/deck/grains.data" | cut -d' ' -f1)
 rows=$(awk '/^Atoms/{a=1; next} a && NF == 7' "$tmp/deck/grains.data" | wc -l)
 [[ -n "$n" && "$n" -gt 100 && "$n" == "$rows" ]] || fail "grains.data: $n atoms announced, $rows rows"
