@@ -142,13 +142,9 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
   face_holding_velocity_ = cl::face_holding_velocity(d_, phi_b_, rho_s_, rho_f_, c.fluid.viscosity, g_, tan_phi_);
   walls_ = {W_, ks_, nu_, d_, set.bank_grain_roughness, set.bank_mobile_roughness, R_ * g_ * d_};
 
-  work_.face_flux.resize(N_);
-  work_.concentration.resize(N_);
-  work_.net_deposition.resize(N_);
-  work_.cloud_height.resize(N_);
-  work_.moment_source.resize(N_);
   work_.stream_deposit.resize(N_);
   work_.memo.resize(static_cast<std::size_t>(N_));
+  work_.terms.resize(static_cast<std::size_t>(N_));
   double t = 0;
   double Q_max = 0;
   for (const auto& s : c.schedule) {
@@ -423,11 +419,7 @@ SlotModel::CellTerms SlotModel::cell_terms(double Q, std::span<const double> y, 
 void SlotModel::rhs(const Forcing& F, std::span<const double> y, std::span<double> ydot) const {
   tabulate_bed_shear(); // before any cell's terms: a memo never holds a value of the direct solve
   // Pass 1, per cell and independent: cell_terms().
-  std::vector<double>& q = work_.face_flux;
-  std::vector<double>& c = work_.concentration;
-  std::vector<double>& zh = work_.cloud_height;
-  std::vector<double>& net = work_.net_deposition;
-  std::vector<double>& n_src = work_.moment_source;
+  std::vector<const CellTerms*>& terms = work_.terms;
   const bool cloud = per_cell_ > 2;
   for (int i = 0; i < N_; ++i) {
     // A cell's terms depend on its own state, the next cell's bank and the rate only. The
@@ -446,14 +438,9 @@ void SlotModel::rhs(const Forcing& F, std::span<const double> y, std::span<doubl
       }
     }
     memo.recent = k;
-    const CellTerms& t = memo.terms[k];
-    q[i] = t.face_flux;
-    c[i] = t.concentration;
-    zh[i] = t.cloud_height;
-    net[i] = t.net_deposition;
-    n_src[i] = t.moment_source;
+    terms[static_cast<std::size_t>(i)] = &memo.terms[k];
   }
-  net[0] -= inlet_clearing(F.Q, y[height_index(0)]);
+  const double clearing = inlet_clearing(F.Q, y[height_index(0)]); // taken off cell 0's D - E
   // Pass 2: finite-volume balances. No bedload enters at x = 0; the suspension enters at c_in,
   // mixed over the inlet's height (mean height 1/2). The suspension m is upwinded conservatively;
   // its moment n = m zeta through zeta's advective form, U dzeta/dx = (sources of n - zeta sources
@@ -487,15 +474,20 @@ void SlotModel::rhs(const Forcing& F, std::span<const double> y, std::span<doubl
     }
   }
   for (int i = 0; i < N_; ++i) {
-    const double q_in = i > 0 ? q[i - 1] : 0.0;
-    const double c_up = i > 0 ? c[i - 1] : (stream ? 0.0 : F.c_in); // a stream's grains fly, not in suspension
-    const double zeta_up = i > 0 ? zh[i - 1] : (stream ? zh[0] : 0.5); // nothing enters with a stream
-    ydot[height_index(i)] = (net[i] + (stream ? landing[i] : 0.0) - (q[i] - q_in) / dx_) / phi_b_;
-    ydot[suspension_index(i)] = -net[i] - flow * (c[i] - c_up) / dx_;
-    if (cloud) ydot[moment_index(i)] = n_src[i] - flow * (zh[i] * (c[i] - c_up) + c[i] * (zh[i] - zeta_up)) / dx_;
+    const CellTerms& t = *terms[static_cast<std::size_t>(i)];
+    const CellTerms* up = i > 0 ? terms[static_cast<std::size_t>(i - 1)] : nullptr;
+    const double net = i > 0 ? t.net_deposition : t.net_deposition - clearing;
+    const double c = t.concentration, zh = t.cloud_height;
+    const double q_in = up ? up->face_flux : 0.0;
+    const double c_up = up ? up->concentration : (stream ? 0.0 : F.c_in); // a stream's grains fly, not in suspension
+    const double zeta_up = up ? up->cloud_height : (stream ? zh : 0.5); // nothing enters with a stream
+    ydot[height_index(i)] = (net + (stream ? landing[i] : 0.0) - (t.face_flux - q_in) / dx_) / phi_b_;
+    ydot[suspension_index(i)] = -net - flow * (c - c_up) / dx_;
+    if (cloud) ydot[moment_index(i)] = t.moment_source - flow * (zh * (c - c_up) + c * (zh - zeta_up)) / dx_;
   }
-  ydot[injected_index()] = flow * F.c_in;                      // M_in
-  ydot[outflow_index()] = flow * c[N_ - 1] + q[N_ - 1] + stream_out; // M_out: suspension, bedload, stream through x = L
+  const CellTerms& last = *terms.back();
+  ydot[injected_index()] = flow * F.c_in;                                         // M_in
+  ydot[outflow_index()] = flow * last.concentration + last.face_flux + stream_out; // M_out: suspension, bedload, stream through x = L
 }
 
 double SlotModel::bed_volume(std::span<const double> y) const {

@@ -232,8 +232,7 @@ private:
   double landed_fraction(int stage, std::size_t jet, int i, double h) const; // of the jet's lines below h at x_i
   // Pump schedule: end time (s), rate (m^3/s) and concentration (volume fraction) of each stage.
   std::vector<double> stage_ends_, stage_Q_, stage_c_;
-  // Scratch of rhs() (per-cell face flux, concentration, mean height, D - E, the source of n): sized
-  // once, overwritten by each call. What it carries between calls is each cell's last two terms with
+  // Scratch of rhs(): sized once. What it carries between calls is each cell's last two terms with
   // their inputs, reused only for identical inputs, so rhs() stays a pure function of (F, y). It is
   // not re-entrant across threads; CVODE calls it sequentially.
   // Pass 1 of rhs(), one cell: what the cell's terms depend on (its h, m, n, the next cell's h,
@@ -258,8 +257,9 @@ private:
     int recent = 0; // the entry used last
   };
   struct Workspace {
-    std::vector<double> face_flux, concentration, cloud_height, net_deposition, moment_source, stream_deposit;
-    std::vector<CellMemo> memo; // per cell, the terms of its two most recent inputs
+    std::vector<double> stream_deposit;  // a horizontal well's landing per cell (m/s), this call
+    std::vector<CellMemo> memo;          // per cell, the terms of its two most recent inputs
+    std::vector<const CellTerms*> terms; // per cell, the memo entry of this call's inputs
   };
   mutable Workspace work_;
 };
