@@ -4,7 +4,13 @@ add_executable(propdune_tests ${PROPDUNE_TEST_SOURCES})
 target_link_libraries(propdune_tests PRIVATE propdune_lib Catch2::Catch2WithMain propdune_warnings)
 target_compile_definitions(propdune_tests PRIVATE
   PROPDUNE_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
-catch_discover_tests(propdune_tests PROPERTIES LABELS unit)
+# A discovered test whose filter matches no Catch test fails rather than passing empty.
+catch_discover_tests(propdune_tests PROPERTIES LABELS unit FAIL_REGULAR_EXPRESSION "No tests ran")
+# No test name may hold a ';': ctest would split it into two tests that run nothing
+# (tests/check_test_names.sh).
+add_test(NAME unit_test_names_reach_ctest
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_test_names.sh $<TARGET_FILE:propdune_tests>)
+set_tests_properties(unit_test_names_reach_ctest PROPERTIES LABELS unit)
 
 # The module graph (cmake/ModuleGraph.cmake, drawn in docs/modules.md): no file of a module includes
 # a header of a module it may not use; and the check itself names such an include (a two-module
@@ -71,5 +77,9 @@ add_test(NAME peer_bounce_liggghts
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/peer/bounce.sh $<TARGET_FILE:propdune> ${PROJECT_SOURCE_DIR})
 add_test(NAME peer_bounce_liggghts_e024
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/peer/bounce.sh $<TARGET_FILE:propdune> ${PROJECT_SOURCE_DIR} 0.24)
+# `calibrate repose-sweep --engine liggghts` on 2 ranks against the same sweep in propdune's engine
+# (tests/peer/sweep.sh; about a minute).
+add_test(NAME peer_sweep_liggghts
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/peer/sweep.sh $<TARGET_FILE:propdune> ${PROJECT_SOURCE_DIR})
 set_tests_properties(peer_collapse_liggghts peer_collapse_liggghts_cdt peer_bounce_liggghts peer_bounce_liggghts_e024
-                     PROPERTIES LABELS peer TIMEOUT 900 SKIP_RETURN_CODE 77)
+                     peer_sweep_liggghts PROPERTIES LABELS peer TIMEOUT 900 SKIP_RETURN_CODE 77)

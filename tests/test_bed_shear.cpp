@@ -161,7 +161,7 @@ TEST_CASE("laminar duct: the series' side shears and flow against a finite-volum
   }
 }
 
-TEST_CASE("partition: equal walls give one shear; a wide channel recovers the wall-only law", "[closures][bed_shear]") {
+TEST_CASE("partition: equal walls give one shear, and a wide channel recovers the wall-only law", "[closures][bed_shear]") {
   const double nu = 1e-6;
   // A square duct with every wall smooth, fully turbulent: each class at the mean hydraulic
   // radius, tau = Churchill's f (laminar constant 56.91, negligible at Re 1e5) U^2 / 8.

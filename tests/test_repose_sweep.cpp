@@ -145,7 +145,7 @@ TEST_CASE("repose sweep: the pairs are Table 5's, or the grid with mu_r outer", 
   CHECK(calib::repose_run_tag(0.6, 0.05) == "mu_s_0.6_mu_r_0.05");
 }
 
-TEST_CASE("repose sweep: a saved run reads back as written; a damaged one is refused by name",
+TEST_CASE("repose sweep: a saved run reads back as written, and a damaged one is refused by name",
           "[calib][repose_sweep]") {
   const auto dir = scratch("saved");
   const auto file = dir / "mu_s_0.6_mu_r_0.05.json";
@@ -184,6 +184,9 @@ TEST_CASE("repose sweep: a saved run reads back as written; a damaged one is ref
       {with("at_rest", 1), "'at_rest' is not true or false"},
       {with("grains", -3), "'grains' is not a count"},
       {with("mu_r", 0.005), "not the pair of its name"},
+      {with("engine", 2), "'engine' is not a name"},
+      {with("ranks", 0), "'ranks' is not a count of ranks"},
+      {with("ranks", 2.5), "'ranks' is not a count of ranks"},
   };
   for (const auto& d : damages) {
     INFO("saved run: " << d.text);
@@ -257,8 +260,64 @@ TEST_CASE("repose sweep: a finished run is saved at once and a resumed sweep doe
   std::string header, row;
   std::getline(csv, header);
   std::getline(csv, row);
-  CHECK(header == "case,mu_s,mu_r,angle_eq5_deg,angle_fit_deg,difference_pct,seed_angle_deg,at_rest");
+  CHECK(header == "case,mu_s,mu_r,angle_eq5_deg,angle_fit_deg,difference_pct,seed_angle_deg,at_rest,engine");
   CHECK_THAT(row, Catch::StartsWith("1,0.6,0.05,"));
-  CHECK_THAT(row, Catch::EndsWith(first.at_rest ? ",24.39,true" : ",24.39,false"));
+  CHECK_THAT(row, Catch::EndsWith(first.at_rest ? ",24.39,true,propdune" : ",24.39,false,propdune"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("repose sweep: another engine runs the pairs, each saved with its name and ranks, and a sweep never reuses "
+          "another engine's run",
+          "[calib][repose_sweep]") {
+  const auto dir = scratch("engine");
+  const Case base = small_collapse();
+  const std::vector<calib::ReposePair> pairs{{0.6, 0.05, 24.39}, {0.3, 0.005, 15.64}};
+  std::vector<std::pair<double, double>> ran; // the pp frictions each run was given
+  std::vector<fs::path> folders;
+  calib::ReposeSweepOptions opt;
+  opt.engine = calib::ReposeSweepEngine{
+      "stand-in", [&](const Case& c, const fs::path& folder, const calib::ReposeSweepEngine::RunProgress&) {
+        ran.emplace_back(c.contacts.pp_static_friction, c.contacts.pp_rolling_friction);
+        folders.push_back(folder);
+        calib::ReposeSweepRun r;
+        r.angle_eq5_deg = 10 + 20 * c.contacts.pp_rolling_friction; // a stand-in that tells the pairs apart
+        r.angle_fit_deg = r.angle_eq5_deg + 0.5;
+        r.at_rest = true;
+        r.grains = 7;
+        r.wall_seconds = 0.25;
+        r.ranks = 3;
+        return r;
+      }};
+  {
+    io::OutputDir out(dir);
+    const auto res = calib::run_repose_sweep(out, base, pairs, opt);
+    REQUIRE(ran.size() == 2);
+    CHECK(ran[0] == std::pair(0.6, 0.05));
+    CHECK(ran[1] == std::pair(0.3, 0.005));
+    CHECK(folders[0] == dir / "runs" / "mu_s_0.6_mu_r_0.05");
+    CHECK(fs::is_directory(folders[1]));
+    REQUIRE(res.runs.size() == 2);
+    CHECK(res.runs[0].engine == "stand-in");
+    CHECK(res.runs[0].angle_eq5_deg == 11);
+    CHECK(res.runs[1].seed_angle_deg == 15.64);
+  }
+  const auto saved = calib::read_saved_run(dir / "runs" / "mu_s_0.3_mu_r_0.005.json", 0.3, 0.005, "stand-in");
+  CHECK(saved.engine == "stand-in");
+  CHECK(saved.ranks == 3);
+  CHECK(saved.angle_eq5_deg == 10.1);
+  CHECK(saved.grains == 7u);
+
+  // Resumed with the same engine: nothing rerun. With propdune's: refused, naming both engines.
+  ran.clear();
+  {
+    io::OutputDir out(dir);
+    const auto res = calib::run_repose_sweep(out, base, pairs, opt);
+    CHECK(ran.empty());
+    CHECK(res.runs[1].done_before);
+  }
+  io::OutputDir out(dir);
+  const auto msg = testing::error_message<InputError>([&] { calib::run_repose_sweep(out, base, pairs); });
+  CHECK_THAT(msg, Catch::Contains("mu_s_0.6_mu_r_0.05.json"));
+  CHECK_THAT(msg, Catch::Contains("'stand-in', this sweep runs 'propdune'"));
   fs::remove_all(dir);
 }

@@ -318,7 +318,7 @@ TEST_CASE("horizontal well: the jet scours near the perforation only", "[rom][ho
   CHECK(rh.res.balance.relative_error < 1e-12);
 }
 
-TEST_CASE("perforations: one [[perforation]] table is the [slot] perforation; a cluster's low jets scour the bank",
+TEST_CASE("perforations: one [[perforation]] table is the [slot] perforation, and a cluster's low jets scour the bank",
           "[rom][horizontal][perforations]") {
   const std::string hz = "examples/paper-slot-horizontal.toml";
   const std::string slot_keys = "perforation_size = \"6 mm\"\nperforation_height = \"25 mm\"\n";

@@ -49,6 +49,23 @@ Case case_for_pair(const Case& base, const ReposePair& pr) {
   return c;
 }
 
+/// A pair in propdune's DEM, in its folder: a killed sweep resumes the interrupted run from its checkpoint.
+ReposeSweepRun run_own_engine(const Case& c, const std::filesystem::path& dir,
+                              const ReposeSweepOptions::RunProgress& progress) {
+  ExperimentOptions e;
+  e.out_dir = dir;
+  e.resume = true;
+  e.progress = progress;
+  const auto r = run_repose(c, e);
+  ReposeSweepRun run;
+  run.angle_eq5_deg = r.angle_eq5 * kDeg;
+  run.angle_fit_deg = r.angle_fit * kDeg;
+  run.at_rest = r.at_rest;
+  run.grains = r.grains;
+  run.wall_seconds = r.wall_seconds;
+  return run;
+}
+
 json run_row(const ReposeSweepRun& r) {
   json row = saved_run_json(r);
   row["paper_angle_deg"] = r.seed_angle_deg ? json(*r.seed_angle_deg) : json(nullptr);
@@ -109,6 +126,8 @@ json saved_run_json(const ReposeSweepRun& r) {
               {"at_rest", r.at_rest}};
   if (r.grains) row["grains"] = *r.grains;
   if (r.wall_seconds) row["wall_seconds"] = *r.wall_seconds;
+  row["engine"] = r.engine;
+  if (r.ranks) row["ranks"] = *r.ranks;
   return row;
 }
 
@@ -116,7 +135,7 @@ void write_saved_run(const std::filesystem::path& file, const ReposeSweepRun& ru
   io::write_file_atomic(file, saved_run_json(run).dump(2) + "\n");
 }
 
-ReposeSweepRun read_saved_run(const std::filesystem::path& file, double mu_s, double mu_r) {
+ReposeSweepRun read_saved_run(const std::filesystem::path& file, double mu_s, double mu_r, std::string_view engine) {
   const std::string name = printable(file.string());
   auto bad = [&](const std::string& why) {
     return InputError(fmt::format("{}: a saved run of this sweep is unreadable ({}): delete it to rerun that pair, or "
@@ -143,17 +162,32 @@ ReposeSweepRun read_saved_run(const std::filesystem::path& file, double mu_s, do
       r.grains = row.at("grains").get<std::size_t>();
     }
     if (row.contains("wall_seconds")) r.wall_seconds = number("wall_seconds");
+    if (row.contains("engine")) {
+      if (!row.at("engine").is_string()) throw bad("'engine' is not a name");
+      r.engine = row.at("engine").get<std::string>();
+    }
+    if (row.contains("ranks")) {
+      if (!row.at("ranks").is_number_unsigned() || row.at("ranks").get<std::uint64_t>() < 1 ||
+          row.at("ranks").get<std::uint64_t>() > 1u << 20)
+        throw bad("'ranks' is not a count of ranks");
+      r.ranks = row.at("ranks").get<int>();
+    }
   } catch (const json::exception& e) {
     throw bad(e.what());
   }
   if (std::abs(r.mu_s - mu_s) > saved_pair_match || std::abs(r.mu_r - mu_r) > saved_pair_match)
     throw bad(fmt::format("it holds mu_s = {}, mu_r = {}, not the pair of its name", r.mu_s, r.mu_r));
+  if (r.engine != engine)
+    throw InputError(fmt::format("{}: this pair was run by the engine '{}', this sweep runs '{}': a sweep does not mix "
+                                 "two engines' angles; rerun in a fresh --out folder (or with --engine {})",
+                                 name, printable(r.engine), engine, printable(r.engine)));
   return r;
 }
 
 ReposeSweepResult run_repose_sweep(io::OutputDir& out, const Case& base, const std::vector<ReposePair>& pairs,
                                    const ReposeSweepOptions& options) {
   if (pairs.empty()) throw InputError("repose sweep: no (mu_s, mu_r) pairs to run");
+  const std::string_view engine = options.engine ? std::string_view(options.engine->name) : own_engine;
   const auto start = std::chrono::steady_clock::now();
   out.begin_set("sweep.json");
   const auto runs_dir = out.path() / "runs";
@@ -174,29 +208,24 @@ ReposeSweepResult run_repose_sweep(io::OutputDir& out, const Case& base, const s
     ReposeSweepRun run;
     std::error_code ec;
     if (std::filesystem::exists(saved, ec)) { // finished before: not redone
-      run = read_saved_run(saved, pr.mu_s, pr.mu_r);
+      run = read_saved_run(saved, pr.mu_s, pr.mu_r, engine);
       step.done_before = true;
       step.angle_eq5_deg = run.angle_eq5_deg;
       if (options.step) options.step(step);
     } else {
       if (ec) throw FileError(fmt::format("{}: cannot look for the saved run: {}", printable(saved.string()), ec.message()));
-      ExperimentOptions e;
-      e.out_dir = runs_dir / tag;
-      io::make_subfolder(e.out_dir); // never through a link planted in its place
-      e.resume = true;               // a killed sweep resumes the interrupted run from its checkpoint
-      if (options.run_progress) e.progress = options.run_progress();
+      const auto run_dir = runs_dir / tag;
+      io::make_subfolder(run_dir); // never through a link planted in its place
+      const auto progress = options.run_progress ? options.run_progress() : ReposeSweepOptions::RunProgress{};
       if (ran) step.eta_seconds = wall_done / ran * static_cast<double>(pairs.size() - k);
       if (options.step) options.step(step);
-      const auto r = run_repose(case_for_pair(base, pr), e);
-      ++ran;
-      wall_done += r.wall_seconds;
+      run = options.engine ? options.engine->run(case_for_pair(base, pr), run_dir, progress)
+                           : run_own_engine(case_for_pair(base, pr), run_dir, progress);
       run.mu_s = pr.mu_s;
       run.mu_r = pr.mu_r;
-      run.angle_eq5_deg = r.angle_eq5 * kDeg;
-      run.angle_fit_deg = r.angle_fit * kDeg;
-      run.at_rest = r.at_rest;
-      run.grains = r.grains;
-      run.wall_seconds = r.wall_seconds;
+      run.engine = std::string(engine);
+      ++ran;
+      wall_done += run.wall_seconds.value_or(0);
       write_saved_run(saved, run); // saved at once: a killed sweep keeps it
     }
     run.seed_angle_deg = pr.seed_angle_deg;
@@ -208,12 +237,12 @@ ReposeSweepResult run_repose_sweep(io::OutputDir& out, const Case& base, const s
 }
 
 std::string repose_sweep_csv(const ReposeSweepResult& res) {
-  std::string csv = "case,mu_s,mu_r,angle_eq5_deg,angle_fit_deg,difference_pct,seed_angle_deg,at_rest\n";
+  std::string csv = "case,mu_s,mu_r,angle_eq5_deg,angle_fit_deg,difference_pct,seed_angle_deg,at_rest,engine\n";
   for (std::size_t k = 0; k < res.runs.size(); ++k) {
     const auto& r = res.runs[k];
-    csv += fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{},{}\n", k + 1, r.mu_s, r.mu_r, r.angle_eq5_deg, r.angle_fit_deg,
-                       repose_difference_pct(r.angle_eq5_deg, res.measured_angle_deg),
-                       r.seed_angle_deg ? fmt::format("{}", *r.seed_angle_deg) : "", r.at_rest);
+    csv += fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{},{},{}\n", k + 1, r.mu_s, r.mu_r, r.angle_eq5_deg,
+                       r.angle_fit_deg, repose_difference_pct(r.angle_eq5_deg, res.measured_angle_deg),
+                       r.seed_angle_deg ? fmt::format("{}", *r.seed_angle_deg) : "", r.at_rest, r.engine);
   }
   return csv;
 }

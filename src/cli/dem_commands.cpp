@@ -17,6 +17,7 @@
 #include "propdune/dem/case_setup.hpp"
 #include "propdune/io/case_file.hpp"
 #include "propdune/io/files.hpp"
+#include "propdune/liggghts/runner.hpp"
 
 namespace propdune::cli {
 namespace {
@@ -27,6 +28,8 @@ struct DemOptions {
   std::string case_file, out_dir;
   bool resume = false, quiet = false;
   std::vector<double> mu_s, mu_r;
+  std::string engine = "propdune"; // calibrate repose-sweep: propdune or liggghts
+  int ranks = 1;                   // LIGGGHTS' MPI ranks
 };
 
 calib::ExperimentOptions experiment_options(const DemOptions& o, const std::string& what) {
@@ -161,17 +164,42 @@ CLI::Validator finite_range(double lo, double hi) {
       fmt::format("FINITE in [{} - {}]", lo, hi));
 }
 
+/// A sweep's runs handed to LIGGGHTS (liggghts::run_repose: the exported deck, run on `ranks`, its
+/// last dump measured as propdune measures its own pile).
+calib::ReposeSweepEngine liggghts_engine(int ranks) {
+  liggghts::require_programs(ranks); // --ranks and the programs checked before any work
+  return {"liggghts", [ranks](const Case& c, const std::filesystem::path& dir,
+                              const calib::ReposeSweepEngine::RunProgress& progress) {
+            const auto r = liggghts::run_repose(c, dir, ranks, progress);
+            calib::ReposeSweepRun run;
+            run.angle_eq5_deg = r.pile.angle_eq5 * kDeg;
+            run.angle_fit_deg = r.pile.angle_fit * kDeg;
+            run.at_rest = r.pile.at_rest;
+            run.grains = r.pile.grains;
+            run.wall_seconds = r.wall_seconds;
+            run.ranks = ranks;
+            return run;
+          }};
+}
+
 int cmd_repose_sweep(const DemOptions& o) {
+  if (o.engine != "liggghts" && o.ranks != 1)
+    throw InputError(fmt::format("--ranks = {}: ranks are LIGGGHTS' (--engine liggghts); propdune's own engine runs "
+                                 "on OMP_NUM_THREADS threads",
+                                 o.ranks));
   const Case base = io::read_case(o.case_file, io::CaseUse::dem);
   const auto pairs = calib::repose_sweep_pairs(base, o.mu_s, o.mu_r);
+  calib::ReposeSweepOptions opt;
+  if (o.engine == "liggghts") opt.engine = liggghts_engine(o.ranks);
   // The sweep's folder, locked for the run and checked writable before any work.
   io::OutputDir out_dir(o.out_dir.empty() ? std::filesystem::path("propdune-out/repose-sweep")
                                           : std::filesystem::path(o.out_dir),
                         "--out");
   const std::filesystem::path& out = out_dir.path();
-  fmt::print("propdune {} calibrate repose-sweep: case '{}', {} pairs, output {}\n", PROPDUNE_VERSION,
-             printable(base.name), pairs.size(), printable(out.string()));
-  calib::ReposeSweepOptions opt;
+  fmt::print("propdune {} calibrate repose-sweep: case '{}', {} pairs, engine {}{}, output {}\n", PROPDUNE_VERSION,
+             printable(base.name), pairs.size(), o.engine,
+             o.engine == "liggghts" ? fmt::format(" ({} rank{})", o.ranks, o.ranks > 1 ? "s" : "") : "",
+             printable(out.string()));
   opt.run_progress = [quiet = o.quiet] { return progress_printer(quiet, 2.0); };
   if (!o.quiet)
     opt.step = [](const calib::ReposeSweepStep& s) {
@@ -236,6 +264,14 @@ void register_dem_commands(CLI::App& app, Action& action) {
   sweep->add_option("--out", o.out_dir, "Output folder (default propdune-out/repose-sweep)");
   sweep->add_option("--mu-s", o.mu_s, "Grid of pp static friction values, each in [0, 2]")->check(finite_range(0.0, 2.0));
   sweep->add_option("--mu-r", o.mu_r, "Grid of pp rolling friction values, each in [0, 1]")->check(finite_range(0.0, 1.0));
+  sweep->add_option("--engine", o.engine,
+                    "The DEM engine of the runs: propdune (default; an interrupted run resumes from its "
+                    "checkpoint) or liggghts (each pair exported with `export liggghts` into runs/<tag>/, run there "
+                    "by LIGGGHTS from PATH, its last dump measured as `import liggghts` does; an interrupted run "
+                    "restarts from its beginning)")
+      ->check(CLI::IsMember({"propdune", "liggghts"}));
+  sweep->add_option("--ranks", o.ranks, "LIGGGHTS' MPI ranks (mpirun -np N; with --engine liggghts), 1 to 4096")
+      ->check(CLI::Range(1, 4096));
   sweep->add_flag("--quiet", o.quiet, "No progress on stderr");
   sweep->callback([&action] { action = [] { return cmd_repose_sweep(o); }; });
 }

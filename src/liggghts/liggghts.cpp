@@ -166,6 +166,7 @@ ExportedDeck export_repose(const Case& c, const fs::path& dir) {
   const double dt = e.settings.dt;
   const auto [settle_steps, run_steps, dump_every] = deck_schedule(c, dt);
   out.steps = settle_steps + run_steps;
+  out.time_step = dt;
   out.grains = b.grains.size();
 
   io::write_file_atomic(dir / "grains.data", data_file(c, e, "the collapse test", b.grains));
@@ -262,6 +263,7 @@ ExportedDeck export_bounce(const Case& c, const fs::path& dir) {
   const double dt = e.settings.dt;
   const auto [steps, dump_every] = bounce_schedule(b);
   out.steps = steps;
+  out.time_step = dt;
   out.grains = 1;
   io::write_file_atomic(dir / "grains.data",
                         data_file(c, e, "the bounce test", {dem::Sphere{b.start, 2 * b.radius, 0}}));

@@ -4,7 +4,8 @@
 // 24.22 deg; the pair closest to it is the calibration's choice (the seed's: 0.6 / 0.05).
 // Files, in the sweep's output folder:
 //   runs/<tag>.json  each finished run, saved at once: a killed sweep resumes without redoing it
-//   runs/<tag>/      the run's own outputs and checkpoint (an interrupted run resumes from it)
+//   runs/<tag>/      the run's own outputs and checkpoint (an interrupted run resumes from it); run
+//                    by another engine (ReposeSweepOptions::engine), its deck, dumps and log
 //   sweep.csv        the table, one row per pair, like the seed's Table 5
 //   sweep.json       every run, the best pair and the resolved inputs; the set's commit marker
 //                    (removed when a sweep starts, written last)
@@ -15,6 +16,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -49,6 +51,9 @@ std::optional<double> seed_table5_angle(double mu_s, double mu_r);
 std::vector<ReposePair> repose_sweep_pairs(const Case& base, const std::vector<double>& mu_s,
                                            const std::vector<double>& mu_r);
 
+/// The name of propdune's own DEM engine in saved runs.
+inline constexpr std::string_view own_engine = "propdune";
+
 /// One finished run of the sweep.
 struct ReposeSweepRun {
   double mu_s = 0, mu_r = 0;
@@ -57,6 +62,8 @@ struct ReposeSweepRun {
   std::optional<std::size_t> grains;  // absent only in a saved run written without it
   std::optional<double> wall_seconds; // s; likewise
   std::optional<double> seed_angle_deg;
+  std::string engine = std::string(own_engine); // the engine that ran it (a saved run without one: propdune's)
+  std::optional<int> ranks;                     // its MPI ranks, when another engine ran it
   bool done_before = false; // read from runs/<tag>.json, not run now
 };
 
@@ -70,14 +77,18 @@ std::size_t best_repose_run(const std::vector<ReposeSweepRun>& runs,
 
 /// The name of a pair's files in runs/: "mu_s_<mu_s>_mu_r_<mu_r>" (4 significant digits).
 std::string repose_run_tag(double mu_s, double mu_r);
-/// A finished run as saved in runs/<tag>.json (its mu_s, mu_r, angles, at_rest, grains, wall time).
+/// A finished run as saved in runs/<tag>.json (its mu_s, mu_r, angles, at_rest, grains, wall time,
+/// engine and ranks).
 nlohmann::json saved_run_json(const ReposeSweepRun& run);
 /// Save a finished run to `file` atomically.
 void write_saved_run(const std::filesystem::path& file, const ReposeSweepRun& run);
 /// A run saved before, checked: mu_s, mu_r, angle_eq5_deg, angle_fit_deg finite numbers,
 /// at_rest a boolean, grains and wall_seconds (when present) a count and a finite number, and the
-/// pair that of its name (to 1e-9). InputError naming the file, the fault and what to do otherwise.
-ReposeSweepRun read_saved_run(const std::filesystem::path& file, double mu_s, double mu_r);
+/// pair that of its name (to 1e-9), and run by `engine` (a run without an engine key: propdune's):
+/// a sweep never mixes two engines' angles. InputError naming the file, the fault and what to do
+/// otherwise.
+ReposeSweepRun read_saved_run(const std::filesystem::path& file, double mu_s, double mu_r,
+                              std::string_view engine = own_engine);
 
 /// Progress of a sweep, once per pair before its run (or its reuse).
 struct ReposeSweepStep {
@@ -88,11 +99,24 @@ struct ReposeSweepStep {
   std::optional<double> eta_seconds; // the sweep's, from the runs made so far (none before the first)
 };
 
-struct ReposeSweepOptions {
+/// Another engine for a sweep's runs (LIGGGHTS: the cli composes liggghts::run_repose; calib does
+/// not depend on the liggghts module). `run` takes the pair's case (its pp frictions set), the
+/// pair's folder runs/<tag>/ (made, never a link) and a progress reporter (may be empty), and
+/// returns the run's angles, at_rest, grains, wall_seconds, engine and ranks.
+struct ReposeSweepEngine {
   using RunProgress = std::function<void(double t, double t_end, const std::string& what)>;
+  std::string name; // saved with each run; not own_engine
+  std::function<ReposeSweepRun(const Case&, const std::filesystem::path&, const RunProgress&)> run;
+};
+
+struct ReposeSweepOptions {
+  using RunProgress = ReposeSweepEngine::RunProgress;
   /// A fresh progress reporter for each run (may be empty: no run progress).
   std::function<RunProgress()> run_progress{};
   std::function<void(const ReposeSweepStep&)> step{}; // may be empty
+  /// The engine of the runs: none, propdune's own (calib::run_repose, an interrupted run resumed
+  /// from its checkpoint).
+  std::optional<ReposeSweepEngine> engine{};
 };
 
 struct ReposeSweepResult {

@@ -37,6 +37,7 @@ struct ExportedDeck {
   std::vector<std::string> files; // written, relative to the folder
   std::vector<std::string> notes; // what maps only approximately
   long steps = 0;                 // LIGGGHTS steps the deck runs
+  double time_step = 0;           // s, the deck's
   std::size_t grains = 0;
 };
 
