@@ -81,5 +81,11 @@ add_test(NAME peer_bounce_liggghts_e024
 # (tests/peer/sweep.sh; about a minute).
 add_test(NAME peer_sweep_liggghts
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/peer/sweep.sh $<TARGET_FILE:propdune> ${PROJECT_SOURCE_DIR})
+# The tilt test in both engines, at the case's pw mu_s (0.1944) and at 0.45: mu_s within 1 %
+# (tests/peer/tilt.sh; under a minute each).
+add_test(NAME peer_tilt_liggghts
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/peer/tilt.sh $<TARGET_FILE:propdune> ${PROJECT_SOURCE_DIR})
+add_test(NAME peer_tilt_liggghts_mu045
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/peer/tilt.sh $<TARGET_FILE:propdune> ${PROJECT_SOURCE_DIR} 0.45)
 set_tests_properties(peer_collapse_liggghts peer_collapse_liggghts_cdt peer_bounce_liggghts peer_bounce_liggghts_e024
-                     peer_sweep_liggghts PROPERTIES LABELS peer TIMEOUT 900 SKIP_RETURN_CODE 77)
+                     peer_sweep_liggghts peer_tilt_liggghts peer_tilt_liggghts_mu045 PROPERTIES LABELS peer TIMEOUT 900 SKIP_RETURN_CODE 77)

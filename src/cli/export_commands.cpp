@@ -21,9 +21,15 @@ struct PeerCli {
 constexpr double to_deg = 180 / std::numbers::pi;
 
 liggghts::Experiment experiment_of(const std::string& name) {
-  return name == "bounce" ? liggghts::Experiment::bounce : liggghts::Experiment::repose;
+  if (name == "bounce") return liggghts::Experiment::bounce;
+  if (name == "tilt") return liggghts::Experiment::tilt;
+  return liggghts::Experiment::repose;
 }
-const char* experiment_words(const std::string& name) { return name == "bounce" ? "bounce test" : "collapse test"; }
+const char* experiment_words(const std::string& name) {
+  if (name == "bounce") return "bounce test";
+  if (name == "tilt") return "tilt test";
+  return "collapse test";
+}
 
 /// import_summary.json in the run folder (the import's commit marker).
 int write_import_summary(const std::string& dir, const nlohmann::json& j) {
@@ -41,8 +47,9 @@ int cmd_export(const PeerCli& o) {
   fmt::print("propdune {} export liggghts: {} of case '{}', {} grains, {} steps\n", PROPDUNE_VERSION,
              experiment_words(o.experiment), printable(c.name), d.grains, d.steps);
   for (const auto& n : d.notes) fmt::print("  note: {}\n", printable(n));
-  fmt::print("wrote {}/{{{}}}; run it with: mpirun -np N liggghts -in in.liggghts (from that folder)\n",
-             printable(out.path().string()), fmt::join(d.files, ", "));
+  fmt::print("wrote {}/{{{}}}; run it with: {} (from that folder)\n", printable(out.path().string()),
+             fmt::join(d.files, ", "),
+             o.experiment == "repose" ? "mpirun -np N liggghts -in in.liggghts" : "liggghts -in in.liggghts (one rank)");
   return 0;
 }
 
@@ -67,9 +74,44 @@ int cmd_import_bounce(const PeerCli& o, const Case& c) {
   return write_import_summary(o.dir, j);
 }
 
+int cmd_import_tilt(const PeerCli& o, const Case& c) {
+  const auto im = liggghts::import_tilt(c, o.dir);
+  const auto& r = im.result;
+  fmt::print("propdune {} import liggghts: tilt test of case '{}' from {} ({} looks at the block, to step {} of {})\n",
+             PROPDUNE_VERSION, printable(c.name), printable(o.dir), im.rows, im.last_step, im.deck_steps);
+  if (!im.complete && !r.slid)
+    fmt::print("  warning: the track stops at step {} of the deck's {}: LIGGGHTS stopped before the end (killed, or "
+               "still running?)\n",
+               im.last_step, im.deck_steps);
+  if (r.slid)
+    fmt::print("  sliding onset at {:.3f} deg (slid {:.3g} d at {:.3f} deg)\n  mu_s measured tan(alpha) = {:.4f}   "
+               "given (pw) = {:.4f}   difference {:+.2f} %\n",
+               r.onset_angle * to_deg, c.tilt.slide_distance, r.threshold_angle * to_deg, r.mu_s_measured, r.mu_s_given,
+               100 * (r.mu_s_measured / r.mu_s_given - 1));
+  else
+    fmt::print("  the block did not slide up to {:.2f} deg: mu_s > {:.4g}\n", c.tilt.end_angle * to_deg,
+               std::tan(c.tilt.end_angle));
+  const nlohmann::json j = {{"engine", "LIGGGHTS"},
+                            {"case", c.name},
+                            {"experiment", "tilt"},
+                            {"result",
+                             {{"mu_s_given", r.mu_s_given},
+                              {"mu_s_measured", r.slid ? nlohmann::json(r.mu_s_measured) : nlohmann::json(nullptr)},
+                              {"slid", r.slid},
+                              {"onset_angle_deg", r.slid ? nlohmann::json(r.onset_angle * to_deg) : nlohmann::json(nullptr)},
+                              {"threshold_angle_deg",
+                               r.slid ? nlohmann::json(r.threshold_angle * to_deg) : nlohmann::json(nullptr)},
+                              {"rows", im.rows},
+                              {"last_step", im.last_step},
+                              {"deck_steps", im.deck_steps},
+                              {"complete", im.complete}}}};
+  return write_import_summary(o.dir, j);
+}
+
 int cmd_import(const PeerCli& o) {
   const Case c = io::read_case(o.case_file, io::CaseUse::dem);
   if (o.experiment == "bounce") return cmd_import_bounce(o, c);
+  if (o.experiment == "tilt") return cmd_import_tilt(o, c);
   const auto r = liggghts::import_repose(c, o.dir);
   fmt::print("propdune {} import liggghts: collapse test of case '{}' from {} (step {}, {:.4g} s after the gate, {} "
              "grains)\n",
@@ -108,27 +150,29 @@ void register_export_commands(CLI::App& app, Action& action) {
   auto* ex = app.add_subcommand("export", "Write a DEM experiment as an input deck for another engine.");
   ex->require_subcommand(1);
   auto* el = ex->add_subcommand("liggghts", "A DEM experiment of a case as a LIGGGHTS deck: the collapse test (repose: "
-                                            "in.liggghts, grains.data, the same grains; mpirun -np N liggghts) or the "
-                                            "bounce test (bounce: one grain on the inclined plate, plate.stl).");
+                                            "in.liggghts, grains.data, the same grains; mpirun -np N liggghts), the "
+                                            "bounce test (bounce: one grain on the inclined plate, plate.stl) or the "
+                                            "tilt test (tilt: the glued block under turning gravity).");
   el->add_option("case", o.case_file, "Case file (TOML)")->required()->check(CLI::ExistingFile);
   el->add_option("--out", o.dir, "Output folder")->required();
-  el->add_option("--experiment", o.experiment, "The experiment: repose (default) or bounce")
-      ->check(CLI::IsMember({"repose", "bounce"}));
+  el->add_option("--experiment", o.experiment, "The experiment: repose (default), bounce or tilt")
+      ->check(CLI::IsMember({"repose", "bounce", "tilt"}));
   el->callback([&action] { action = [] { return cmd_export(o); }; });
 
   auto* im = app.add_subcommand("import", "Read another engine's run back into propdune's measures.");
   im->require_subcommand(1);
   auto* il = im->add_subcommand("liggghts", "Measure a LIGGGHTS run of an exported deck as propdune measures its own: "
                                             "the collapse test's pile (its last dump; Eq. 5 and the surface fit) or "
-                                            "the bounce test's restitution (seed Eqs 2-4); writes import_summary.json");
+                                            "the bounce test's restitution (seed Eqs 2-4) or the tilt test's mu_s = tan "
+                                            "alpha; writes import_summary.json");
   il->add_option("dir", o.dir, "The LIGGGHTS run folder (dump.<step>.liggghts, or trajectory.liggghts for bounce)")
       ->required()
       ->check(CLI::ExistingDirectory);
   il->add_option("--case", o.case_file, "The case file the deck was exported from")->required()->check(CLI::ExistingFile);
   il->add_option("--experiment", o.experiment,
-                 "The exported experiment: repose (default; the last dump.<step>.liggghts) or bounce "
-                 "(trajectory.liggghts, seed Eqs 2-4)")
-      ->check(CLI::IsMember({"repose", "bounce"}));
+                 "The exported experiment: repose (default; the last dump.<step>.liggghts), bounce "
+                 "(trajectory.liggghts, seed Eqs 2-4) or tilt (track.liggghts, the sliding onset)")
+      ->check(CLI::IsMember({"repose", "bounce", "tilt"}));
   il->callback([&action] { action = [] { return cmd_import(o); }; });
 }
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <numbers>
 #include <optional>
 #include <sstream>
 
@@ -117,14 +118,14 @@ std::string deck_physics(const dem::EngineSetup& e) {
 
 /// grains.data (atom_style granular: id type diameter density x y z) in the engine's domain.
 std::string data_file(const Case& c, const dem::EngineSetup& e, std::string_view what,
-                      const std::vector<dem::Sphere>& grains) {
+                      const std::vector<dem::Sphere>& grains, std::optional<double> density_override = {}) {
   const auto& lo = e.settings.domain_lo;
   const auto& hi = e.settings.domain_hi;
   std::string data = fmt::format("LIGGGHTS data file written by propdune {}: {} of case '{}'\n\n{} atoms\n"
                                  "2 atom types\n\n{} {} xlo xhi\n{} {} ylo yhi\n{} {} zlo zhi\n\nAtoms\n\n",
                                  PROPDUNE_VERSION, what, printable(c.name), grains.size(), exact(lo.x()), exact(hi.x()),
                                  exact(lo.y()), exact(hi.y()), exact(lo.z()), exact(hi.z()));
-  const double density = e.materials.at(0).density;
+  const double density = density_override.value_or(e.materials.at(0).density);
   for (std::size_t i = 0; i < grains.size(); ++i) {
     const auto& g = grains[i];
     data += fmt::format("{} 1 {} {} {} {} {}\n", i + 1, exact(g.diameter), exact(density), exact(g.x.x()),
@@ -301,12 +302,94 @@ ExportedDeck export_bounce(const Case& c, const fs::path& dir) {
   return out;
 }
 
+constexpr const char* kTiltTrack = "track.liggghts";
+
+/// The tilt deck's steps (export and import agree on them).
+long tilt_steps(const calib::TiltBuild& b) { return std::lround(b.total / b.engine.settings.dt); }
+
+ExportedDeck export_tilt(const Case& c, const fs::path& dir) {
+  const calib::TiltBuild b = calib::build_tilt(c);
+  const auto& e = b.engine;
+  check_exportable(e);
+  io::make_folder(dir);
+  ExportedDeck out;
+  const double dt = e.settings.dt;
+  out.steps = tilt_steps(b);
+  out.time_step = dt;
+  out.grains = b.grains.size();
+  // propdune's block (dem::Group) is its grains plus the plate's mass, moving with one velocity and
+  // not rotating. In LIGGGHTS each grain carries a quarter of the plate (a denser grain: the same
+  // size, so the same contacts), `fix aveforce 0 0 0` gives the four the mean force, so one
+  // acceleration, and `fix nve` integrates no rotation.
+  const double rho = e.materials.at(0).density, r = b.radius;
+  const double grain_mass = rho * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  const double block_density = rho * (1 + b.plate_mass / (static_cast<double>(b.grains.size()) * grain_mass));
+  std::vector<dem::Sphere> spheres;
+  for (const auto& x : b.grains) spheres.push_back({x, 2 * r, 0});
+  io::write_file_atomic(dir / "grains.data", data_file(c, e, "the tilt test", spheres, block_density));
+  const std::string model = contact_model(e);
+  const TiltTest& t = c.tilt;
+  const double g = c.numerics.gravity;
+  // A wall across the plane near the domain's end stops the slid block inside the domain (propdune
+  // stops its run once the block has slid; the deck runs the whole ramp).
+  const double catch_x = e.settings.domain_hi.x() - 4 * r;
+  std::string deck = deck_head(
+      fmt::format("# LIGGGHTS input written by propdune {} (`propdune export liggghts --experiment tilt`): the tilt "
+                  "test\n# (seed Energies 2020, 13, 2099, section 2.1.1, Fig. 1) of the case, in the plane's frame: "
+                  "the plane z = 0\n# fixed, gravity turning about y. Four grains glued into one block with the "
+                  "plate's mass.\n# Run: liggghts -in in.liggghts (four grains: one rank). Type 1: grains; type 2: "
+                  "the plane.\n",
+                  PROPDUNE_VERSION),
+      e);
+  deck += fmt::format(
+      "unfix gravity\n" // deck_physics' gravity is fixed; here it turns with the ramp
+      // the ramp's time clamp(t - settle, 0, ramp) by logical factors: min and max in a LIGGGHTS 3.8
+      // formula are its reductions over a compute, not the functions of two numbers
+      "variable ramp_t equal step*dt-{}\n"
+      "variable tilt equal {}+{}*((v_ramp_t>0)*(v_ramp_t<{})*v_ramp_t+(v_ramp_t>={})*{})\n"
+      "variable gx equal {}*sin(v_tilt)\nvariable gz equal -{}*cos(v_tilt)\n"
+      "fix gravity all gravity {} vector v_gx 0 v_gz\n"
+      "fix plane all wall/gran {} primitive type 2 zplane 0\n"
+      "fix catch all wall/gran {} primitive type 2 xplane {}\n"
+      "fix integrate all nve\n"
+      "fix block all aveforce 0 0 0\n"
+      "compute block all com\n"
+      "fix track all ave/time {} 1 {} c_block[1] c_block[3] v_tilt file {}\n"
+      "thermo_style custom step atoms ke c_block[1] v_tilt\nthermo_modify lost ignore norm no\nthermo {}\n"
+      "run {}\n",
+      exact(b.settle), exact(t.start_angle), exact((t.end_angle - t.start_angle) / t.ramp_time), exact(t.ramp_time),
+      exact(t.ramp_time), exact(t.ramp_time), exact(g), exact(g), exact(g), model, model, exact(catch_x), b.watch_steps, b.watch_steps, kTiltTrack,
+      std::max(1L, out.steps / 20), out.steps);
+  io::write_file_atomic(dir / "in.liggghts", deck);
+  out.notes.push_back(fmt::format("the block is four grains of density {:.6g} kg/m3 (a quarter of the plate's mass "
+                                  "each) under fix aveforce 0 0 0 and fix nve: one translating block without "
+                                  "rotation, as propdune's dem::Group",
+                                  block_density));
+  out.notes.push_back(fmt::format("the block's centroid is written every {} steps into {} (propdune looks at it as "
+                                  "often); import finds the onset by propdune's rule",
+                                  b.watch_steps, kTiltTrack));
+  out.notes.push_back(fmt::format("the deck runs the whole ramp ({} steps); a wall at x = {:.4g} m stops the slid "
+                                  "block inside the domain (propdune stops once it has slid)",
+                                  out.steps, catch_x));
+  std::string readme = fmt::format(
+      "# LIGGGHTS deck of propdune's tilt test, case '{}'\n\nWritten by propdune {} (`propdune export liggghts "
+      "--experiment tilt`).\nFour grains, time step {} s, {} steps.\n\nRun, from this folder:\n\n    liggghts -in "
+      "in.liggghts\n\nThen measure the onset as propdune does (mu_s = tan alpha):\n\n    propdune import liggghts "
+      "THIS_FOLDER --case CASE.toml --experiment tilt\n\nNotes:\n\n",
+      printable(c.name), PROPDUNE_VERSION, exact(dt), out.steps);
+  for (const auto& n : out.notes) readme += "- " + n + "\n";
+  io::write_file_atomic(dir / "README.md", readme);
+  out.files = {"in.liggghts", "grains.data", "README.md"};
+  return out;
+}
+
 } // namespace
 
 ExportedDeck export_deck(const Case& c, Experiment experiment, const fs::path& dir) {
   switch (experiment) {
   case Experiment::repose: return export_repose(c, dir);
   case Experiment::bounce: return export_bounce(c, dir);
+  case Experiment::tilt: return export_tilt(c, dir);
   }
   throw InputError("export liggghts: unknown experiment");
 }
@@ -576,6 +659,55 @@ ImportedBounce import_bounce(const Case& c, const fs::path& dir) {
                                          c.numerics.gravity});
   out.e_measured = red.e;
   out.V0 = red.V0;
+  return out;
+}
+
+ImportedTilt import_tilt(const Case& c, const fs::path& dir) {
+  const calib::TiltBuild b = calib::build_tilt(c);
+  const fs::path file = dir / kTiltTrack;
+  std::error_code ec;
+  if (fs::symlink_status(file, ec).type() == fs::file_type::symlink)
+    throw InputError(fmt::format("{}: a link, not the run's own track: refused", file.string()));
+  const long steps = tilt_steps(b);
+  const auto max_rows = static_cast<std::size_t>(steps / b.watch_steps + 2);
+  const std::string text = io::read_regular_file(file, (std::size_t{4} << 10) + 128 * max_rows, "LIGGGHTS tilt track");
+  const double dt = b.engine.settings.dt;
+  const double d_slide = c.tilt.slide_distance * 2 * b.radius, d_first = d_slide / 8;
+  ImportedTilt out;
+  // propdune's rule (calib::run_tilt): the reference is the centroid at the last look within the
+  // settling, the onset from the first looks past slide_distance / 8 and slide_distance.
+  double x_ref = 0, t_first = -1, t_slide = -1;
+  long last_step = -1;
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty() || line.front() == '#') continue;
+    std::istringstream row(line);
+    std::string step_text, x_text, z_text, tilt_text, extra;
+    row >> step_text >> x_text >> z_text >> tilt_text;
+    const auto step = number(step_text);
+    const auto x = number(x_text);
+    if (!step || !x || !number(z_text) || !number(tilt_text) || (row >> extra))
+      throw InputError(fmt::format("{}:{}: not a row 'step x z tilt' of finite numbers", file.string(), line_no));
+    if (*step != std::floor(*step) || *step <= static_cast<double>(last_step) || *step > static_cast<double>(steps))
+      throw InputError(fmt::format("{}:{}: step {} after step {}: the steps must rise within the deck's {} (an appended "
+                                   "or restarted run?)",
+                                   file.string(), line_no, *step, last_step, steps));
+    last_step = static_cast<long>(*step);
+    ++out.rows;
+    const double time = static_cast<double>(last_step) * dt;
+    const double disp = *x - x_ref;
+    if (time <= b.settle) x_ref = *x;
+    if (t_first < 0 && disp > d_first) t_first = time;
+    if (t_slide < 0 && disp > d_slide) t_slide = time;
+  }
+  if (out.rows == 0) throw InputError(fmt::format("{}: no rows (run the exported deck there first)", file.string()));
+  out.last_step = last_step;
+  out.deck_steps = steps;
+  out.complete = last_step + b.watch_steps > steps;
+  out.result = calib::tilt_result(c, b.settle, t_first, t_slide);
   return out;
 }
 

@@ -146,5 +146,63 @@ rc=0
 err=$("$bin" import liggghts "$tmp/bounce" --case "$bcase" --experiment bounce 2>&1) || rc=$?
 [[ $rc == 2 ]] && grep -q "trajectory.liggghts: no impact" <<<"$err" || fail "bounce without an impact: exit $rc: $err"
 
+# The tilt test: the deck (the block one translating body of four grains, each a quarter of the
+# plate's mass; gravity turned by a variable), and an import of a track made here: the block at
+# rest until t0, then down the plane as (t - t0)^3 (the growth just past the onset). propdune's
+# rule (t0 = 2 t1 - t2 from the looks past slide_distance / 8 and slide_distance) must give the
+# tilt at t0 back to within the looks' spacing.
+"$bin" export liggghts "$bcase" --out "$tmp/tilt" --experiment tilt >"$tmp/texp.txt" 2>&1 || fail "tilt export: $(cat "$tmp/texp.txt")"
+for want in "fix integrate all nve" "fix block all aveforce 0 0 0" "fix gravity all gravity 9.81 vector v_gx 0 v_gz" \
+            "primitive type 2 zplane 0" "c_block[1] c_block[3] v_tilt file track.liggghts"; do
+  grep -qF -- "$want" "$tmp/tilt/in.liggghts" || fail "tilt in.liggghts has no '$want'"
+done
+python3 - "$tmp/tilt" <<'PY' || fail "tilt: the synthetic track or the block's density"
+import math, re, sys
+d = sys.argv[1]
+deck = open(f"{d}/in.liggghts").read()
+dt = float(re.search(r"^timestep (\S+)", deck, re.M).group(1))
+steps = int(re.findall(r"^run (\d+)", deck, re.M)[-1])
+every = int(re.search(r"^fix track all ave/time (\d+)", deck, re.M).group(1))
+rows = [l.split() for l in open(f"{d}/grains.data") if re.match(r"^\d+ 1 ", l)]
+assert len(rows) == 4, rows
+r, rho = float(rows[0][2]) / 2, float(rows[0][3])
+m_grain = 3223 * 4 / 3 * math.pi * r ** 3            # the case's proppant density
+plate = 2e-4                                         # tilt.plate_mass's default
+want = 3223 * (1 + plate / (4 * m_grain))
+assert abs(rho / want - 1) < 1e-12, (rho, want)      # each grain a quarter of the plate
+settle, rate = 0.02, (math.pi / 4) / 30              # the deck's settling and the default ramp
+t0 = settle + 0.3 / rate                             # onset at 0.3 rad
+slide = 0.1 * 2 * r                                  # tilt.slide_distance = 0.1 d
+A = slide / 0.05 ** 3                                # slid `slide` 0.05 s after the onset
+with open(f"{d}/track.liggghts", "w") as f:
+    f.write("# Time-averaged data for fix track\n# TimeStep c_block[1] c_block[3] v_tilt\n")
+    for step in range(0, steps + 1, every):
+        t = step * dt
+        creep = 5e-6 * min(t / settle, 1.0)           # settling, below slide / 8: the reference
+        x = creep + (A * (t - t0) ** 3 if t > t0 else 0.0)
+        f.write(f"{step} {x!r} {r!r} 0\n")
+open(f"{d}/expected", "w").write(repr(0.3))
+PY
+"$bin" import liggghts "$tmp/tilt" --case "$bcase" --experiment tilt >"$tmp/timp.txt" 2>&1 || fail "tilt import: $(cat "$tmp/timp.txt")"
+python3 - "$tmp/tilt/import_summary.json" <<'PY' || fail "tilt import: $(cat "$tmp/timp.txt")"
+import json, math, sys
+r = json.load(open(sys.argv[1]))["result"]
+onset = math.radians(r["onset_angle_deg"])
+print(f"synthetic tilt, onset 0.3 rad: measured {onset!r} rad, mu_s {r['mu_s_measured']!r}")
+ok = r["slid"] and abs(onset - 0.3) < 5e-5 and abs(r["mu_s_measured"] - math.tan(onset)) < 1e-12 and r["complete"]
+sys.exit(0 if ok else 1)
+PY
+# A malformed row and a step that does not rise: refused, naming the file and the line.
+cp "$tmp/tilt/track.liggghts" "$tmp/track.good"
+sed -i '5s/.*/40 nan 0 0/' "$tmp/tilt/track.liggghts"
+rc=0
+err=$("$bin" import liggghts "$tmp/tilt" --case "$bcase" --experiment tilt 2>&1) || rc=$?
+[[ $rc == 2 ]] && grep -q "track.liggghts:5: not a row" <<<"$err" || fail "tilt, a NaN row: exit $rc: $err"
+cp "$tmp/track.good" "$tmp/tilt/track.liggghts"
+sed -i '6s/^[0-9]* /0 /' "$tmp/tilt/track.liggghts"
+rc=0
+err=$("$bin" import liggghts "$tmp/tilt" --case "$bcase" --experiment tilt 2>&1) || rc=$?
+[[ $rc == 2 ]] && grep -q "track.liggghts:6: step 0 after step 40" <<<"$err" || fail "tilt, a step that falls: exit $rc: $err"
+
 ((fails == 0)) && echo "cmd_export.sh: all checks passed"
 exit $((fails > 0))

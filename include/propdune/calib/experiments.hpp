@@ -46,6 +46,29 @@ struct TiltResult {
 };
 TiltResult run_tilt(const Case& c, const ExperimentOptions& opt = {});
 
+/// The tilt test as run_tilt builds it, in the plane's frame: the plane z = 0 fixed, gravity
+/// turning about y from tilt.start_angle to tilt.end_angle over tilt.ramp_time after `settle` s;
+/// four equal grains glued into one translating block with the plate's mass. `propdune export
+/// liggghts --experiment tilt` writes the same build.
+struct TiltBuild {
+  dem::EngineSetup engine;
+  dem::Wall plane;
+  std::vector<dem::Vec3> grains; // centres, m
+  double radius = 0;             // m
+  double plate_mass = 0;         // kg, carried by the block beyond its grains
+  double settle = 0;             // s on the plane at start_angle before the ramp
+  long watch_steps = 0;          // steps between two looks at the block's displacement
+  double total = 0;              // s, settle + ramp
+};
+TiltBuild build_tilt(const Case& c);
+/// The tilt (rad) at time t (s) of a run built by build_tilt: start_angle, then the ramp.
+double tilt_angle_at(const Case& c, double settle, double t);
+/// The measure of a tilt run from the times its block's centroid had moved slide_distance / 8 and
+/// slide_distance down the plane (t_slide < 0: it did not slide). Just past the onset the block
+/// accelerates as g cos(a) (a - a_c), which grows linearly in time, so its displacement grows as
+/// (t - t0)^3: t0 = 2 t_first - t_slide, no earlier than the ramp's start.
+TiltResult tilt_result(const Case& c, double settle, double t_first, double t_slide);
+
 struct RollResult {
   double mu_r_given = 0;
   double sensor_force = 0;      // N, mean over the second half of the pull

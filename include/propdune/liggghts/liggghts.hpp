@@ -22,16 +22,20 @@
 // The bounce test (Experiment::bounce): grains.data with the one grain of calib::build_bounce,
 // plate.stl (the inclined plate as two triangles: fix mesh/surface, fix wall/gran ... mesh), the
 // grain's path dumped into trajectory.liggghts; import_bounce measures it by seed Eqs 2-4.
+// The tilt test (Experiment::tilt): calib::build_tilt's four grains in the plane's frame, gravity
+// turned by an equal-style variable, the block one translating body (fix aveforce 0 0 0, fix nve,
+// each grain a quarter of the plate's mass); its centroid into track.liggghts; import_tilt.
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "propdune/calib/experiments.hpp"
 #include "propdune/core/case.hpp"
 
 namespace propdune::liggghts {
 
 /// The experiments that can be exported.
-enum class Experiment { repose, bounce };
+enum class Experiment { repose, bounce, tilt };
 
 struct ExportedDeck {
   std::vector<std::string> files; // written, relative to the folder
@@ -96,5 +100,18 @@ struct ImportedBounce {
   double V0 = 0;         // m/s, impact speed (Eq. 2)
 };
 ImportedBounce import_bounce(const Case& c, const std::filesystem::path& dir);
+
+/// The tilt test measured from LIGGGHTS' track of the block's centroid (track.liggghts, a row
+/// 'step x z tilt' every tilt.watch_steps) by propdune's rule (calib::run_tilt, calib::tilt_result):
+/// the reference at the last look within the settling, the onset extrapolated from the looks past
+/// slide_distance / 8 and slide_distance. InputError naming the file and line on a row that is not
+/// four finite numbers, a step that does not rise within the deck's, or no rows.
+struct ImportedTilt {
+  long rows = 0;
+  long last_step = 0, deck_steps = 0;
+  bool complete = false; // the track reaches the deck's end
+  calib::TiltResult result;
+};
+ImportedTilt import_tilt(const Case& c, const std::filesystem::path& dir);
 
 } // namespace propdune::liggghts
