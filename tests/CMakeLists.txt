@@ -87,5 +87,12 @@ add_test(NAME peer_tilt_liggghts
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/peer/tilt.sh $<TARGET_FILE:propdune> ${PROJECT_SOURCE_DIR})
 add_test(NAME peer_tilt_liggghts_mu045
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/peer/tilt.sh $<TARGET_FILE:propdune> ${PROJECT_SOURCE_DIR} 0.45)
+# The rolling test in both engines, at the case's pw mu_r (6.5e-4) and at 0.005: mu_r within 1 %
+# (tests/peer/roll.sh; a few seconds each).
+add_test(NAME peer_roll_liggghts
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/peer/roll.sh $<TARGET_FILE:propdune> ${PROJECT_SOURCE_DIR})
+add_test(NAME peer_roll_liggghts_mur0005
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/peer/roll.sh $<TARGET_FILE:propdune> ${PROJECT_SOURCE_DIR} 0.005)
 set_tests_properties(peer_collapse_liggghts peer_collapse_liggghts_cdt peer_bounce_liggghts peer_bounce_liggghts_e024
-                     peer_sweep_liggghts peer_tilt_liggghts peer_tilt_liggghts_mu045 PROPERTIES LABELS peer TIMEOUT 900 SKIP_RETURN_CODE 77)
+                     peer_sweep_liggghts peer_tilt_liggghts peer_tilt_liggghts_mu045 peer_roll_liggghts
+                     peer_roll_liggghts_mur0005 PROPERTIES LABELS peer TIMEOUT 900 SKIP_RETURN_CODE 77)

@@ -27,36 +27,61 @@ constexpr double domain_half_xy = 0.05, domain_half_z = 0.01;
 constexpr int grains = 3; // at the corners of an equilateral triangle under the plate
 } // namespace
 
-RollResult run_roll(const Case& c, const ExperimentOptions& opt) {
+RollBuild build_roll(const Case& c) {
   const double d = c.proppant.diameter(), r = 0.5 * d;
-  EngineSetup e = engine_setup(c, r);
-  e.settings.domain_lo = Vec3(-domain_half_xy, -domain_half_xy, -domain_half_z);
-  e.settings.domain_hi = Vec3(domain_half_xy, domain_half_xy, domain_half_z);
-  e.settings.threads = 1; // three grains
+  RollBuild b;
+  b.engine = engine_setup(c, r);
+  b.engine.settings.domain_lo = Vec3(-domain_half_xy, -domain_half_xy, -domain_half_z);
+  b.engine.settings.domain_hi = Vec3(domain_half_xy, domain_half_xy, domain_half_z);
+  b.engine.settings.threads = 1; // three grains
+  const RollTest& t = c.roll;
+  b.weight = t.plate_mass * c.numerics.gravity;
+  b.lower.name = "pulled plate";
+  b.lower.material = 1;
+  b.lower.velocity = Vec3(t.plate_speed, 0, 0);
+  b.lower.move_start = settle;
+  b.upper.name = "upper plate (force sensor)";
+  b.upper.material = 1;
+  b.upper.point = Vec3(0, 0, d);
+  b.upper.normal = Vec3(0, 0, -1);
+  b.upper.mass = t.plate_mass;
+  b.upper.load = b.weight; // its weight, along its normal (down)
+  // Three grains at the corners of an equilateral triangle (side 3d, no grain-grain contact).
+  for (int k = 0; k < grains; ++k) {
+    const double a = 2 * std::numbers::pi * k / grains;
+    b.grains.push_back(Vec3(std::cos(a), std::sin(a), 0) * (std::sqrt(3.0) * d) + Vec3(0, 0, r));
+  }
+  b.radius = r;
+  b.settle = settle;
+  b.total = settle + t.duration;
+  b.average_from = settle + 0.5 * t.duration;
+  return b;
+}
+
+RollResult roll_result(const Case& c, double sensor_force, double normal_load) {
+  RollResult res;
+  res.mu_r_given = c.contacts.pw_rolling_friction;
+  res.plate_weight = normal_load;
+  res.sensor_force = sensor_force;
+  if (sensor_force > 0 && normal_load > 0) {
+    const ContactForces f = plate_test_contact_forces(sensor_force, normal_load, grains);
+    res.mu_r_torque_balance = rolling_friction_torque_balance(f);
+    res.mu_r_eq1 = rolling_friction_eq1(f);
+  }
+  return res;
+}
+
+RollResult run_roll(const Case& c, const ExperimentOptions& opt) {
+  const RollBuild b = build_roll(c);
+  const EngineSetup& e = b.engine;
   dem::System s = e.make_system();
   const RollTest& t = c.roll;
-  const double g = c.numerics.gravity, W = t.plate_mass * g;
-  dem::Wall lower;
-  lower.name = "pulled plate";
-  lower.material = 1;
-  lower.velocity = Vec3(t.plate_speed, 0, 0);
-  lower.move_start = settle;
-  s.add_wall(lower);
-  dem::Wall upper;
-  upper.name = "upper plate (force sensor)";
-  upper.material = 1;
-  upper.point = Vec3(0, 0, d);
-  upper.normal = Vec3(0, 0, -1);
-  upper.mass = t.plate_mass;
-  upper.load = W; // its weight, along its normal (down)
-  s.add_wall(upper);
-  // Three grains at the corners of an equilateral triangle (side 3d, no grain-grain contact).
-  for (int k = 0; k < 3; ++k) {
-    const double a = 2 * std::numbers::pi * k / 3;
-    s.add_particle(Vec3(std::cos(a), std::sin(a), 0) * (std::sqrt(3.0) * d) + Vec3(0, 0, r), Vec3::Zero(), r, 0);
-  }
+  const double r = b.radius, W = b.weight;
+  s.add_wall(b.lower);
+  s.add_wall(b.upper);
+  for (const auto& x : b.grains) s.add_particle(x, Vec3::Zero(), r, 0);
   Recorder rec(opt, c, "roll", {"t_s", "sensor_force_N", "normal_load_N", "mu_r_torque_balance", "mu_r_eq1"});
-  const double total = settle + t.duration;
+  const double total = b.total;
   const double dt_out = interval_or(c.dem.output_interval, total / default_outputs_per_run);
   const double dt_ck = interval_or(c.dem.checkpoint_interval, total / default_checkpoints_per_run);
   double sum = 0;
@@ -68,7 +93,7 @@ RollResult run_roll(const Case& c, const ExperimentOptions& opt) {
     if (samples < 0) st->fail("its state's 'samples' is negative");
     state_end(*st);
   }
-  const double avg_from = settle + 0.5 * t.duration;
+  const double avg_from = b.average_from;
   // The plate on three grains is a mass on stiff springs whose contact damping is sized for the
   // grains' mass: it would ring for the whole test. The rig damps it: a dashpot on the plate's
   // vertical motion, critical for the grains' stiffness at the static load (quasi-static test).
@@ -94,15 +119,7 @@ RollResult run_roll(const Case& c, const ExperimentOptions& opt) {
     rec.checkpoint_if_due(s, clock, dt_ck, [&] { return state_of(sum, samples); });
   }
   rec.flush();
-  RollResult res;
-  res.mu_r_given = c.contacts.pw_rolling_friction;
-  res.plate_weight = W;
-  res.sensor_force = samples ? sum / static_cast<double>(samples) : 0.0;
-  if (res.sensor_force > 0) {
-    const ContactForces f = plate_test_contact_forces(res.sensor_force, W, grains);
-    res.mu_r_torque_balance = rolling_friction_torque_balance(f);
-    res.mu_r_eq1 = rolling_friction_eq1(f);
-  }
+  const RollResult res = roll_result(c, samples ? sum / static_cast<double>(samples) : 0.0, W);
   json j = base_summary(c, e, "roll");
   j["result"] = {{"mu_r_given", res.mu_r_given},
                  {"mu_r_torque_balance", res.mu_r_torque_balance},

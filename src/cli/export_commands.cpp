@@ -23,11 +23,13 @@ constexpr double to_deg = 180 / std::numbers::pi;
 liggghts::Experiment experiment_of(const std::string& name) {
   if (name == "bounce") return liggghts::Experiment::bounce;
   if (name == "tilt") return liggghts::Experiment::tilt;
+  if (name == "roll") return liggghts::Experiment::roll;
   return liggghts::Experiment::repose;
 }
 const char* experiment_words(const std::string& name) {
   if (name == "bounce") return "bounce test";
   if (name == "tilt") return "tilt test";
+  if (name == "roll") return "rolling test";
   return "collapse test";
 }
 
@@ -108,10 +110,44 @@ int cmd_import_tilt(const PeerCli& o, const Case& c) {
   return write_import_summary(o.dir, j);
 }
 
+int cmd_import_roll(const PeerCli& o, const Case& c) {
+  const auto im = liggghts::import_roll(c, o.dir);
+  const auto& r = im.result;
+  fmt::print("propdune {} import liggghts: rolling test of case '{}' from {} ({} sensor records, {} averaged, to step "
+             "{} of {})\n",
+             PROPDUNE_VERSION, printable(c.name), printable(o.dir), im.rows, im.rows_averaged, im.last_step,
+             im.deck_steps);
+  if (!im.complete)
+    fmt::print("  warning: the record stops at step {} of the deck's {}: LIGGGHTS stopped before the end (killed, or "
+               "still running?)\n",
+               im.last_step, im.deck_steps);
+  fmt::print("  sensor force {:.4g} N under a normal load {:.4g} N on 3 grains\n  mu_r measured (torque balance, "
+             "F_s/F_n) = {:.4g}   given (pw) = {:.4g}   difference {:+.2f} %\n  seed Eq. 1 as printed (F_s / 2F_n) = "
+             "{:.4g}\n",
+             r.sensor_force, im.normal_load, r.mu_r_torque_balance, r.mu_r_given,
+             r.mu_r_given > 0 ? 100 * (r.mu_r_torque_balance / r.mu_r_given - 1) : 0.0, r.mu_r_eq1);
+  const nlohmann::json j = {{"engine", "LIGGGHTS"},
+                            {"case", c.name},
+                            {"experiment", "roll"},
+                            {"result",
+                             {{"mu_r_given", r.mu_r_given},
+                              {"mu_r_torque_balance", r.mu_r_torque_balance},
+                              {"mu_r_seed_eq1", r.mu_r_eq1},
+                              {"sensor_force_N", r.sensor_force},
+                              {"normal_load_N", im.normal_load},
+                              {"rows", im.rows},
+                              {"rows_averaged", im.rows_averaged},
+                              {"last_step", im.last_step},
+                              {"deck_steps", im.deck_steps},
+                              {"complete", im.complete}}}};
+  return write_import_summary(o.dir, j);
+}
+
 int cmd_import(const PeerCli& o) {
   const Case c = io::read_case(o.case_file, io::CaseUse::dem);
   if (o.experiment == "bounce") return cmd_import_bounce(o, c);
   if (o.experiment == "tilt") return cmd_import_tilt(o, c);
+  if (o.experiment == "roll") return cmd_import_roll(o, c);
   const auto r = liggghts::import_repose(c, o.dir);
   fmt::print("propdune {} import liggghts: collapse test of case '{}' from {} (step {}, {:.4g} s after the gate, {} "
              "grains)\n",
@@ -151,28 +187,30 @@ void register_export_commands(CLI::App& app, Action& action) {
   ex->require_subcommand(1);
   auto* el = ex->add_subcommand("liggghts", "A DEM experiment of a case as a LIGGGHTS deck: the collapse test (repose: "
                                             "in.liggghts, grains.data, the same grains; mpirun -np N liggghts), the "
-                                            "bounce test (bounce: one grain on the inclined plate, plate.stl) or the "
-                                            "tilt test (tilt: the glued block under turning gravity).");
+                                            "bounce test (bounce: one grain on the inclined plate, plate.stl), the "
+                                            "tilt test (tilt: the glued block under turning gravity) or the rolling "
+                                            "test (roll: three grains between meshed plates).");
   el->add_option("case", o.case_file, "Case file (TOML)")->required()->check(CLI::ExistingFile);
   el->add_option("--out", o.dir, "Output folder")->required();
-  el->add_option("--experiment", o.experiment, "The experiment: repose (default), bounce or tilt")
-      ->check(CLI::IsMember({"repose", "bounce", "tilt"}));
+  el->add_option("--experiment", o.experiment, "The experiment: repose (default), bounce, tilt or roll")
+      ->check(CLI::IsMember({"repose", "bounce", "tilt", "roll"}));
   el->callback([&action] { action = [] { return cmd_export(o); }; });
 
   auto* im = app.add_subcommand("import", "Read another engine's run back into propdune's measures.");
   im->require_subcommand(1);
   auto* il = im->add_subcommand("liggghts", "Measure a LIGGGHTS run of an exported deck as propdune measures its own: "
                                             "the collapse test's pile (its last dump; Eq. 5 and the surface fit) or "
-                                            "the bounce test's restitution (seed Eqs 2-4) or the tilt test's mu_s = tan "
-                                            "alpha; writes import_summary.json");
+                                            "the bounce test's restitution (seed Eqs 2-4), the tilt test's mu_s = tan "
+                                            "alpha or the rolling test's mu_r; writes import_summary.json");
   il->add_option("dir", o.dir, "The LIGGGHTS run folder (dump.<step>.liggghts, or trajectory.liggghts for bounce)")
       ->required()
       ->check(CLI::ExistingDirectory);
   il->add_option("--case", o.case_file, "The case file the deck was exported from")->required()->check(CLI::ExistingFile);
   il->add_option("--experiment", o.experiment,
                  "The exported experiment: repose (default; the last dump.<step>.liggghts), bounce "
-                 "(trajectory.liggghts, seed Eqs 2-4) or tilt (track.liggghts, the sliding onset)")
-      ->check(CLI::IsMember({"repose", "bounce", "tilt"}));
+                 "(trajectory.liggghts, seed Eqs 2-4), tilt (track.liggghts, the sliding onset) or roll "
+                 "(sensor.liggghts, the torque balance)")
+      ->check(CLI::IsMember({"repose", "bounce", "tilt", "roll"}));
   il->callback([&action] { action = [] { return cmd_import(o); }; });
 }
 

@@ -383,6 +383,117 @@ ExportedDeck export_tilt(const Case& c, const fs::path& dir) {
   return out;
 }
 
+constexpr const char* kRollSensor = "sensor.liggghts";
+constexpr double kRollPlateHalf = 0.04; // m: the meshed plates' half size (the grains roll a few mm)
+constexpr long kRollSensorRows = 2000;  // about this many averaged rows of the sensor per run
+
+/// The roll deck's steps and sensor averaging (export and import agree on them).
+struct RollSchedule {
+  long settle_steps, pull_steps, every;
+};
+RollSchedule roll_schedule(const calib::RollBuild& b) {
+  const double dt = b.engine.settings.dt;
+  const long settle = std::lround(b.settle / dt);
+  const long pull = std::lround(b.total / dt) - settle;
+  return {settle, pull, std::max(1L, (settle + pull) / kRollSensorRows)};
+}
+
+/// A square plate of the roll test as a finite wall for plate_stl: at height z, facing `nz` (+1 up, -1 down).
+dem::Wall roll_plate(double z, double nz) {
+  dem::Wall w;
+  w.point = dem::Vec3(0, 0, z);
+  w.normal = dem::Vec3(0, 0, nz);
+  w.u_axis = dem::Vec3(1, 0, 0);
+  w.half_u = w.half_w = kRollPlateHalf;
+  return w;
+}
+
+ExportedDeck export_roll(const Case& c, const fs::path& dir) {
+  const calib::RollBuild b = calib::build_roll(c);
+  const auto& e = b.engine;
+  check_exportable(e);
+  io::make_folder(dir);
+  ExportedDeck out;
+  const double dt = e.settings.dt;
+  const auto [settle_steps, pull_steps, every] = roll_schedule(b);
+  out.steps = settle_steps + pull_steps;
+  out.time_step = dt;
+  out.grains = b.grains.size();
+  // propdune's upper plate is a free body loaded by its weight (load control, with the rig's
+  // dashpot). LIGGGHTS has no such wall; the deck holds the plate at the height where Hertz
+  // contacts carry that weight (displacement control), and import takes the normal load the
+  // plate then measures. Rolling between flat plates keeps that height, so the two tests load
+  // the grains alike once settled.
+  const double r = b.radius, per_grain = b.weight / static_cast<double>(b.grains.size());
+  const double K = dem::hertz_k(dem::pair_coefficients(e.materials[0], e.materials[1], e.pw).E_star, r);
+  const double grain_weight = e.materials[0].density * 4.0 / 3.0 * std::numbers::pi * r * r * r * c.numerics.gravity;
+  const double overlap_top = std::pow(per_grain / K, 2.0 / 3.0);
+  const double overlap_bottom = std::pow((per_grain + grain_weight) / K, 2.0 / 3.0);
+  const double z_top = 2 * r - overlap_top - overlap_bottom;
+  std::vector<dem::Sphere> spheres;
+  for (const auto& x : b.grains) spheres.push_back({x - dem::Vec3(0, 0, overlap_bottom), 2 * r, 0});
+  // LIGGGHTS stops when a mesh leaves its box: the box reaches as far along x as the pulled plate goes.
+  const double travel = c.roll.plate_speed * static_cast<double>(pull_steps) * dt;
+  dem::EngineSetup box = e;
+  box.settings.domain_hi.x() = std::max(box.settings.domain_hi.x(), kRollPlateHalf + travel + 4 * r);
+  io::write_file_atomic(dir / "grains.data", data_file(c, box, "the rolling test", spheres));
+  io::write_file_atomic(dir / "lower.stl", plate_stl(roll_plate(0, 1)));
+  io::write_file_atomic(dir / "upper.stl", plate_stl(roll_plate(z_top, -1)));
+  const std::string model = contact_model(e);
+  std::string deck = deck_head(
+      fmt::format("# LIGGGHTS input written by propdune {} (`propdune export liggghts --experiment roll`): the "
+                  "rolling test\n# (seed Energies 2020, 13, 2099, section 2.1.2, Figs 2-3) of the case: three "
+                  "grains between two plates,\n# the lower (lower.stl) pulled along x, the upper (upper.stl) the "
+                  "force sensor. Run: liggghts -in in.liggghts\n# (three grains: one rank). Type 1: grains; type "
+                  "2: the plates.\n",
+                  PROPDUNE_VERSION),
+      e);
+  deck += fmt::format(
+      "fix lower all mesh/surface file lower.stl type 2\n"
+      "fix upper all mesh/surface/stress file upper.stl type 2\n"
+      "fix walls all wall/gran {} mesh n_meshes 2 meshes lower upper\n"
+      "fix integrate all nve/sphere\n"
+      "fix sensor all ave/time 1 {} {} f_upper[1] f_upper[3] file {}\n"
+      "thermo_style custom step atoms ke f_upper[1] f_upper[3]\nthermo_modify lost ignore norm no\nthermo {}\n"
+      "run {}\n"
+      "fix pull all move/mesh mesh lower linear {} 0 0\n"
+      "run {}\n",
+      model, every, every, kRollSensor, std::max(1L, out.steps / 20), settle_steps, exact(c.roll.plate_speed),
+      pull_steps);
+  io::write_file_atomic(dir / "in.liggghts", deck);
+  out.notes.push_back(fmt::format("the upper plate is held at z = {:.6g} m, where Hertz contacts carry its weight "
+                                  "{:.4g} N (displacement control; propdune's plate is load-controlled): import "
+                                  "takes the normal load the plate measures",
+                                  z_top, b.weight));
+  out.notes.push_back(fmt::format("the upper plate's force (fix mesh/surface/stress) is averaged over {} steps into "
+                                  "{}; import averages its x part over the pull's second half, as propdune does",
+                                  every, kRollSensor));
+  out.notes.push_back(fmt::format("the plates are meshes of two triangles, {:g} m square (propdune: infinite planes)",
+                                  2 * kRollPlateHalf));
+  // LIGGGHTS' cdt limits the rolling torque so that one step cannot reverse a grain's spin; where
+  // the full torque would change the spin by more in one step than the grain's rolling spin, its
+  // torque, and so its mu_r, comes out low. propdune's law holds the full torque (its rest branch).
+  const double inertia = 0.4 * (grain_weight / c.numerics.gravity) * r * r;
+  const double spin_step = c.contacts.pw_rolling_friction * per_grain * r * dt / inertia; // rad/s
+  const double spin = c.roll.plate_speed / (2 * r); // the grain rolls between a still and a pulled plate
+  if (e.settings.rolling == dem::RollingModel::constant_torque && spin_step >= spin)
+    out.notes.push_back(fmt::format("WARNING: the full rolling torque changes a grain's spin by {:.3g} rad/s in one "
+                                    "step, its rolling spin is {:.3g} rad/s: LIGGGHTS' cdt caps the torque there "
+                                    "(propdune's law does not), so its mu_r will come out low; raise roll.plate_speed "
+                                    "above {:.3g} m/s",
+                                    spin_step, spin, 2 * r * spin_step));
+  std::string readme = fmt::format(
+      "# LIGGGHTS deck of propdune's rolling test, case '{}'\n\nWritten by propdune {} (`propdune export liggghts "
+      "--experiment roll`).\nThree grains, time step {} s, {} steps ({} settling, then {} pulled).\n\nRun, from "
+      "this folder:\n\n    liggghts -in in.liggghts\n\nThen measure mu_r as propdune does (the torque balance and "
+      "seed Eq. 1):\n\n    propdune import liggghts THIS_FOLDER --case CASE.toml --experiment roll\n\nNotes:\n\n",
+      printable(c.name), PROPDUNE_VERSION, exact(dt), out.steps, settle_steps, pull_steps);
+  for (const auto& n : out.notes) readme += "- " + n + "\n";
+  io::write_file_atomic(dir / "README.md", readme);
+  out.files = {"in.liggghts", "grains.data", "lower.stl", "upper.stl", "README.md"};
+  return out;
+}
+
 } // namespace
 
 ExportedDeck export_deck(const Case& c, Experiment experiment, const fs::path& dir) {
@@ -390,6 +501,7 @@ ExportedDeck export_deck(const Case& c, Experiment experiment, const fs::path& d
   case Experiment::repose: return export_repose(c, dir);
   case Experiment::bounce: return export_bounce(c, dir);
   case Experiment::tilt: return export_tilt(c, dir);
+  case Experiment::roll: return export_roll(c, dir);
   }
   throw InputError("export liggghts: unknown experiment");
 }
@@ -708,6 +820,63 @@ ImportedTilt import_tilt(const Case& c, const fs::path& dir) {
   out.deck_steps = steps;
   out.complete = last_step + b.watch_steps > steps;
   out.result = calib::tilt_result(c, b.settle, t_first, t_slide);
+  return out;
+}
+
+ImportedRoll import_roll(const Case& c, const fs::path& dir) {
+  const calib::RollBuild b = calib::build_roll(c);
+  const fs::path file = dir / kRollSensor;
+  std::error_code ec;
+  if (fs::symlink_status(file, ec).type() == fs::file_type::symlink)
+    throw InputError(fmt::format("{}: a link, not the run's own sensor record: refused", file.string()));
+  const auto [settle_steps, pull_steps, every] = roll_schedule(b);
+  const long steps = settle_steps + pull_steps;
+  const auto max_rows = static_cast<std::size_t>(steps / every + 2);
+  const std::string text = io::read_regular_file(file, (std::size_t{4} << 10) + 128 * max_rows, "LIGGGHTS sensor record");
+  const double dt = b.engine.settings.dt;
+  ImportedRoll out;
+  double sum_x = 0, sum_z = 0;
+  long used = 0, last_step = -1;
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty() || line.front() == '#') continue;
+    std::istringstream row(line);
+    std::string step_text, fx_text, fz_text, extra;
+    row >> step_text >> fx_text >> fz_text;
+    const auto step = number(step_text);
+    const auto fx = number(fx_text);
+    const auto fz = number(fz_text);
+    if (!step || !fx || !fz || (row >> extra))
+      throw InputError(fmt::format("{}:{}: not a row 'step fx fz' of finite numbers", file.string(), line_no));
+    if (*step != std::floor(*step) || *step <= static_cast<double>(last_step) || *step > static_cast<double>(steps))
+      throw InputError(fmt::format("{}:{}: step {} after step {}: the steps must rise within the deck's {} (an appended "
+                                   "or restarted run?)",
+                                   file.string(), line_no, *step, last_step, steps));
+    last_step = static_cast<long>(*step);
+    ++out.rows;
+    // A row is the mean of the `every` steps up to its own: used when all of them are in the
+    // average's window (propdune's: the pull's second half).
+    if (static_cast<double>(last_step - every + 1) * dt >= b.average_from) {
+      sum_x += *fx;
+      sum_z += *fz;
+      ++used;
+    }
+  }
+  out.last_step = last_step;
+  out.deck_steps = steps;
+  out.complete = last_step + every > steps;
+  if (used == 0)
+    throw InputError(fmt::format("{}: no record of the pull's second half (from {:.4g} s; the run stopped early, or "
+                                 "has not run)",
+                                 file.string(), b.average_from));
+  out.rows_averaged = used;
+  // The grains push the upper plate up (+z) and, rolling, drag it along the pull (the sensor's
+  // reading is its magnitude).
+  out.normal_load = std::abs(sum_z / static_cast<double>(used));
+  out.result = calib::roll_result(c, std::abs(sum_x / static_cast<double>(used)), out.normal_load);
   return out;
 }
 

@@ -204,5 +204,45 @@ rc=0
 err=$("$bin" import liggghts "$tmp/tilt" --case "$bcase" --experiment tilt 2>&1) || rc=$?
 [[ $rc == 2 ]] && grep -q "track.liggghts:6: step 0 after step 40" <<<"$err" || fail "tilt, a step that falls: exit $rc: $err"
 
+# The rolling test: the deck (three grains between meshed plates, the lower moved after the
+# settling, the upper's force recorded), and an import of a record made here: a large drag
+# before the pull's second half, then F_s = 3e-5 N under 0.03 N. Only the second half counts:
+# mu_r = F_s / F_n = 1e-3 exactly. The box reaches as far as the pulled plate goes.
+"$bin" export liggghts "$bcase" --out "$tmp/roll" --experiment roll >"$tmp/rexp.txt" 2>&1 || fail "roll export: $(cat "$tmp/rexp.txt")"
+for want in "fix upper all mesh/surface/stress file upper.stl type 2" "mesh n_meshes 2 meshes lower upper" \
+            "fix pull all move/mesh mesh lower linear 0.01 0 0" "f_upper[1] f_upper[3] file sensor.liggghts"; do
+  grep -qF -- "$want" "$tmp/roll/in.liggghts" || fail "roll in.liggghts has no '$want'"
+done
+python3 - "$tmp/roll" <<'PY' || fail "roll: the synthetic record or the box"
+import re, sys
+d = sys.argv[1]
+deck = open(f"{d}/in.liggghts").read()
+dt = float(re.search(r"^timestep (\S+)", deck, re.M).group(1))
+settle, pull = map(int, re.findall(r"^run (\d+)", deck, re.M))
+every = int(re.search(r"^fix sensor all ave/time 1 (\d+)", deck, re.M).group(1))
+data = open(f"{d}/grains.data").read()
+xhi = float(re.search(r"^\S+ (\S+) xlo xhi", data, re.M).group(1))
+assert xhi >= 0.04 + 0.01 * pull * dt, xhi             # the plate's half size plus its travel
+half = (settle + 0.5 * pull) * dt                       # the pull's second half starts here
+with open(f"{d}/sensor.liggghts", "w") as f:
+    f.write("# Time-averaged data for fix sensor\n# TimeStep f_upper[1] f_upper[3]\n")
+    for step in range(every, settle + pull + 1, every):
+        window_start = (step - every + 1) * dt
+        fx = -3e-5 if window_start >= half else -1.0    # the sign is the pull's: the sensor reads its size
+        f.write(f"{step} {fx!r} 0.03\n")
+PY
+"$bin" import liggghts "$tmp/roll" --case "$bcase" --experiment roll >"$tmp/rimp.txt" 2>&1 || fail "roll import: $(cat "$tmp/rimp.txt")"
+python3 - "$tmp/roll/import_summary.json" <<'PY' || fail "roll import: $(cat "$tmp/rimp.txt")"
+import json, sys
+r = json.load(open(sys.argv[1]))["result"]
+print(f"synthetic roll: mu_r {r['mu_r_torque_balance']!r} (Eq. 1 {r['mu_r_seed_eq1']!r}), load {r['normal_load_N']!r} N")
+ok = abs(r["mu_r_torque_balance"] - 1e-3) < 1e-15 and abs(r["mu_r_seed_eq1"] - 5e-4) < 1e-15 and r["complete"]
+sys.exit(0 if ok else 1)
+PY
+sed -i '7s/.*/96 1e-5/' "$tmp/roll/sensor.liggghts"
+rc=0
+err=$("$bin" import liggghts "$tmp/roll" --case "$bcase" --experiment roll 2>&1) || rc=$?
+[[ $rc == 2 ]] && grep -q "sensor.liggghts:7: not a row" <<<"$err" || fail "roll, a short row: exit $rc: $err"
+
 ((fails == 0)) && echo "cmd_export.sh: all checks passed"
 exit $((fails > 0))

@@ -78,6 +78,25 @@ struct RollResult {
 };
 RollResult run_roll(const Case& c, const ExperimentOptions& opt = {});
 
+/// The rolling test as run_roll builds it: the lower plate z = 0 (pulled at roll.plate_speed along
+/// x from `settle` s), the upper plate (the force sensor) at z = d on the grains, loaded by its
+/// weight, and three grains at the corners of an equilateral triangle of side 3d, resting on the
+/// lower plate. `propdune export liggghts --experiment roll` writes the same build.
+struct RollBuild {
+  dem::EngineSetup engine;
+  dem::Wall lower, upper;
+  std::vector<dem::Vec3> grains; // centres, m
+  double radius = 0;             // m
+  double weight = 0;             // N, the upper plate's
+  double settle = 0;             // s: the upper plate comes to rest on the grains before the pull
+  double total = 0;              // s, settle + roll.duration
+  double average_from = 0;       // s: the sensor force is averaged from here to the end
+};
+RollBuild build_roll(const Case& c);
+/// mu_r from the mean sensor force (N, the upper plate's pull along x) and the normal load on the
+/// upper plate (N), shared by the three grains: the torque balance F_s / F_n and seed Eq. 1.
+RollResult roll_result(const Case& c, double sensor_force, double normal_load);
+
 struct BounceResult {
   double e_given = 0;
   double H = 0, H1 = 0, H2 = 0, S1 = 0, S2 = 0; // m, the virtual lab's measurements

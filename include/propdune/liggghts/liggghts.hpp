@@ -25,6 +25,9 @@
 // The tilt test (Experiment::tilt): calib::build_tilt's four grains in the plane's frame, gravity
 // turned by an equal-style variable, the block one translating body (fix aveforce 0 0 0, fix nve,
 // each grain a quarter of the plate's mass); its centroid into track.liggghts; import_tilt.
+// The rolling test (Experiment::roll): calib::build_roll's three grains between two meshed plates
+// (lower.stl pulled by fix move/mesh, upper.stl held where Hertz carries the plate's weight, its
+// force by fix mesh/surface/stress into sensor.liggghts); import_roll.
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -35,7 +38,7 @@
 namespace propdune::liggghts {
 
 /// The experiments that can be exported.
-enum class Experiment { repose, bounce, tilt };
+enum class Experiment { repose, bounce, tilt, roll };
 
 struct ExportedDeck {
   std::vector<std::string> files; // written, relative to the folder
@@ -113,5 +116,20 @@ struct ImportedTilt {
   calib::TiltResult result;
 };
 ImportedTilt import_tilt(const Case& c, const std::filesystem::path& dir);
+
+/// The rolling test measured from LIGGGHTS' record of the upper plate's force (sensor.liggghts,
+/// rows 'step fx fz', each the mean of the steps since the last): the rows wholly within the
+/// pull's second half averaged, mu_r by the torque balance and seed Eq. 1 (calib::roll_result)
+/// from |fx| and the normal load |fz| the plate carries. InputError naming the file and line on a
+/// row that is not three finite numbers or a step that does not rise, or when no row lies in the
+/// averaging window.
+struct ImportedRoll {
+  long rows = 0, rows_averaged = 0;
+  long last_step = 0, deck_steps = 0;
+  bool complete = false;
+  double normal_load = 0; // N, on the upper plate
+  calib::RollResult result;
+};
+ImportedRoll import_roll(const Case& c, const std::filesystem::path& dir);
 
 } // namespace propdune::liggghts
