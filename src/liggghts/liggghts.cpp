@@ -774,105 +774,110 @@ ImportedBounce import_bounce(const Case& c, const fs::path& dir) {
   return out;
 }
 
-ImportedTilt import_tilt(const Case& c, const fs::path& dir) {
-  const calib::TiltBuild b = calib::build_tilt(c);
-  const fs::path file = dir / kTiltTrack;
+namespace {
+/// One row of a `fix ave/time` file: its step and its values.
+struct AveTimeRow {
+  long step = 0;
+  std::vector<double> values;
+};
+/// The rows of a `fix ave/time ... file` record (lines starting '#' are its header): each a step
+/// and `columns` finite numbers, the steps whole and rising within [0, max_step]; at most
+/// `max_bytes`, never through a link. InputError naming the file and line on anything else
+/// (`row_words` names the row's columns in the message, e.g. "step x z tilt").
+std::vector<AveTimeRow> read_ave_time(const fs::path& file, std::size_t max_bytes, std::size_t columns, long max_step,
+                                      std::string_view what, std::string_view row_words) {
   std::error_code ec;
   if (fs::symlink_status(file, ec).type() == fs::file_type::symlink)
-    throw InputError(fmt::format("{}: a link, not the run's own track: refused", file.string()));
-  const long steps = tilt_steps(b);
-  const auto max_rows = static_cast<std::size_t>(steps / b.watch_steps + 2);
-  const std::string text = io::read_regular_file(file, (std::size_t{4} << 10) + 128 * max_rows, "LIGGGHTS tilt track");
-  const double dt = b.engine.settings.dt;
-  const double d_slide = c.tilt.slide_distance * 2 * b.radius, d_first = d_slide / 8;
-  ImportedTilt out;
-  // propdune's rule (calib::run_tilt): the reference is the centroid at the last look within the
-  // settling, the onset from the first looks past slide_distance / 8 and slide_distance.
-  double x_ref = 0, t_first = -1, t_slide = -1;
-  long last_step = -1;
+    throw InputError(fmt::format("{}: a link, not the run's own {}: refused", file.string(), what));
+  const std::string text = io::read_regular_file(file, max_bytes, fmt::format("LIGGGHTS {}", what));
+  std::vector<AveTimeRow> rows;
   std::istringstream in(text);
   std::string line;
   int line_no = 0;
   while (std::getline(in, line)) {
     ++line_no;
     if (line.empty() || line.front() == '#') continue;
-    std::istringstream row(line);
-    std::string step_text, x_text, z_text, tilt_text, extra;
-    row >> step_text >> x_text >> z_text >> tilt_text;
-    const auto step = number(step_text);
-    const auto x = number(x_text);
-    if (!step || !x || !number(z_text) || !number(tilt_text) || (row >> extra))
-      throw InputError(fmt::format("{}:{}: not a row 'step x z tilt' of finite numbers", file.string(), line_no));
-    if (*step != std::floor(*step) || *step <= static_cast<double>(last_step) || *step > static_cast<double>(steps))
-      throw InputError(fmt::format("{}:{}: step {} after step {}: the steps must rise within the deck's {} (an appended "
-                                   "or restarted run?)",
-                                   file.string(), line_no, *step, last_step, steps));
-    last_step = static_cast<long>(*step);
-    ++out.rows;
-    const double time = static_cast<double>(last_step) * dt;
-    const double disp = *x - x_ref;
-    if (time <= b.settle) x_ref = *x;
+    std::istringstream words(line);
+    std::vector<std::string> w;
+    for (std::string word; words >> word;) w.push_back(word);
+    AveTimeRow row;
+    bool ok = w.size() == columns + 1;
+    for (std::size_t k = 0; ok && k < w.size(); ++k) {
+      const auto v = number(w[k]);
+      ok = v.has_value();
+      if (ok && k > 0) row.values.push_back(*v);
+      if (ok && k == 0) {
+        const long last = rows.empty() ? -1 : rows.back().step;
+        if (*v != std::floor(*v) || *v <= static_cast<double>(last) || *v > static_cast<double>(max_step))
+          throw InputError(fmt::format("{}:{}: step {} after step {}: the steps must rise within the deck's {} (an "
+                                       "appended or restarted run?)",
+                                       file.string(), line_no, *v, last, max_step));
+        row.step = static_cast<long>(*v);
+      }
+    }
+    if (!ok) throw InputError(fmt::format("{}:{}: not a row '{}' of finite numbers", file.string(), line_no, row_words));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+} // namespace
+
+ImportedTilt import_tilt(const Case& c, const fs::path& dir) {
+  const calib::TiltBuild b = calib::build_tilt(c);
+  const long steps = tilt_steps(b);
+  const auto max_rows = static_cast<std::size_t>(steps / b.watch_steps + 2);
+  const fs::path file = dir / kTiltTrack;
+  const auto rows = read_ave_time(file, (std::size_t{4} << 10) + 128 * max_rows, 3, steps, "tilt track", "step x z tilt");
+  if (rows.empty()) throw InputError(fmt::format("{}: no rows (run the exported deck there first)", file.string()));
+  const double dt = b.engine.settings.dt;
+  const double d_slide = c.tilt.slide_distance * 2 * b.radius, d_first = d_slide / 8;
+  // propdune's rule (calib::run_tilt): the reference is the centroid at the last look within the
+  // settling, the onset from the first looks past slide_distance / 8 and slide_distance.
+  double x_ref = 0, t_first = -1, t_slide = -1;
+  for (const auto& row : rows) {
+    const double time = static_cast<double>(row.step) * dt, x = row.values[0];
+    const double disp = x - x_ref;
+    if (time <= b.settle) x_ref = x;
     if (t_first < 0 && disp > d_first) t_first = time;
     if (t_slide < 0 && disp > d_slide) t_slide = time;
   }
-  if (out.rows == 0) throw InputError(fmt::format("{}: no rows (run the exported deck there first)", file.string()));
-  out.last_step = last_step;
+  ImportedTilt out;
+  out.rows = static_cast<long>(rows.size());
+  out.last_step = rows.back().step;
   out.deck_steps = steps;
-  out.complete = last_step + b.watch_steps > steps;
+  out.complete = out.last_step + b.watch_steps > steps;
   out.result = calib::tilt_result(c, b.settle, t_first, t_slide);
   return out;
 }
 
 ImportedRoll import_roll(const Case& c, const fs::path& dir) {
   const calib::RollBuild b = calib::build_roll(c);
-  const fs::path file = dir / kRollSensor;
-  std::error_code ec;
-  if (fs::symlink_status(file, ec).type() == fs::file_type::symlink)
-    throw InputError(fmt::format("{}: a link, not the run's own sensor record: refused", file.string()));
   const auto [settle_steps, pull_steps, every] = roll_schedule(b);
   const long steps = settle_steps + pull_steps;
   const auto max_rows = static_cast<std::size_t>(steps / every + 2);
-  const std::string text = io::read_regular_file(file, (std::size_t{4} << 10) + 128 * max_rows, "LIGGGHTS sensor record");
+  const fs::path file = dir / kRollSensor;
+  const auto rows = read_ave_time(file, (std::size_t{4} << 10) + 128 * max_rows, 2, steps, "sensor record", "step fx fz");
   const double dt = b.engine.settings.dt;
-  ImportedRoll out;
+  // A row is the mean of the `every` steps up to its own: used when all of them are in the
+  // average's window (propdune's: the pull's second half).
   double sum_x = 0, sum_z = 0;
-  long used = 0, last_step = -1;
-  std::istringstream in(text);
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.empty() || line.front() == '#') continue;
-    std::istringstream row(line);
-    std::string step_text, fx_text, fz_text, extra;
-    row >> step_text >> fx_text >> fz_text;
-    const auto step = number(step_text);
-    const auto fx = number(fx_text);
-    const auto fz = number(fz_text);
-    if (!step || !fx || !fz || (row >> extra))
-      throw InputError(fmt::format("{}:{}: not a row 'step fx fz' of finite numbers", file.string(), line_no));
-    if (*step != std::floor(*step) || *step <= static_cast<double>(last_step) || *step > static_cast<double>(steps))
-      throw InputError(fmt::format("{}:{}: step {} after step {}: the steps must rise within the deck's {} (an appended "
-                                   "or restarted run?)",
-                                   file.string(), line_no, *step, last_step, steps));
-    last_step = static_cast<long>(*step);
-    ++out.rows;
-    // A row is the mean of the `every` steps up to its own: used when all of them are in the
-    // average's window (propdune's: the pull's second half).
-    if (static_cast<double>(last_step - every + 1) * dt >= b.average_from) {
-      sum_x += *fx;
-      sum_z += *fz;
+  long used = 0;
+  for (const auto& row : rows)
+    if (static_cast<double>(row.step - every + 1) * dt >= b.average_from) {
+      sum_x += row.values[0];
+      sum_z += row.values[1];
       ++used;
     }
-  }
-  out.last_step = last_step;
-  out.deck_steps = steps;
-  out.complete = last_step + every > steps;
   if (used == 0)
     throw InputError(fmt::format("{}: no record of the pull's second half (from {:.4g} s; the run stopped early, or "
                                  "has not run)",
                                  file.string(), b.average_from));
+  ImportedRoll out;
+  out.rows = static_cast<long>(rows.size());
   out.rows_averaged = used;
+  out.last_step = rows.back().step;
+  out.deck_steps = steps;
+  out.complete = out.last_step + every > steps;
   // The grains push the upper plate up (+z) and, rolling, drag it along the pull (the sensor's
   // reading is its magnitude).
   out.normal_load = std::abs(sum_z / static_cast<double>(used));
