@@ -276,7 +276,7 @@ TEST_CASE("repose sweep: another engine runs the pairs, each saved with its name
   std::vector<fs::path> folders;
   calib::ReposeSweepOptions opt;
   opt.engine = calib::ReposeSweepEngine{
-      "stand-in", [&](const Case& c, const fs::path& folder, const calib::ReposeSweepEngine::RunProgress&) {
+      "stand-in", 3, [&](const Case& c, const fs::path& folder, const calib::ReposeSweepEngine::RunProgress&) {
         ran.emplace_back(c.contacts.pp_static_friction, c.contacts.pp_rolling_friction);
         folders.push_back(folder);
         calib::ReposeSweepRun r;
@@ -319,5 +319,19 @@ TEST_CASE("repose sweep: another engine runs the pairs, each saved with its name
   const auto msg = testing::error_message<InputError>([&] { calib::run_repose_sweep(out, base, pairs); });
   CHECK_THAT(msg, Catch::Contains("mu_s_0.6_mu_r_0.05.json"));
   CHECK_THAT(msg, Catch::Contains("'stand-in', this sweep runs 'propdune'"));
+  // The same engine on other ranks: refused (the count alone moves a pile's angle).
+  auto other_ranks = opt;
+  other_ranks.engine->ranks = 2;
+  const auto ranks_msg = testing::error_message<InputError>([&] { calib::run_repose_sweep(out, base, pairs, other_ranks); });
+  CHECK_THAT(ranks_msg, Catch::Contains("run on 3 ranks, this sweep runs 2"));
+  CHECK(ran.empty());
+
+  // Every saved run is checked before any pair runs: a damaged run of the second pair stops the
+  // sweep before the first pair's run.
+  fs::remove(dir / "runs" / "mu_s_0.6_mu_r_0.05.json");
+  write_text(dir / "runs" / "mu_s_0.3_mu_r_0.005.json", "{");
+  const auto damaged = testing::error_message<InputError>([&] { calib::run_repose_sweep(out, base, pairs, opt); });
+  CHECK_THAT(damaged, Catch::Contains("mu_s_0.3_mu_r_0.005.json"));
+  CHECK(ran.empty());
   fs::remove_all(dir);
 }

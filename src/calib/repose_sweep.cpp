@@ -135,7 +135,8 @@ void write_saved_run(const std::filesystem::path& file, const ReposeSweepRun& ru
   io::write_file_atomic(file, saved_run_json(run).dump(2) + "\n");
 }
 
-ReposeSweepRun read_saved_run(const std::filesystem::path& file, double mu_s, double mu_r, std::string_view engine) {
+ReposeSweepRun read_saved_run(const std::filesystem::path& file, double mu_s, double mu_r, std::string_view engine,
+                              std::optional<int> ranks) {
   const std::string name = printable(file.string());
   auto bad = [&](const std::string& why) {
     return InputError(fmt::format("{}: a saved run of this sweep is unreadable ({}): delete it to rerun that pair, or "
@@ -181,6 +182,12 @@ ReposeSweepRun read_saved_run(const std::filesystem::path& file, double mu_s, do
     throw InputError(fmt::format("{}: this pair was run by the engine '{}', this sweep runs '{}': a sweep does not mix "
                                  "two engines' angles; rerun in a fresh --out folder (or with --engine {})",
                                  name, printable(r.engine), engine, printable(r.engine)));
+  if (ranks && r.ranks != ranks)
+    throw InputError(fmt::format("{}: this pair was run on {} ranks, this sweep runs {}: the rank count alone moves a "
+                                 "pile's angle, so a sweep does not mix two; rerun with --ranks {} or in a fresh --out "
+                                 "folder",
+                                 name, r.ranks ? fmt::format("{}", *r.ranks) : "unrecorded", *ranks,
+                                 r.ranks ? fmt::format("{}", *r.ranks) : "N"));
   return r;
 }
 
@@ -188,6 +195,7 @@ ReposeSweepResult run_repose_sweep(io::OutputDir& out, const Case& base, const s
                                    const ReposeSweepOptions& options) {
   if (pairs.empty()) throw InputError("repose sweep: no (mu_s, mu_r) pairs to run");
   const std::string_view engine = options.engine ? std::string_view(options.engine->name) : own_engine;
+  const std::optional<int> ranks = options.engine ? options.engine->ranks : std::nullopt;
   const auto start = std::chrono::steady_clock::now();
   out.begin_set("sweep.json");
   const auto runs_dir = out.path() / "runs";
@@ -195,6 +203,13 @@ ReposeSweepResult run_repose_sweep(io::OutputDir& out, const Case& base, const s
   ReposeSweepResult res;
   res.case_name = base.name;
   res.resolved_inputs = io::resolved_json(base);
+  // Every saved run checked first: a sweep that cannot finish (a damaged run, another engine's)
+  // is refused before hours of runs, not after them.
+  for (const auto& pr : pairs) {
+    const auto saved = runs_dir / (repose_run_tag(pr.mu_s, pr.mu_r) + ".json");
+    std::error_code ec;
+    if (std::filesystem::exists(saved, ec)) read_saved_run(saved, pr.mu_s, pr.mu_r, engine, ranks);
+  }
   double wall_done = 0; // s, of the runs made now
   int ran = 0;
   for (std::size_t k = 0; k < pairs.size(); ++k) {
@@ -208,7 +223,7 @@ ReposeSweepResult run_repose_sweep(io::OutputDir& out, const Case& base, const s
     ReposeSweepRun run;
     std::error_code ec;
     if (std::filesystem::exists(saved, ec)) { // finished before: not redone
-      run = read_saved_run(saved, pr.mu_s, pr.mu_r, engine);
+      run = read_saved_run(saved, pr.mu_s, pr.mu_r, engine, ranks);
       step.done_before = true;
       step.angle_eq5_deg = run.angle_eq5_deg;
       if (options.step) options.step(step);

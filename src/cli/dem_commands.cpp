@@ -168,9 +168,17 @@ CLI::Validator finite_range(double lo, double hi) {
 /// last dump measured as propdune measures its own pile).
 calib::ReposeSweepEngine liggghts_engine(int ranks) {
   liggghts::require_programs(ranks); // --ranks and the programs checked before any work
-  return {"liggghts", [ranks](const Case& c, const std::filesystem::path& dir,
-                              const calib::ReposeSweepEngine::RunProgress& progress) {
+  return {"liggghts", ranks,
+          [ranks](const Case& c, const std::filesystem::path& dir,
+                  const calib::ReposeSweepEngine::RunProgress& progress) {
             const auto r = liggghts::run_repose(c, dir, ranks, progress);
+            if (!r.pile.complete)
+              throw SolverError(fmt::format("{}: LIGGGHTS ended at step {} of the deck's {} with exit status 0: the "
+                                            "pile is not measured",
+                                            printable(dir.string()), r.pile.step, r.pile.deck_steps));
+            if (r.pile.lost > 0)
+              fmt::print(stderr, "warning: {}: {} grains of the build left LIGGGHTS' domain\n", printable(dir.string()),
+                         r.pile.lost);
             calib::ReposeSweepRun run;
             run.angle_eq5_deg = r.pile.angle_eq5 * kDeg;
             run.angle_fit_deg = r.pile.angle_fit * kDeg;

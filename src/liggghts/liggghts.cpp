@@ -320,7 +320,8 @@ ExportedDeck export_tilt(const Case& c, const fs::path& dir) {
   // propdune's block (dem::Group) is its grains plus the plate's mass, moving with one velocity and
   // not rotating. In LIGGGHTS each grain carries a quarter of the plate (a denser grain: the same
   // size, so the same contacts), `fix aveforce 0 0 0` gives the four the mean force, so one
-  // acceleration, and `fix nve` integrates no rotation.
+  // acceleration, and `fix nve` integrates no rotation. (LIGGGHTS damps a contact with the atom's
+  // mass, propdune with the grain's: the damping differs, the elastic and friction forces do not.)
   const double rho = e.materials.at(0).density, r = b.radius;
   const double grain_mass = rho * 4.0 / 3.0 * std::numbers::pi * r * r * r;
   const double block_density = rho * (1 + b.plate_mass / (static_cast<double>(b.grains.size()) * grain_mass));

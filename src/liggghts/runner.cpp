@@ -37,8 +37,9 @@ constexpr auto poll_interval = std::chrono::milliseconds(200);
 constexpr double progress_interval = 2.0; // s between progress calls
 constexpr std::size_t error_tail_bytes = 600;
 
-/// The first executable regular file `name` in PATH's folders. Empty entries (the current folder,
-/// by POSIX) are skipped: a program planted in the working folder is never run.
+/// The first executable regular file `name` in PATH's absolute folders. Empty and relative entries
+/// (the working folder, by POSIX, and folders below it) are skipped: the child runs in the run
+/// folder, so a relative entry would find a program planted there.
 std::optional<fs::path> find_on_path(const std::string& name) {
   const char* path = std::getenv("PATH");
   std::string_view rest = path ? path : "/usr/local/bin:/usr/bin:/bin";
@@ -46,7 +47,7 @@ std::optional<fs::path> find_on_path(const std::string& name) {
     const auto colon = rest.find(':');
     const std::string_view folder = rest.substr(0, colon);
     rest = colon == std::string_view::npos ? std::string_view() : rest.substr(colon + 1);
-    if (folder.empty()) continue;
+    if (folder.empty() || folder.front() != '/') continue;
     const fs::path candidate = fs::path(folder) / name;
     struct stat st {};
     if (::stat(candidate.c_str(), &st) == 0 && S_ISREG(st.st_mode) && ::access(candidate.c_str(), X_OK) == 0)
@@ -75,14 +76,17 @@ std::string file_tail(const fs::path& file, std::size_t n) {
   return lines;
 }
 
-/// Remove what a run writes in `dir`, links included (the link, never its target).
+/// Remove what a run of an exported deck writes in `dir` (the dumps, the records of the tilt,
+/// bounce and roll decks, the logs), links included (the link, never its target).
 void clear_run_files(const fs::path& dir) {
   std::vector<fs::path> stale;
   std::error_code ec;
   for (const auto& d : fs::directory_iterator(dir, ec)) {
     const std::string name = d.path().filename().string();
     const bool dump = name.starts_with("dump.") && name.ends_with(".liggghts");
-    if (dump || name == "log.liggghts" || name == "log.cite" || name == screen_file) stale.push_back(d.path());
+    if (dump || name == "log.liggghts" || name == "log.cite" || name == screen_file || name == "track.liggghts" ||
+        name == "trajectory.liggghts" || name == "sensor.liggghts")
+      stale.push_back(d.path());
   }
   if (ec) throw FileError(fmt::format("{}: cannot list the run folder: {}", printable(dir.string()), ec.message()));
   for (const auto& p : stale) io::remove_file(p);
@@ -107,7 +111,15 @@ long newest_dump_step(const fs::path& dir) {
 }
 
 /// In the child, after fork: only async-signal-safe calls. On failure, errno to `report_fd`.
+/// PR_SET_PDEATHSIG fires when the thread that forked ends: run_deck must be called from a
+/// thread that outlives the run (the CLI's main thread).
 [[noreturn]] void exec_child(const char* dir, const char* program, char* const argv[], pid_t parent, int report_fd) {
+  // The death signal must not be ignored or blocked, whatever propdune inherited.
+  ::signal(SIGTERM, SIG_DFL);
+  ::signal(SIGINT, SIG_DFL);
+  sigset_t none;
+  ::sigemptyset(&none);
+  ::sigprocmask(SIG_SETMASK, &none, nullptr);
   if (::prctl(PR_SET_PDEATHSIG, SIGTERM) != 0) child_fail(report_fd);
   if (::getppid() != parent) ::_exit(127); // the parent died before prctl took effect
   if (::chdir(dir) != 0) child_fail(report_fd);
@@ -115,18 +127,57 @@ long newest_dump_step(const fs::path& dir) {
   const int out = ::open(screen_file, O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW, 0644);
   if (in < 0 || out < 0) child_fail(report_fd);
   if (::dup2(in, 0) < 0 || ::dup2(out, 1) < 0 || ::dup2(out, 2) < 0) child_fail(report_fd);
-  ::close(in);
-  ::close(out);
+  // With a standard stream closed in propdune, open returns 0, 1 or 2: that one is now in place.
+  if (in > 2) ::close(in);
+  if (out > 2) ::close(out);
   ::execv(program, argv);
   child_fail(report_fd);
 }
 
+/// The running child: on an exception out of run_deck (a progress callback's, a failed wait) it
+/// is stopped and reaped, so no run writes on into a folder whose lock is released.
+class ChildGuard {
+public:
+  explicit ChildGuard(pid_t pid) : pid_(pid) {}
+  ChildGuard(const ChildGuard&) = delete;
+  ChildGuard& operator=(const ChildGuard&) = delete;
+  ~ChildGuard() {
+    if (pid_ <= 0) return;
+    ::kill(pid_, SIGTERM);
+    int status = 0;
+    while (::waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+    }
+  }
+  void reaped() { pid_ = 0; }
+
+private:
+  pid_t pid_;
+};
+
+/// SIGCHLD at its default while a run lasts: an ignored SIGCHLD (inherited across exec from
+/// whatever started propdune) makes the kernel reap the child, and waitpid could not report it.
+class DefaultSigchld {
+public:
+  DefaultSigchld() {
+    struct sigaction dfl {};
+    dfl.sa_handler = SIG_DFL;
+    ::sigemptyset(&dfl.sa_mask);
+    ::sigaction(SIGCHLD, &dfl, &saved_);
+  }
+  DefaultSigchld(const DefaultSigchld&) = delete;
+  DefaultSigchld& operator=(const DefaultSigchld&) = delete;
+  ~DefaultSigchld() { ::sigaction(SIGCHLD, &saved_, nullptr); }
+
+private:
+  struct sigaction saved_ {};
+};
+
 } // namespace
 
-std::vector<std::string> run_command(int ranks) {
+std::vector<std::string> run_command(int ranks, const std::string& liggghts) {
   if (ranks < 1 || ranks > max_ranks)
     throw InputError(fmt::format("--ranks = {}: the LIGGGHTS ranks must be a whole number in [1, {}]", ranks, max_ranks));
-  std::vector<std::string> words{"liggghts", "-in", "in.liggghts"};
+  std::vector<std::string> words{liggghts, "-in", "in.liggghts"};
   if (ranks == 1) return words;
   std::vector<std::string> mpi{"mpirun"};
   if (::geteuid() == 0) mpi.emplace_back("--allow-run-as-root");
@@ -135,25 +186,31 @@ std::vector<std::string> run_command(int ranks) {
   return mpi;
 }
 
-fs::path require_programs(int ranks) {
-  const auto words = run_command(ranks);
-  for (const std::string& name : {std::string("liggghts"), words.front()})
-    if (!find_on_path(name))
-      throw FileError(fmt::format("'{}' is not on PATH: install it (Debian: apt-get install --no-install-recommends "
-                                  "{}) or run with --engine propdune",
+std::vector<std::string> require_programs(int ranks) {
+  const auto names = run_command(ranks);
+  auto found = [](const std::string& name) {
+    const auto at = find_on_path(name);
+    if (!at)
+      throw FileError(fmt::format("'{}' is not on PATH (its absolute folders): install it (Debian: apt-get install "
+                                  "--no-install-recommends {}) or run with --engine propdune",
                                   name, name == "mpirun" ? "openmpi-bin" : "liggghts"));
-  return *find_on_path(words.front());
+    return at->string();
+  };
+  auto words = run_command(ranks, found("liggghts")); // mpirun is given liggghts' absolute path
+  words.front() = found(names.front());
+  return words;
 }
 
 double run_deck(const fs::path& dir, const RunOptions& options) {
-  const auto words = run_command(options.ranks);
-  const auto program = require_programs(options.ranks);
+  const auto words = require_programs(options.ranks);
+  const fs::path program = words.front();
   const fs::path absolute_dir = fs::absolute(dir);
   clear_run_files(absolute_dir);
   std::vector<char*> argv;
   for (const auto& w : words) argv.push_back(const_cast<char*>(w.c_str()));
   argv.push_back(nullptr);
 
+  const DefaultSigchld sigchld;
   std::array<int, 2> report{};
   if (::pipe2(report.data(), O_CLOEXEC) != 0)
     throw FileError(fmt::format("cannot start {}: pipe: {}", words.front(), std::strerror(errno)));
@@ -170,6 +227,7 @@ double run_deck(const fs::path& dir, const RunOptions& options) {
     ::close(report[0]);
     exec_child(absolute_dir.c_str(), program.c_str(), argv.data(), parent, report[1]);
   }
+  ChildGuard child(pid);
   ::close(report[1]);
   int child_errno = 0;
   ssize_t got = 0;
@@ -181,7 +239,10 @@ double run_deck(const fs::path& dir, const RunOptions& options) {
   double last_progress = 0;
   for (;;) {
     const pid_t r = ::waitpid(pid, &status, WNOHANG);
-    if (r == pid) break;
+    if (r == pid) {
+      child.reaped();
+      break;
+    }
     if (r < 0 && errno != EINTR)
       throw FileError(fmt::format("waiting for {}: {}", words.front(), std::strerror(errno)));
     std::this_thread::sleep_for(poll_interval);

@@ -12,6 +12,7 @@
 set -u
 bin=${1:?usage: cmd_sweep_engine.sh PROPDUNE_BINARY PROJECT_SOURCE_DIR}
 src=${2:?usage: cmd_sweep_engine.sh PROPDUNE_BINARY PROJECT_SOURCE_DIR}
+bin=$(realpath "$bin") # the relative-PATH check runs from another folder
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fails=0
@@ -75,7 +76,7 @@ chmod +x "$tmp/fake/mpirun"
 sweep "$tmp/fake:$PATH" "$tmp/r4" --engine liggghts --ranks 2
 [[ $rc == 3 ]] || fail "a failed mpirun: exit $rc, expected 3: $(cat "$tmp/log")"
 args=$(cat "$tmp/mpirun-args" 2>/dev/null)
-[[ $args == *"-np 2 liggghts -in in.liggghts" ]] || fail "mpirun was given '$args'"
+[[ $args == *"-np 2 $tmp/fake/liggghts -in in.liggghts" ]] || fail "mpirun was given '$args' (liggghts' absolute path expected)"
 if [[ $(id -u) == 0 ]]; then
   [[ $args == "--allow-run-as-root "* ]] || fail "as root, mpirun was not told --allow-run-as-root: '$args'"
 fi
@@ -91,11 +92,27 @@ PATH="$tmp/fake:$PATH" "$bin" calibrate repose-sweep "$tmp/small.toml" --mu-s 0.
 sweep_pid=$!
 for _ in $(seq 100); do [[ -s "$tmp/run-pid" ]] && break; sleep 0.1; done
 run_pid=$(cat "$tmp/run-pid" 2>/dev/null)
+[[ -n $run_pid ]] || fail "the stand-in run never started (no pid to watch)"
 kill -9 "$sweep_pid"
 wait "$sweep_pid" 2>/dev/null
 gone=0
 for _ in $(seq 50); do kill -0 "$run_pid" 2>/dev/null || { gone=1; break; }; sleep 0.1; done
 ((gone)) || { fail "the LIGGGHTS run outlived propdune"; kill "$run_pid" 2>/dev/null; }
+
+# A relative PATH entry is never searched: a program planted in the working folder (or, once the
+# run has changed folder, in the run folder) does not run. Only the planted one is found there.
+mkdir -p "$tmp/cwd"
+cat > "$tmp/cwd/liggghts" <<EOF
+#!/bin/sh
+touch "$tmp/planted-ran"
+exit 3
+EOF
+chmod +x "$tmp/cwd/liggghts"
+(cd "$tmp/cwd" && PATH=".:cwd:$tmp/empty-bin" "$bin" calibrate repose-sweep "$tmp/small.toml" --mu-s 0.5 \
+  --mu-r 0.05 --out "$tmp/r7" --quiet --engine liggghts >"$tmp/log" 2>&1); rc=$?
+[[ -e "$tmp/planted-ran" ]] && fail "a program in a relative PATH folder was run"
+[[ $rc == 5 ]] && grep -q "'liggghts' is not on PATH" "$tmp/log" ||
+  fail "a relative PATH entry was searched: exit $rc: $(cat "$tmp/log")"
 
 # A saved run of another engine is refused, both ways.
 mkdir -p "$tmp/r6/runs"

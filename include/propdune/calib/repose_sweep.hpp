@@ -6,7 +6,7 @@
 //   runs/<tag>.json  each finished run, saved at once: a killed sweep resumes without redoing it
 //   runs/<tag>/      the run's own outputs and checkpoint (an interrupted run resumes from it); run
 //                    by another engine (ReposeSweepOptions::engine), its deck, dumps and log
-//   sweep.csv        the table, one row per pair, like the seed's Table 5
+//   sweep.csv        the table, one row per pair, like the seed's Table 5, with the engine
 //   sweep.json       every run, the best pair and the resolved inputs; the set's commit marker
 //                    (removed when a sweep starts, written last)
 // Angles in degrees here (the seed's tables are); the experiments' own results are in radians.
@@ -84,11 +84,12 @@ nlohmann::json saved_run_json(const ReposeSweepRun& run);
 void write_saved_run(const std::filesystem::path& file, const ReposeSweepRun& run);
 /// A run saved before, checked: mu_s, mu_r, angle_eq5_deg, angle_fit_deg finite numbers,
 /// at_rest a boolean, grains and wall_seconds (when present) a count and a finite number, and the
-/// pair that of its name (to 1e-9), and run by `engine` (a run without an engine key: propdune's):
-/// a sweep never mixes two engines' angles. InputError naming the file, the fault and what to do
-/// otherwise.
+/// pair that of its name (to 1e-9), run by `engine` (a run without an engine key: propdune's) and,
+/// when `ranks` is given, on that many ranks: a sweep never mixes two engines' angles, nor two rank
+/// counts' (the count alone moves a pile's angle). InputError naming the file, the fault and what
+/// to do otherwise.
 ReposeSweepRun read_saved_run(const std::filesystem::path& file, double mu_s, double mu_r,
-                              std::string_view engine = own_engine);
+                              std::string_view engine = own_engine, std::optional<int> ranks = {});
 
 /// Progress of a sweep, once per pair before its run (or its reuse).
 struct ReposeSweepStep {
@@ -105,7 +106,8 @@ struct ReposeSweepStep {
 /// returns the run's angles, at_rest, grains, wall_seconds, engine and ranks.
 struct ReposeSweepEngine {
   using RunProgress = std::function<void(double t, double t_end, const std::string& what)>;
-  std::string name; // saved with each run; not own_engine
+  std::string name;         // saved with each run; not own_engine
+  std::optional<int> ranks; // its ranks, saved with each run; a saved run on other ranks is refused
   std::function<ReposeSweepRun(const Case&, const std::filesystem::path&, const RunProgress&)> run;
 };
 
@@ -128,9 +130,10 @@ struct ReposeSweepResult {
   double wall_seconds = 0; // s, the whole sweep
 };
 
-/// Run the sweep in `out` (held by the caller): sweep.json removed first, runs/ made, then each
-/// pair run on a copy of `base` with its pp frictions (its resolved inputs marked "sweep"), or
-/// read from runs/<tag>.json when finished before. InputError when `pairs` is empty.
+/// Run the sweep in `out` (held by the caller): sweep.json removed first, runs/ made, every saved
+/// run read and checked (read_saved_run) before any pair runs, then each pair run on a copy of
+/// `base` with its pp frictions (its resolved inputs marked "sweep"), or read from runs/<tag>.json
+/// when finished before. InputError when `pairs` is empty.
 ReposeSweepResult run_repose_sweep(io::OutputDir& out, const Case& base, const std::vector<ReposePair>& pairs,
                                    const ReposeSweepOptions& options = {});
 

@@ -22,25 +22,28 @@ struct RunOptions {
   long deck_steps = 0; // the deck's steps, passed to progress
 };
 
-/// The argument vector of a run on `ranks` (1 to 4096): {"liggghts", "-in", "in.liggghts"}, under
+/// The argument vector of a run on `ranks` (1 to 4096): {liggghts, "-in", "in.liggghts"}, under
 /// {"mpirun", "-np", N, ...} for more than one. Open MPI refuses to start as root unless told
 /// (--allow-run-as-root, added only when this process is root: CI and containers run so).
 /// InputError naming --ranks outside 1 to 4096.
-std::vector<std::string> run_command(int ranks);
+std::vector<std::string> run_command(int ranks, const std::string& liggghts = "liggghts");
 
-/// The program run_command(ranks) starts, found on PATH (liggghts, or mpirun with liggghts beside
-/// it); FileError naming the missing program and its Debian package. Lets a sweep refuse before it
-/// starts.
-std::filesystem::path require_programs(int ranks);
+/// run_command(ranks) with its programs found in PATH's absolute folders (liggghts, and mpirun on
+/// more than one rank): the first word the program to start, and mpirun given liggghts' absolute
+/// path, so no program is looked up from the run folder. FileError naming a missing program and
+/// its Debian package. Lets a sweep refuse before it starts.
+std::vector<std::string> require_programs(int ranks);
 
 /// Run in.liggghts in `dir` and wait for it to end. First removes what LIGGGHTS writes there
-/// (dump.<step>.liggghts, log.liggghts, log.cite, liggghts.out), so a killed run's stale dump is
-/// never measured and no link planted under those names is written through. The child starts in
-/// `dir`, stdin /dev/null, stdout and stderr into liggghts.out (opened without following a link),
-/// and gets SIGTERM if this process dies first (no orphan run writes into a folder a resumed
-/// sweep reuses). FileError when the program is not on PATH or cannot start (naming it and the
-/// Debian package); SolverError when it exits non-zero or dies of a signal (naming liggghts.out
-/// and quoting its last lines). Returns the wall time, s.
+/// (dump.<step>.liggghts, the tilt, bounce and roll records, log.liggghts, log.cite,
+/// liggghts.out), so a killed run's stale dump is never measured and no link planted under those
+/// names is written through. The child starts in `dir`, stdin /dev/null, stdout and stderr into
+/// liggghts.out (opened without following a link), and gets SIGTERM if this process dies first
+/// (no orphan run writes into a folder a resumed
+/// sweep reuses). An exception out of the wait (a progress callback's) stops and reaps the child
+/// first. FileError when a program is not on PATH (naming it and its Debian package) or cannot
+/// start; SolverError when it exits non-zero or dies of a signal (naming liggghts.out and quoting
+/// its last lines). Returns the wall time, s.
 double run_deck(const std::filesystem::path& dir, const RunOptions& options);
 
 /// The collapse test of `c` in LIGGGHTS on `ranks`: export_deck(repose) into `dir`, run_deck,
