@@ -145,6 +145,48 @@ TEST_CASE("ROM right-hand side is a pure function of the state: its per-cell mem
   }
 }
 
+TEST_CASE("ROM right-hand side: a Jacobian about a held base computes each cell's terms once per perturbed input",
+          "[rom][rhs]") {
+  // The difference-quotient Jacobian's nine column groups perturb each cell's four inputs (its h,
+  // m, n and the next cell's h) in four groups; every other group sees the base. With the base
+  // held, a cell's terms are computed 4 times and the base never again; without, the perturbed
+  // inputs evict the base and it is recomputed.
+  const Case c = load_case(kPaper, {{"cells = 250", "cells = 30"}});
+  const auto set = closures::load_closure_set("default");
+  const rom::SlotModel model(c, set);
+  REQUIRE(model.per_cell() == 3);
+  const auto F = model.stage_forcing(0);
+  const auto n = static_cast<std::size_t>(model.state_size());
+  std::vector<double> base(n), f(n), f_base(n);
+  for (int i = 0; i < model.cells(); ++i) {
+    base[model.height_index(i)] = 0.01 + 0.001 * i;
+    base[model.suspension_index(i)] = 0.003;
+    base[model.moment_index(i)] = 0.0012;
+  }
+  auto jacobian_calls = [&](bool hold) {
+    model.rhs(F, base, f_base);
+    const std::size_t before = model.cell_term_evaluations();
+    if (hold) model.hold_memo_base();
+    for (std::size_t g = 0; g < 9; ++g) {
+      std::vector<double> y = base;
+      for (std::size_t j = g; j < n; j += 9) y[j] = y[j] * (1.0 + 1e-7) + 1e-12;
+      model.rhs(F, y, f);
+    }
+    if (hold) model.release_memo_base();
+    model.rhs(F, base, f);
+    CHECK(f == f_base);
+    return model.cell_term_evaluations() - before;
+  };
+  const auto cells = static_cast<std::size_t>(model.cells());
+  const std::size_t held = jacobian_calls(true);
+  const std::size_t unheld = jacobian_calls(false);
+  std::cout << "cell terms computed in one nine-group Jacobian of " << cells << " cells: " << held << " with the base held, "
+            << unheld << " without\n";
+  CHECK(held <= 4 * cells);      // the last cell has no next bank: 3 inputs there
+  CHECK(held >= 4 * cells - 1);
+  CHECK(unheld > held + cells / 2); // the base recomputed in most cells
+}
+
 TEST_CASE("grid convergence of the transient crest height at t = 2 s", "[rom][convergence]") {
   std::vector<double> h;
   for (int N : {100, 200, 400}) {

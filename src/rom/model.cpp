@@ -416,6 +416,14 @@ SlotModel::CellTerms SlotModel::cell_terms(double Q, std::span<const double> y, 
   return t;
 }
 
+void SlotModel::hold_memo_base() const {
+  for (CellMemo& memo : work_.memo) memo.held = memo.valid[memo.recent] ? memo.recent : -1;
+}
+
+void SlotModel::release_memo_base() const {
+  for (CellMemo& memo : work_.memo) memo.held = -1;
+}
+
 void SlotModel::rhs(const Forcing& F, std::span<const double> y, std::span<double> ydot) const {
   tabulate_bed_shear(); // before any cell's terms: a memo never holds a value of the direct solve
   // Pass 1, per cell and independent: cell_terms().
@@ -431,8 +439,10 @@ void SlotModel::rhs(const Forcing& F, std::span<const double> y, std::span<doubl
     int k = memo.recent;
     if (!(memo.valid[k] && memo.in[k].same_bits(in))) {
       k = 1 - k;
-      if (!(memo.valid[k] && memo.in[k].same_bits(in))) { // a miss: overwrite the older entry
+      if (!(memo.valid[k] && memo.in[k].same_bits(in))) { // a miss: overwrite the older entry,
+        if (k == memo.held) k = 1 - k;                       // or the other one when that is held
         memo.terms[k] = cell_terms(F.Q, y, i);
+        ++work_.evaluations;
         memo.in[k] = in;
         memo.valid[k] = true;
       }

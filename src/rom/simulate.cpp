@@ -164,6 +164,14 @@ int jacobian_callback(sunrealtype /*t*/, N_Vector y, N_Vector fy, SUNMatrix J, v
   const double srur = std::sqrt(std::numeric_limits<double>::epsilon());
   std::vector<double>& inc = ud->scratch;
   bool finite = true;
+  // The last rhs call was CVODE's f(y) = fy: its memo entries are the base of every group below.
+  struct HeldBase {
+    const rom::SlotModel& model;
+    explicit HeldBase(const rom::SlotModel& m) : model(m) { model.hold_memo_base(); }
+    HeldBase(const HeldBase&) = delete;
+    HeldBase& operator=(const HeldBase&) = delete;
+    ~HeldBase() { model.release_memo_base(); }
+  } held(*ud->model);
   for (sunindextype g = 0; g < width && g < nm; ++g) {
     for (sunindextype j = g; j < nm; j += width) {
       inc[j] = std::max(srur * std::abs(yv[j]), ud->inc_floor[j]);

@@ -125,6 +125,14 @@ public:
 
   /// Right-hand side dy/dt under the forcing F (the autonomous system of one stage).
   void rhs(const Forcing& F, std::span<const double> y, std::span<double> ydot) const;
+  /// For a difference-quotient Jacobian about the state of the last rhs() call: hold each cell's
+  /// memo entry of that call, so the perturbed calls that follow overwrite only the other entry
+  /// and the base is never recomputed (each cell's terms then 4 times per nine-group Jacobian, not
+  /// 5). Values are unchanged (a memo reuses bit-identical inputs only); release_memo_base() ends it.
+  void hold_memo_base() const;
+  void release_memo_base() const;
+  /// How many times a cell's terms have been computed (memo misses), for tests and profiles.
+  std::size_t cell_term_evaluations() const { return work_.evaluations; }
   /// Suspended volume fraction of cell i: m / (H - h), the gap floored at half a grain, capped
   /// at the packing fraction (the same value the RHS uses).
   double concentration(std::span<const double> y, int i) const;
@@ -254,12 +262,14 @@ private:
     CellInputs in[2];
     CellTerms terms[2];
     bool valid[2] = {false, false};
-    int recent = 0; // the entry used last
+    int recent = 0;  // the entry used last
+    int held = -1;   // the entry a miss must not overwrite (hold_memo_base), or none
   };
   struct Workspace {
     std::vector<double> stream_deposit;  // a horizontal well's landing per cell (m/s), this call
     std::vector<CellMemo> memo;          // per cell, the terms of its two most recent inputs
     std::vector<const CellTerms*> terms; // per cell, the memo entry of this call's inputs
+    std::size_t evaluations = 0;         // cell_terms() calls so far
   };
   mutable Workspace work_;
 };
