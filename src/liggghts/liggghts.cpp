@@ -385,8 +385,9 @@ ExportedDeck export_tilt(const Case& c, const fs::path& dir) {
 }
 
 constexpr const char* kRollSensor = "sensor.liggghts";
-constexpr double kRollPlateHalf = 0.04; // m: the meshed plates' half size (the grains roll a few mm)
-constexpr long kRollSensorRows = 2000;  // about this many averaged rows of the sensor per run
+constexpr double kRollPlateHalf = 0.04;   // m: the meshed plates' least half size
+constexpr long kRollSensorRows = 2000;    // about this many averaged rows of the sensor per run
+constexpr double kRollLoadTolerance = 0.01; // the upper plate's load within 1 % of its weight
 
 /// The roll deck's steps and sensor averaging (export and import agree on them).
 struct RollSchedule {
@@ -399,13 +400,14 @@ RollSchedule roll_schedule(const calib::RollBuild& b) {
   return {settle, pull, std::max(1L, (settle + pull) / kRollSensorRows)};
 }
 
-/// A square plate of the roll test as a finite wall for plate_stl: at height z, facing `nz` (+1 up, -1 down).
-dem::Wall roll_plate(double z, double nz) {
+/// A square plate of the roll test as a finite wall for plate_stl: at height z, facing `nz` (+1 up,
+/// -1 down), of half size `half`.
+dem::Wall roll_plate(double z, double nz, double half) {
   dem::Wall w;
   w.point = dem::Vec3(0, 0, z);
   w.normal = dem::Vec3(0, 0, nz);
   w.u_axis = dem::Vec3(1, 0, 0);
-  w.half_u = w.half_w = kRollPlateHalf;
+  w.half_u = w.half_w = half;
   return w;
 }
 
@@ -433,13 +435,17 @@ ExportedDeck export_roll(const Case& c, const fs::path& dir) {
   const double z_top = 2 * r - overlap_top - overlap_bottom;
   std::vector<dem::Sphere> spheres;
   for (const auto& x : b.grains) spheres.push_back({x - dem::Vec3(0, 0, overlap_bottom), 2 * r, 0});
-  // LIGGGHTS stops when a mesh leaves its box: the box reaches as far along x as the pulled plate goes.
+  // The grains roll travel / 2 along x from within sqrt(3) d of the axis: both plates reach past
+  // them to the end (the lower one moving by the whole travel). LIGGGHTS stops when a mesh leaves
+  // its box: the box reaches as far along x as the plates go.
   const double travel = c.roll.plate_speed * static_cast<double>(pull_steps) * dt;
+  const double half = std::max(kRollPlateHalf, 0.5 * travel + 10 * r);
   dem::EngineSetup box = e;
-  box.settings.domain_hi.x() = std::max(box.settings.domain_hi.x(), kRollPlateHalf + travel + 4 * r);
+  box.settings.domain_lo.x() = std::min(box.settings.domain_lo.x(), -half - 4 * r);
+  box.settings.domain_hi.x() = std::max(box.settings.domain_hi.x(), half + travel + 4 * r);
   io::write_file_atomic(dir / "grains.data", data_file(c, box, "the rolling test", spheres));
-  io::write_file_atomic(dir / "lower.stl", plate_stl(roll_plate(0, 1)));
-  io::write_file_atomic(dir / "upper.stl", plate_stl(roll_plate(z_top, -1)));
+  io::write_file_atomic(dir / "lower.stl", plate_stl(roll_plate(0, 1, half)));
+  io::write_file_atomic(dir / "upper.stl", plate_stl(roll_plate(z_top, -1, half)));
   const std::string model = contact_model(e);
   std::string deck = deck_head(
       fmt::format("# LIGGGHTS input written by propdune {} (`propdune export liggghts --experiment roll`): the "
@@ -454,7 +460,8 @@ ExportedDeck export_roll(const Case& c, const fs::path& dir) {
       "fix upper all mesh/surface/stress file upper.stl type 2\n"
       "fix walls all wall/gran {} mesh n_meshes 2 meshes lower upper\n"
       "fix integrate all nve/sphere\n"
-      "fix sensor all ave/time 1 {} {} f_upper[1] f_upper[3] file {}\n"
+      "variable sensor_x equal abs(f_upper[1])\n" // the sensor's reading, step by step as propdune's
+      "fix sensor all ave/time 1 {} {} v_sensor_x f_upper[3] file {}\n"
       "thermo_style custom step atoms ke f_upper[1] f_upper[3]\nthermo_modify lost ignore norm no\nthermo {}\n"
       "run {}\n"
       "fix pull all move/mesh mesh lower linear {} 0 0\n"
@@ -466,22 +473,24 @@ ExportedDeck export_roll(const Case& c, const fs::path& dir) {
                                   "{:.4g} N (displacement control; propdune's plate is load-controlled): import "
                                   "takes the normal load the plate measures",
                                   z_top, b.weight));
-  out.notes.push_back(fmt::format("the upper plate's force (fix mesh/surface/stress) is averaged over {} steps into "
-                                  "{}; import averages its x part over the pull's second half, as propdune does",
+  out.notes.push_back(fmt::format("the size of the upper plate's x force (fix mesh/surface/stress) and its z force "
+                                  "are averaged over {} steps into {}; import averages them over the pull's second "
+                                  "half, as propdune averages its sensor",
                                   every, kRollSensor));
-  out.notes.push_back(fmt::format("the plates are meshes of two triangles, {:g} m square (propdune: infinite planes)",
-                                  2 * kRollPlateHalf));
-  // LIGGGHTS' cdt limits the rolling torque so that one step cannot reverse a grain's spin; where
-  // the full torque would change the spin by more in one step than the grain's rolling spin, its
-  // torque, and so its mu_r, comes out low. propdune's law holds the full torque (its rest branch).
+  out.notes.push_back(fmt::format("the plates are meshes of two triangles, {:.4g} m square (propdune: infinite planes)",
+                                  2 * half));
+  // LIGGGHTS' cdt torque on a wall is mu_r F_n R against the spin, with no rest branch: where its
+  // two contacts' torques change a grain's spin by more in one step than its rolling spin v / 2R,
+  // the spin reverses from step to step and the mean torque, so its mu_r, comes out low (a third
+  // of the full value measured at mu_r = 0.05, 0.01 m/s). propdune's law holds the full torque.
   const double inertia = 0.4 * (grain_weight / c.numerics.gravity) * r * r;
-  const double spin_step = c.contacts.pw_rolling_friction * per_grain * r * dt / inertia; // rad/s
+  const double spin_step = c.contacts.pw_rolling_friction * r * (2 * per_grain + grain_weight) * dt / inertia;
   const double spin = c.roll.plate_speed / (2 * r); // the grain rolls between a still and a pulled plate
   if (e.settings.rolling == dem::RollingModel::constant_torque && spin_step >= spin)
-    out.notes.push_back(fmt::format("WARNING: the full rolling torque changes a grain's spin by {:.3g} rad/s in one "
-                                    "step, its rolling spin is {:.3g} rad/s: LIGGGHTS' cdt caps the torque there "
-                                    "(propdune's law does not), so its mu_r will come out low; raise roll.plate_speed "
-                                    "above {:.3g} m/s",
+    out.notes.push_back(fmt::format("WARNING: the rolling torques change a grain's spin by {:.3g} rad/s in one step, "
+                                    "its rolling spin is {:.3g} rad/s: in LIGGGHTS' cdt (no rest branch) the spin "
+                                    "reverses step by step and its mu_r comes out low; raise roll.plate_speed above "
+                                    "{:.3g} m/s",
                                     spin_step, spin, 2 * r * spin_step));
   std::string readme = fmt::format(
       "# LIGGGHTS deck of propdune's rolling test, case '{}'\n\nWritten by propdune {} (`propdune export liggghts "
@@ -858,6 +867,11 @@ ImportedRoll import_roll(const Case& c, const fs::path& dir) {
   const auto max_rows = static_cast<std::size_t>(steps / every + 2);
   const fs::path file = dir / kRollSensor;
   const auto rows = read_ave_time(file, (std::size_t{4} << 10) + 128 * max_rows, 2, steps, "sensor record", "step fx fz");
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    if (rows[k].step != static_cast<long>(k + 1) * every)
+      throw InputError(fmt::format("{}: the record's row {} is step {}, the deck writes every {} steps from {}: not "
+                                   "this case's record (or one with gaps)",
+                                   file.string(), k + 1, rows[k].step, every, every));
   const double dt = b.engine.settings.dt;
   // A row is the mean of the `every` steps up to its own: used when all of them are in the
   // average's window (propdune's: the pull's second half).
@@ -882,6 +896,13 @@ ImportedRoll import_roll(const Case& c, const fs::path& dir) {
   // The grains push the upper plate up (+z) and, rolling, drag it along the pull (the sensor's
   // reading is its magnitude).
   out.normal_load = std::abs(sum_z / static_cast<double>(used));
+  // The deck holds the plate where it carries its weight: another load means grains off the plate,
+  // or a record of another case.
+  if (!(std::abs(out.normal_load / b.weight - 1) <= kRollLoadTolerance))
+    throw InputError(fmt::format("{}: the upper plate carried {:.6g} N over the pull's second half, its weight is "
+                                 "{:.6g} N (more than {:g} % apart): grains left the plate, or this is not the case's "
+                                 "record",
+                                 file.string(), out.normal_load, b.weight, 100 * kRollLoadTolerance));
   out.result = calib::roll_result(c, std::abs(sum_x / static_cast<double>(used)), out.normal_load);
   return out;
 }

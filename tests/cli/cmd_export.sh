@@ -206,11 +206,13 @@ err=$("$bin" import liggghts "$tmp/tilt" --case "$bcase" --experiment tilt 2>&1)
 
 # The rolling test: the deck (three grains between meshed plates, the lower moved after the
 # settling, the upper's force recorded), and an import of a record made here: a large drag
-# before the pull's second half, then F_s = 3e-5 N under 0.03 N. Only the second half counts:
-# mu_r = F_s / F_n = 1e-3 exactly. The box reaches as far as the pulled plate goes.
+# before the pull's second half, then F_s = 1.5e-5 N under the plate's weight. Only the second half
+# counts: mu_r = F_s / F_n. A record whose load is not the plate's weight, or with a gap, is
+# refused. With a fast plate the plates and the box reach as far as the grains and the plate go.
 "$bin" export liggghts "$bcase" --out "$tmp/roll" --experiment roll >"$tmp/rexp.txt" 2>&1 || fail "roll export: $(cat "$tmp/rexp.txt")"
 for want in "fix upper all mesh/surface/stress file upper.stl type 2" "mesh n_meshes 2 meshes lower upper" \
-            "fix pull all move/mesh mesh lower linear 0.01 0 0" "f_upper[1] f_upper[3] file sensor.liggghts"; do
+            "fix pull all move/mesh mesh lower linear 0.01 0 0" "v_sensor_x f_upper[3] file sensor.liggghts" \
+            "variable sensor_x equal abs(f_upper[1])"; do
   grep -qF -- "$want" "$tmp/roll/in.liggghts" || fail "roll in.liggghts has no '$want'"
 done
 python3 - "$tmp/roll" <<'PY' || fail "roll: the synthetic record or the box"
@@ -220,29 +222,54 @@ deck = open(f"{d}/in.liggghts").read()
 dt = float(re.search(r"^timestep (\S+)", deck, re.M).group(1))
 settle, pull = map(int, re.findall(r"^run (\d+)", deck, re.M))
 every = int(re.search(r"^fix sensor all ave/time 1 (\d+)", deck, re.M).group(1))
-data = open(f"{d}/grains.data").read()
-xhi = float(re.search(r"^\S+ (\S+) xlo xhi", data, re.M).group(1))
-assert xhi >= 0.04 + 0.01 * pull * dt, xhi             # the plate's half size plus its travel
 half = (settle + 0.5 * pull) * dt                       # the pull's second half starts here
 with open(f"{d}/sensor.liggghts", "w") as f:
     f.write("# Time-averaged data for fix sensor\n# TimeStep f_upper[1] f_upper[3]\n")
     for step in range(every, settle + pull + 1, every):
         window_start = (step - every + 1) * dt
-        fx = -3e-5 if window_start >= half else -1.0    # the sign is the pull's: the sensor reads its size
-        f.write(f"{step} {fx!r} 0.03\n")
+        fx = 1.5e-5 if window_start >= half else 1.0
+        f.write(f"{step} {fx!r} {1e-3 * 9.81!r}\n")      # roll.plate_mass's default 1 g, its weight
 PY
 "$bin" import liggghts "$tmp/roll" --case "$bcase" --experiment roll >"$tmp/rimp.txt" 2>&1 || fail "roll import: $(cat "$tmp/rimp.txt")"
 python3 - "$tmp/roll/import_summary.json" <<'PY' || fail "roll import: $(cat "$tmp/rimp.txt")"
 import json, sys
 r = json.load(open(sys.argv[1]))["result"]
 print(f"synthetic roll: mu_r {r['mu_r_torque_balance']!r} (Eq. 1 {r['mu_r_seed_eq1']!r}), load {r['normal_load_N']!r} N")
-ok = abs(r["mu_r_torque_balance"] - 1e-3) < 1e-15 and abs(r["mu_r_seed_eq1"] - 5e-4) < 1e-15 and r["complete"]
+want = 1.5e-5 / (1e-3 * 9.81)
+ok = abs(r["mu_r_torque_balance"] / want - 1) < 1e-12 and abs(r["mu_r_seed_eq1"] / want - 0.5) < 1e-12 and r["complete"]
 sys.exit(0 if ok else 1)
 PY
+cp "$tmp/roll/sensor.liggghts" "$tmp/sensor.good"
 sed -i '7s/.*/96 1e-5/' "$tmp/roll/sensor.liggghts"
 rc=0
 err=$("$bin" import liggghts "$tmp/roll" --case "$bcase" --experiment roll 2>&1) || rc=$?
 [[ $rc == 2 ]] && grep -q "sensor.liggghts:7: not a row" <<<"$err" || fail "roll, a short row: exit $rc: $err"
+sed 's/ 0.00981[0-9]*$/ 0.0073/' "$tmp/sensor.good" >"$tmp/roll/sensor.liggghts"
+rc=0
+err=$("$bin" import liggghts "$tmp/roll" --case "$bcase" --experiment roll 2>&1) || rc=$?
+[[ $rc == 2 ]] && grep -q "the upper plate carried 0.0073 N" <<<"$err" || fail "roll, a plate off its load: exit $rc: $err"
+sed '10d' "$tmp/sensor.good" >"$tmp/roll/sensor.liggghts"
+rc=0
+err=$("$bin" import liggghts "$tmp/roll" --case "$bcase" --experiment roll 2>&1) || rc=$?
+[[ $rc == 2 ]] && grep -q "with gaps" <<<"$err" || fail "roll, a record with a gap: exit $rc: $err"
+printf '\n[roll]\nplate_speed = "0.3 m/s"\nduration = "0.3 s"\n' | cat "$bcase" - >"$tmp/fast-roll.toml"
+"$bin" export liggghts "$tmp/fast-roll.toml" --out "$tmp/fast-roll" --experiment roll >/dev/null 2>&1 || fail "fast roll export"
+python3 - "$tmp/fast-roll" <<'PY' || fail "fast roll: the plates or the box do not reach as far as the run goes"
+import re, sys
+d = sys.argv[1]
+deck = open(f"{d}/in.liggghts").read()
+dt = float(re.search(r"^timestep (\S+)", deck, re.M).group(1))
+pull = int(re.findall(r"^run (\d+)", deck, re.M)[-1])
+travel = 0.3 * pull * dt                                # 0.09 m
+data = open(f"{d}/grains.data").read()
+xlo, xhi = map(float, re.search(r"^(\S+) (\S+) xlo xhi", data, re.M).groups())
+d_grain = float([l.split() for l in data.splitlines() if re.match(r"^1 1 ", l)][0][2])
+xs = [float(v) for v in re.findall(r"vertex (\S+) \S+ \S+", open(f"{d}/upper.stl").read())]
+half = max(xs)
+reach = 3 ** 0.5 * d_grain + d_grain / 2 + travel / 2   # the grains' farthest x
+print(f"fast roll: travel {travel:.4g} m, plate half {half:.4g} m, grains reach {reach:.4g} m, box {xlo:.4g} .. {xhi:.4g} m")
+sys.exit(0 if half > reach and xhi >= half + travel and xlo <= -half else 1)
+PY
 
 ((fails == 0)) && echo "cmd_export.sh: all checks passed"
 exit $((fails > 0))

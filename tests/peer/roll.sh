@@ -30,10 +30,12 @@ tmp = sys.argv[1]
 own = json.load(open(f"{tmp}/propdune/roll_summary.json"))["result"]
 lig = json.load(open(f"{tmp}/liggghts/import_summary.json"))["result"]
 a, b = own["mu_r_torque_balance"], lig["mu_r_torque_balance"]
-ok = a > 0 and b > 0 and abs(b / a - 1) <= 0.01
+# The deck holds the plate where Hertz carries its weight: the load it measured must be that weight
+# (the ratio F_s / F_n alone hardly sees a wrong height).
+ok = a > 0 and b > 0 and abs(b / a - 1) <= 0.01 and abs(lig["normal_load_N"] / own["plate_weight_N"] - 1) < 1e-3
 print(f"rolling test, pw mu_r = {own['mu_r_given']:g}: torque balance propdune {a:.6g}, LIGGGHTS {b:.6g} "
       f"({100 * (b / a - 1):+.3f} %); sensor {own['sensor_force_N']:.6g} / {lig['sensor_force_N']:.6g} N, "
       f"normal load {own['plate_weight_N']:.6g} / {lig['normal_load_N']:.6g} N")
-print("[ok]" if ok else "[FAIL]", "the two engines' mu_r within 1 %")
+print("[ok]" if ok else "[FAIL]", "the two engines' mu_r within 1 %, LIGGGHTS' plate loaded by its weight")
 sys.exit(0 if ok else 1)
 PY
