@@ -229,7 +229,6 @@ ExportedDeck export_repose(const Case& c, const fs::path& dir) {
 // The bounce test's trajectory is dumped every kBounceDumpInterval (s): the free flights between
 // dumps are parabolas, which import solves exactly, so the interval sets only the file's size.
 constexpr double kBounceDumpInterval = 2e-4;
-constexpr const char* kBounceTrajectory = "trajectory.liggghts";
 
 /// The finite plate as an ASCII STL of two triangles (LIGGGHTS fix mesh/surface), wound about its normal.
 std::string plate_stl(const dem::Wall& w) {
@@ -284,11 +283,11 @@ ExportedDeck export_bounce(const Case& c, const fs::path& dir) {
                       "dump path all custom {} {} id type radius x y z vx vy vz\n"
                       "dump_modify path format \"%d %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g\"\n"
                       "run {}\n",
-                      model, std::max(1L, steps / 20), dump_every, kBounceTrajectory, steps);
+                      model, std::max(1L, steps / 20), dump_every, bounce_trajectory_file, steps);
   io::write_file_atomic(dir / "in.liggghts", deck);
   out.notes.push_back(fmt::format("the grain's path is dumped every {} steps ({:g} s) into {}; import solves the "
                                   "free flights between dumps exactly (gravity only: no air drag in either engine)",
-                                  dump_every, static_cast<double>(dump_every) * dt, kBounceTrajectory));
+                                  dump_every, static_cast<double>(dump_every) * dt, bounce_trajectory_file));
   out.notes.push_back("the plate is a mesh of two triangles (propdune: a finite plane face, no edges)");
   std::string readme = fmt::format(
       "# LIGGGHTS deck of propdune's bounce test, case '{}'\n\nWritten by propdune {} (`propdune export liggghts "
@@ -302,7 +301,6 @@ ExportedDeck export_bounce(const Case& c, const fs::path& dir) {
   return out;
 }
 
-constexpr const char* kTiltTrack = "track.liggghts";
 
 /// The tilt deck's steps (export and import agree on them).
 long tilt_steps(const calib::TiltBuild& b) { return std::lround(b.total / b.engine.settings.dt); }
@@ -359,7 +357,8 @@ ExportedDeck export_tilt(const Case& c, const fs::path& dir) {
       "thermo_style custom step atoms ke c_block[1] v_tilt\nthermo_modify lost ignore norm no\nthermo {}\n"
       "run {}\n",
       exact(b.settle), exact(t.start_angle), exact((t.end_angle - t.start_angle) / t.ramp_time), exact(t.ramp_time),
-      exact(t.ramp_time), exact(t.ramp_time), exact(g), exact(g), exact(g), model, model, exact(catch_x), b.watch_steps, b.watch_steps, kTiltTrack,
+      exact(t.ramp_time), exact(t.ramp_time), exact(g), exact(g), exact(g), model, model, exact(catch_x),
+      b.watch_steps, b.watch_steps, tilt_track_file,
       std::max(1L, out.steps / 20), out.steps);
   io::write_file_atomic(dir / "in.liggghts", deck);
   out.notes.push_back(fmt::format("the block is four grains of density {:.6g} kg/m3 (a quarter of the plate's mass "
@@ -368,7 +367,7 @@ ExportedDeck export_tilt(const Case& c, const fs::path& dir) {
                                   block_density));
   out.notes.push_back(fmt::format("the block's centroid is written every {} steps into {} (propdune looks at it as "
                                   "often); import finds the onset by propdune's rule",
-                                  b.watch_steps, kTiltTrack));
+                                  b.watch_steps, tilt_track_file));
   out.notes.push_back(fmt::format("the deck runs the whole ramp ({} steps); a wall at x = {:.4g} m stops the slid "
                                   "block inside the domain (propdune stops once it has slid)",
                                   out.steps, catch_x));
@@ -384,9 +383,8 @@ ExportedDeck export_tilt(const Case& c, const fs::path& dir) {
   return out;
 }
 
-constexpr const char* kRollSensor = "sensor.liggghts";
 constexpr double kRollPlateHalf = 0.04;   // m: the meshed plates' least half size
-constexpr long kRollSensorRows = 2000;    // about this many averaged rows of the sensor per run
+constexpr long roll_sensor_fileRows = 2000;    // about this many averaged rows of the sensor per run
 constexpr double kRollLoadTolerance = 0.01; // the upper plate's load within 1 % of its weight
 
 /// The roll deck's steps and sensor averaging (export and import agree on them).
@@ -397,7 +395,7 @@ RollSchedule roll_schedule(const calib::RollBuild& b) {
   const double dt = b.engine.settings.dt;
   const long settle = std::lround(b.settle / dt);
   const long pull = std::lround(b.total / dt) - settle;
-  return {settle, pull, std::max(1L, (settle + pull) / kRollSensorRows)};
+  return {settle, pull, std::max(1L, (settle + pull) / roll_sensor_fileRows)};
 }
 
 /// A square plate of the roll test as a finite wall for plate_stl: at height z, facing `nz` (+1 up,
@@ -466,7 +464,7 @@ ExportedDeck export_roll(const Case& c, const fs::path& dir) {
       "run {}\n"
       "fix pull all move/mesh mesh lower linear {} 0 0\n"
       "run {}\n",
-      model, every, every, kRollSensor, std::max(1L, out.steps / 20), settle_steps, exact(c.roll.plate_speed),
+      model, every, every, roll_sensor_file, std::max(1L, out.steps / 20), settle_steps, exact(c.roll.plate_speed),
       pull_steps);
   io::write_file_atomic(dir / "in.liggghts", deck);
   out.notes.push_back(fmt::format("the upper plate is held at z = {:.6g} m, where Hertz contacts carry its weight "
@@ -476,7 +474,7 @@ ExportedDeck export_roll(const Case& c, const fs::path& dir) {
   out.notes.push_back(fmt::format("the size of the upper plate's x force (fix mesh/surface/stress) and its z force "
                                   "are averaged over {} steps into {}; import averages them over the pull's second "
                                   "half, as propdune averages its sensor",
-                                  every, kRollSensor));
+                                  every, roll_sensor_file));
   out.notes.push_back(fmt::format("the plates are meshes of two triangles, {:.4g} m square (propdune: infinite planes)",
                                   2 * half));
   // LIGGGHTS' cdt torque on a wall is mu_r F_n R against the spin, with no rest branch: where its
@@ -705,7 +703,7 @@ std::optional<double> first_root(double a, double b, double c0) {
 
 ImportedBounce import_bounce(const Case& c, const fs::path& dir) {
   const calib::BounceBuild b = calib::build_bounce(c);
-  const fs::path file = dir / kBounceTrajectory;
+  const fs::path file = dir / bounce_trajectory_file;
   std::error_code ec;
   if (fs::symlink_status(file, ec).type() == fs::file_type::symlink)
     throw InputError(fmt::format("{}: a link, not the run's own trajectory: refused", file.string()));
@@ -836,7 +834,7 @@ ImportedTilt import_tilt(const Case& c, const fs::path& dir) {
   const calib::TiltBuild b = calib::build_tilt(c);
   const long steps = tilt_steps(b);
   const auto max_rows = static_cast<std::size_t>(steps / b.watch_steps + 2);
-  const fs::path file = dir / kTiltTrack;
+  const fs::path file = dir / tilt_track_file;
   const auto rows = read_ave_time(file, (std::size_t{4} << 10) + 128 * max_rows, 3, steps, "tilt track", "step x z tilt");
   if (rows.empty()) throw InputError(fmt::format("{}: no rows (run the exported deck there first)", file.string()));
   const double dt = b.engine.settings.dt;
@@ -865,7 +863,7 @@ ImportedRoll import_roll(const Case& c, const fs::path& dir) {
   const auto [settle_steps, pull_steps, every] = roll_schedule(b);
   const long steps = settle_steps + pull_steps;
   const auto max_rows = static_cast<std::size_t>(steps / every + 2);
-  const fs::path file = dir / kRollSensor;
+  const fs::path file = dir / roll_sensor_file;
   const auto rows = read_ave_time(file, (std::size_t{4} << 10) + 128 * max_rows, 2, steps, "sensor record", "step fx fz");
   for (std::size_t k = 0; k < rows.size(); ++k)
     if (rows[k].step != static_cast<long>(k + 1) * every)

@@ -84,8 +84,8 @@ void clear_run_files(const fs::path& dir) {
   for (const auto& d : fs::directory_iterator(dir, ec)) {
     const std::string name = d.path().filename().string();
     const bool dump = name.starts_with("dump.") && name.ends_with(".liggghts");
-    if (dump || name == "log.liggghts" || name == "log.cite" || name == screen_file || name == "track.liggghts" ||
-        name == "trajectory.liggghts" || name == "sensor.liggghts")
+    if (dump || name == "log.liggghts" || name == "log.cite" || name == screen_file || name == tilt_track_file ||
+        name == bounce_trajectory_file || name == roll_sensor_file)
       stale.push_back(d.path());
   }
   if (ec) throw FileError(fmt::format("{}: cannot list the run folder: {}", printable(dir.string()), ec.message()));

@@ -37,6 +37,12 @@
 
 namespace propdune::liggghts {
 
+/// The records the tilt, bounce and roll decks write in their run folder (beside the dumps
+/// dump.<step>.liggghts), read back by the imports and cleared by run_deck before a run.
+inline constexpr const char* bounce_trajectory_file = "trajectory.liggghts";
+inline constexpr const char* tilt_track_file = "track.liggghts";
+inline constexpr const char* roll_sensor_file = "sensor.liggghts";
+
 /// The experiments that can be exported.
 enum class Experiment { repose, bounce, tilt, roll };
 
