@@ -52,7 +52,7 @@ TEST_CASE("cloud profile: the family's moments, its limits and the equilibrium",
       CHECK(p.top_ratio == Approx(q.top_ratio).epsilon(1e-3).margin(1e-9));
       if (p.uniform_height > 0) // the tail length of a cloud that still has its uniform part
         CHECK(p.tail_length ==
-              Approx(std::sqrt(lambda * lambda + lambda * p.uniform_height * (1 - p.uniform_height))).margin(1e-9));
+              Approx(std::sqrt(lambda * lambda + 2 * lambda * p.uniform_height * (1 - p.uniform_height))).margin(1e-9));
     }
   }
   // No mixing: a top-hat of height 2 zeta, whose bank value is the cloud's own concentration.
@@ -141,7 +141,7 @@ double interpolate(const std::vector<double>& xs, const std::vector<double>& ys,
 
 } // namespace
 
-TEST_CASE("ROM suspension: an injected slurry over a flat bed against a resolved x-z solve, no, weak and strong mixing",
+TEST_CASE("ROM suspension: an injected slurry over a flat bed against a resolved x-z solve, from no to strong mixing",
           "[rom][suspension]") {
   // The seed slot's grains and fluid, a dilute slurry (c_in = 1e-4: the bed grows by < 0.2 % of the
   // gap, the flat bed of the reference), no bedload, no resuspension, no avalanche.
@@ -158,10 +158,12 @@ TEST_CASE("ROM suspension: an injected slurry over a flat bed against a resolved
     double peclet;   // w_s G / eps; 0: what the flow gives (laminar here: no mixing)
     double l2_tolerance;
   };
-  // Tolerances on the deposit: the issue's 5 %, except weak mixing, where the family's exponential
-  // tail stands for the erfc edge of a cloud whose top diffuses as it falls: measured 6.1 % (and the
-  // same 6.1 % from the moment equations alone, without the x-grid, at Pe = 20; 7.7 % at Pe = 100).
-  for (const Mixing mix : {Mixing{"none (laminar)", 0.05, 0, 0.05}, Mixing{"weak", 1.0, 20, 0.07},
+  // Tolerances on the deposit: the issue's 5 % at every mixing the issue names (none, weak, strong)
+  // and between (Pe = 6). Very weak mixing (Pe = 100) is held to 7 %: measured 6.3 %. The likely cause,
+  // not measured apart: the family's tail returns to the equilibrium length lambda as the uniform part
+  // lands, while the resolved cloud's edge is then still about sqrt(2 / Pe) wide (design.md 2.3.8).
+  for (const Mixing mix : {Mixing{"none (laminar)", 0.05, 0, 0.05}, Mixing{"very weak", 1.0, 100, 0.07},
+                           Mixing{"weak", 1.0, 20, 0.05}, Mixing{"moderate", 1.0, 6, 0.05},
                            Mixing{"strong", 1.0, 2, 0.05}}) {
     CAPTURE(mix.name);
     const std::string rate = "inlet_velocity = \"" + std::to_string(mix.velocity) + " m/s\"";

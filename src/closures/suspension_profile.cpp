@@ -42,9 +42,9 @@ Moments moments(Dual a, Dual l) {
   return {mass, first, top};
 }
 
-/// The tail length of a cloud of uniform height a: l^2 = lambda^2 + lambda a (1 - a).
+/// The tail length of a cloud of uniform height a: l^2 = lambda^2 + 2 lambda a (1 - a) (see the header).
 Dual tail_length(Dual a, double lambda) {
-  return sqrt(constant(lambda * lambda) + constant(lambda) * a * (constant(1.0) - a));
+  return sqrt(constant(lambda * lambda) + constant(2.0 * lambda) * a * (constant(1.0) - a));
 }
 
 /// Solve g(x) = target for x in [lo, hi], g increasing, from x0 (safeguarded Newton).

@@ -8,11 +8,14 @@
 // exponential tail of length l above it:
 //   c(sigma) = c_0            for sigma <= a,
 //   c(sigma) = c_0 exp(-(sigma - a) / l)   above,
-// with l^2 = lambda^2 + lambda a (1 - a), lambda = 1 / Pe = eps / (w_s G): the exact equilibrium
+// with l^2 = lambda^2 + 2 lambda a (1 - a), lambda = 1 / Pe = eps / (w_s G): the exact equilibrium
 // length lambda (the profile where settling balances mixing, w_s c + eps dc/dz = 0), widened by the
-// diffusion length sqrt(eps t) of the top edge of a cloud that has fallen (1 - a) G in the time
-// t = (1 - a) G / w_s, damped by a as the uniform part is used up, so that the landed cloud (a = 0)
-// is the equilibrium profile. (Without the factor a the mean height is not monotone in a near
+// top edge of a cloud that has fallen (1 - a) G in the time t = (1 - a) G / w_s. That edge diffuses
+// into (c_0 / 2) erfc(s / (2 sqrt(eps t))), whose first moment exceeds the sharp edge's by eps t;
+// an exponential tail of length l carries the same mass with an excess of l^2 / 2, so the tail that
+// holds the edge's first moment has l^2 = 2 eps t (the factor 2; design.md 2.3.8). That width is
+// damped by a as the uniform part is used up, so that the landed cloud (a = 0) is the equilibrium
+// profile. (Without the factor a the mean height is not monotone in a near
 // a = 0, and the inversion below has two roots.) The family holds three limits exactly: no mixing
 // (lambda = 0), a top-hat of height a = 2 zeta that falls at w_s (ballistic settling); a fresh,
 // well-mixed slurry, a = 1, uniform over the gap; the equilibrium, a = 0 and l = lambda, the
