@@ -10,13 +10,17 @@
 //   c(sigma) = c_0 exp(-(sigma - a) / l)   above,
 // with l^2 = lambda^2 + 2 lambda a (1 - a), lambda = 1 / Pe = eps / (w_s G): the exact equilibrium
 // length lambda (the profile where settling balances mixing, w_s c + eps dc/dz = 0), widened by the
-// top edge of a cloud that has fallen (1 - a) G in the time t = (1 - a) G / w_s. That edge diffuses
-// into (c_0 / 2) erfc(s / (2 sqrt(eps t))), whose first moment exceeds the sharp edge's by eps t;
-// an exponential tail of length l carries the same mass with an excess of l^2 / 2, so the tail that
-// holds the edge's first moment has l^2 = 2 eps t (the factor 2; design.md 2.3.8). That width is
-// damped by a as the uniform part is used up, so that the landed cloud (a = 0) is the equilibrium
-// profile. (Without the factor a the mean height is not monotone in a near
-// a = 0, and the inversion below has two roots.) The family holds three limits exactly: no mixing
+// diffusing top edge of the falling cloud. A sharp edge at z_e that has fallen 1 - z_e (gap units)
+// diffuses for t = (1 - z_e) G / w_s into (c_0 / 2) erfc(s / (2 sqrt(eps t))), whose first moment
+// exceeds the sharp edge's by eps t. A tail of length l from a = z_e - l carries the same mass and
+// exceeds it by l^2 / 2, so the tail that holds the edge's first moment has l_e^2 = 2 lambda (1 - a - l_e),
+// i.e. (lambda + l_e)^2 = lambda^2 + 2 lambda (1 - a): the family's tail before the damping below is
+// l = lambda + l_e, the equilibrium length added to that edge length (design.md 2.3.8). The edge
+// term is damped by a as the uniform part is used up, so that the landed cloud (a = 0) is the
+// equilibrium profile. (Without the factor a the mean height is not monotone in a near a = 0, and
+// the inversion below has two roots.) The damping also narrows the tail below the edge's through
+// most of the fall; tests/test_suspension.cpp does not pin the factor 2 (a wider tail fits its
+// resolved solve better). The family holds three limits exactly: no mixing
 // (lambda = 0), a top-hat of height a = 2 zeta that falls at w_s (ballistic settling); a fresh,
 // well-mixed slurry, a = 1, uniform over the gap; the equilibrium, a = 0 and l = lambda, the
 // exponential profile of constant diffusivity.
@@ -27,7 +31,7 @@
 // infinite slope as zeta -> 1/2 from below (the top's diffusive layer, as in the exact solution).
 // Limits: constant diffusivity over the gap (the depth mean of the eddy diffusivity); the shape
 // of the tail of a transient cloud is approximate (tests/test_suspension.cpp measures it against a
-// resolved solve at Pe = 2, 20 and infinity). The closed forms cancel badly for lambda >> 1 (at
+// resolved solve at Pe = 2, 6, 20, 100 and infinity). The closed forms cancel badly for lambda >> 1 (at
 // 1e12 the equilibrium's mean height is 0.49988, not 1/2); the ROM's lambda stays below ~0.1 u* / w_s.
 namespace propdune::closures {
 
