@@ -50,9 +50,13 @@ TEST_CASE("cloud profile: the family's moments, its limits and the equilibrium",
       CHECK(q.mean_height == Approx(zeta).epsilon(1e-4));           // the inversion holds the moment
       CHECK(p.bed_ratio == Approx(q.bed_ratio).epsilon(1e-4));
       CHECK(p.top_ratio == Approx(q.top_ratio).epsilon(1e-3).margin(1e-9));
-      if (p.uniform_height > 0) // the tail length of a cloud that still has its uniform part
-        CHECK(p.tail_length ==
-              Approx(std::sqrt(lambda * lambda + 2 * lambda * p.uniform_height * (1 - p.uniform_height))).margin(1e-9));
+      if (p.uniform_height > 0) { // the tail length of a cloud that still has its uniform part
+        // The matched edge's length l_e solves l_e^2 + 2 lambda l_e = 2 lambda (1 - a) (the header).
+        const double a = p.uniform_height, edge = 2 * lambda * (1 - a);
+        const double l_edge = -lambda + std::sqrt(lambda * lambda + edge);
+        CHECK(l_edge * l_edge + 2 * lambda * l_edge == Approx(edge).margin(1e-12));
+        CHECK(p.tail_length == Approx(std::sqrt(lambda * lambda + edge * a / (a + l_edge))).margin(1e-9));
+      }
     }
   }
   // No mixing: a top-hat of height 2 zeta, whose bank value is the cloud's own concentration.
@@ -158,11 +162,11 @@ TEST_CASE("ROM suspension: an injected slurry over a flat bed against a resolved
     double peclet;   // w_s G / eps; 0: what the flow gives (laminar here: no mixing)
     double l2_tolerance;
   };
-  // Tolerances on the deposit: the issue's 5 % at every mixing the issue names (none, weak, strong)
-  // and between (Pe = 6). Very weak mixing (Pe = 100) is held to 7 %: measured 6.3 %. The likely cause,
-  // not measured apart: the family's tail returns to the equilibrium length lambda as the uniform part
-  // lands, while the resolved cloud's edge is then still about sqrt(2 / Pe) wide (design.md 2.3.8).
-  for (const Mixing mix : {Mixing{"none (laminar)", 0.05, 0, 0.05}, Mixing{"very weak", 1.0, 100, 0.07},
+  // The issue's 5 % on the deposit at every mixing it names (none, weak, strong) and between and
+  // beyond (Pe = 6, 100). Measured 3.4, 2.0, 1.5, 1.9 and 1.6 %. With the tail damped by a alone
+  // (l^2 = lambda^2 + 2 lambda a (1 - a)) Pe = 100 gives 6.3 % and fails; with the older, narrower
+  // tail (lambda^2 + lambda a (1 - a)) Pe = 20 gives 6.1 % and fails too.
+  for (const Mixing mix : {Mixing{"none (laminar)", 0.05, 0, 0.05}, Mixing{"very weak", 1.0, 100, 0.05},
                            Mixing{"weak", 1.0, 20, 0.05}, Mixing{"moderate", 1.0, 6, 0.05},
                            Mixing{"strong", 1.0, 2, 0.05}}) {
     CAPTURE(mix.name);

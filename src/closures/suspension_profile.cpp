@@ -42,9 +42,13 @@ Moments moments(Dual a, Dual l) {
   return {mass, first, top};
 }
 
-/// The tail length of a cloud of uniform height a: l^2 = lambda^2 + 2 lambda a (1 - a) (see the header).
+/// The tail length of a cloud of uniform height a (see the header): l^2 = lambda^2 + 2 lambda (1 - a) g,
+/// g = a / (a + l_e), l_e = 2 lambda (1 - a) / (lambda + sqrt(lambda^2 + 2 lambda (1 - a))) the matched
+/// edge's length (the root of l_e^2 + 2 lambda l_e = 2 lambda (1 - a), written without cancellation).
 Dual tail_length(Dual a, double lambda) {
-  return sqrt(constant(lambda * lambda) + constant(2.0 * lambda) * a * (constant(1.0) - a));
+  const Dual edge_term = constant(2.0 * lambda) * (constant(1.0) - a); // 2 lambda (1 - a)
+  const Dual l_edge = edge_term / (constant(lambda) + sqrt(constant(lambda * lambda) + edge_term));
+  return sqrt(constant(lambda * lambda) + edge_term * a / (a + l_edge));
 }
 
 /// Solve g(x) = target for x in [lo, hi], g increasing, from x0 (safeguarded Newton).

@@ -8,22 +8,24 @@
 // exponential tail of length l above it:
 //   c(sigma) = c_0            for sigma <= a,
 //   c(sigma) = c_0 exp(-(sigma - a) / l)   above,
-// with l^2 = lambda^2 + 2 lambda a (1 - a), lambda = 1 / Pe = eps / (w_s G): the exact equilibrium
-// length lambda (the profile where settling balances mixing, w_s c + eps dc/dz = 0), widened by the
-// diffusing top edge of the falling cloud. A sharp edge at z_e that has fallen 1 - z_e (gap units)
-// diffuses for t = (1 - z_e) G / w_s into (c_0 / 2) erfc(s / (2 sqrt(eps t))), whose first moment
-// exceeds the sharp edge's by eps t. A tail of length l from a = z_e - l carries the same mass and
-// exceeds it by l^2 / 2, so the tail that holds the edge's first moment has l_e^2 = 2 lambda (1 - a - l_e),
-// i.e. (lambda + l_e)^2 = lambda^2 + 2 lambda (1 - a): the family's tail before the damping below is
-// l = lambda + l_e, the equilibrium length added to that edge length (design.md 2.3.8). The edge
-// term is damped by a as the uniform part is used up, so that the landed cloud (a = 0) is the
-// equilibrium profile. (Without the factor a the mean height is not monotone in a near a = 0, and
-// the inversion below has two roots.) The damping also narrows the tail below the edge's through
-// most of the fall; tests/test_suspension.cpp does not pin the factor 2 (a wider tail fits its
-// resolved solve better). The family holds three limits exactly: no mixing
-// (lambda = 0), a top-hat of height a = 2 zeta that falls at w_s (ballistic settling); a fresh,
-// well-mixed slurry, a = 1, uniform over the gap; the equilibrium, a = 0 and l = lambda, the
-// exponential profile of constant diffusivity.
+// with l^2 = lambda^2 + 2 lambda (1 - a) a / (a + l_e), lambda = 1 / Pe = eps / (w_s G): the exact
+// equilibrium length lambda (the profile where settling balances mixing, w_s c + eps dc/dz = 0),
+// widened by the diffusing top edge of the falling cloud. A sharp edge at z_e that has fallen 1 - z_e
+// (gap units) diffuses for t = (1 - z_e) G / w_s into (c_0 / 2) erfc(s / (2 sqrt(eps t))), whose first
+// moment exceeds the sharp edge's by eps t. A tail of length l from a = z_e - l carries the same mass
+// and exceeds it by l^2 / 2, so the tail that holds the edge's first moment has
+// l_e^2 = 2 lambda (1 - a - l_e), i.e. (lambda + l_e)^2 = lambda^2 + 2 lambda (1 - a): undamped, the
+// family's tail is lambda + l_e, the equilibrium length added to the edge's (design.md 2.3.8). The
+// edge term is damped by a / (a + l_e): whole while the uniform core under the edge is thicker than
+// the edge, gone when the core has landed (a = 0), so that the landed cloud is the equilibrium
+// profile. (Undamped, the mean height is not monotone in a near a = 0 and the inversion below has
+// two roots; with the damping it is strictly increasing: checked in 50-digit arithmetic at 14
+// heights a for lambda from 1e-10 to 1e5, and on a grid of 2e4 heights in double precision for
+// lambda from 1e-12 to 1e4, where above lambda ~ 4e3 rounding (the cancellation below) makes it
+// wobble by 1e-12.) The family holds three limits exactly: no mixing (lambda = 0), a top-hat of
+// height a = 2 zeta that falls at w_s (ballistic settling); a fresh, well-mixed slurry, a = 1,
+// uniform over the gap; the equilibrium, a = 0 and l = lambda, the exponential profile of constant
+// diffusivity.
 // A cloud lower than the equilibrium (grains just entrained from the bank) is a pure exponential
 // with a shorter length l' < lambda.
 // Smoothness: c_b / c_mean is C1 in zeta at 1/2 (slope -2 on both sides) but only C0 at the
