@@ -26,7 +26,6 @@ Dual operator*(Dual a, Dual b) { return {a.v * b.v, a.d * b.v + a.v * b.d}; }
 Dual operator/(Dual a, Dual b) { return {a.v / b.v, (a.d * b.v - a.v * b.d) / (b.v * b.v)}; }
 Dual constant(double c) { return {c, 0.0}; }
 Dual expm1(Dual a) { const double e = std::expm1(a.v); return {e, (e + 1.0) * a.d}; } // one libm call
-Dual sqrt(Dual a) { const double s = std::sqrt(a.v); return {s, s > 0 ? 0.5 * a.d / s : 0.0}; }
 
 /// Zeroth and first moments of the family (c_0 = 1) over [0, 1], and the top value e^(-b / l).
 struct Moments {
@@ -43,12 +42,18 @@ Moments moments(Dual a, Dual l) {
 }
 
 /// The tail length of a cloud of uniform height a (see the header): l^2 = lambda^2 + 2 lambda (1 - a) g,
-/// g = a / (a + l_e), l_e = 2 lambda (1 - a) / (lambda + sqrt(lambda^2 + 2 lambda (1 - a))) the matched
-/// edge's length (the root of l_e^2 + 2 lambda l_e = 2 lambda (1 - a), written without cancellation).
+/// g = a / (a + l_e), l_e = sqrt(lambda^2 + 2 lambda (1 - a)) - lambda the matched edge's length (the
+/// root of l_e^2 + 2 lambda l_e = 2 lambda (1 - a)). Written out with its derivative, not in Dual
+/// operations: it runs in every step of the inversion, and this form needs three divisions, not six.
 Dual tail_length(Dual a, double lambda) {
-  const Dual edge_term = constant(2.0 * lambda) * (constant(1.0) - a); // 2 lambda (1 - a)
-  const Dual l_edge = edge_term / (constant(lambda) + sqrt(constant(lambda * lambda) + edge_term));
-  return sqrt(constant(lambda * lambda) + edge_term * a / (a + l_edge));
+  const double edge = 2.0 * lambda * (1.0 - a.v), d_edge = -2.0 * lambda * a.d; // 2 lambda (1 - a)
+  const double root = std::sqrt(lambda * lambda + edge);
+  // S - lambda cancels where the edge term is small against lambda^2: there E / (lambda + S).
+  const double l_edge = edge > 0.25 * lambda * lambda ? root - lambda : edge / (lambda + root);
+  const double d_root = 0.5 * d_edge / root; // = d l_edge
+  const double inv = 1.0 / (a.v + l_edge), g = a.v * inv, d_g = (a.d * l_edge - a.v * d_root) * inv * inv;
+  const double l = std::sqrt(lambda * lambda + edge * g);
+  return {l, 0.5 * (d_edge * g + edge * d_g) / l};
 }
 
 /// Solve g(x) = target for x in [lo, hi], g increasing, from x0 (safeguarded Newton).
@@ -72,7 +77,7 @@ double solve_increasing(const G& g, double target, double lo, double hi, double 
 
 } // namespace
 
-CloudProfile cloud_profile(double mean_height, double inverse_peclet) {
+CloudProfile cloud_profile(double mean_height, double inverse_peclet, double uniform_height_guess) {
   const double lambda = std::max(inverse_peclet, kMinInversePeclet);
   if (mean_height >= 0.5) {
     // Higher than a uniform cloud (grains put in near the top): the bank ratio continues on the
@@ -87,11 +92,12 @@ CloudProfile cloud_profile(double mean_height, double inverse_peclet) {
     const Moments m = moments(a, tail_length(a, lambda));
     return m.first / m.mass;
   };
-  const Dual l0 = tail_length(constant(0.0), lambda);
-  const double zeta0 = centroid(constant(0.0)).v; // the equilibrium, the lowest cloud with a uniform part
-  double a = 0.0, l = l0.v;
+  // The equilibrium (a = 0, l = lambda: the edge term is gone) is the lowest cloud with a uniform part.
+  const double l0 = lambda, zeta0 = exponential_mean_height(lambda);
+  double a = 0.0, l = l0;
   if (zeta > zeta0) {
-    a = solve_increasing(centroid, zeta, 0.0, 1.0, 2.0 * zeta - 2.0 * l0.v);
+    const double guess = uniform_height_guess >= 0 ? uniform_height_guess : 2.0 * zeta - 2.0 * l0;
+    a = solve_increasing(centroid, zeta, 0.0, 1.0, guess);
     l = tail_length(constant(a), lambda).v;
   } else {
     // Lower than the equilibrium: a pure exponential of length l' <= l(0) = lambda, whose centroid
@@ -100,7 +106,7 @@ CloudProfile cloud_profile(double mean_height, double inverse_peclet) {
       const Moments m = moments(constant(0.0), ll);
       return m.first / m.mass;
     };
-    l = solve_increasing(exp_centroid, zeta, kMinInversePeclet, l0.v, zeta);
+    l = solve_increasing(exp_centroid, zeta, kMinInversePeclet, l0, zeta);
   }
   const Moments m = moments(constant(a), constant(l));
   return {1.0 / m.mass.v, m.top.v / m.mass.v, a, l};

@@ -400,9 +400,9 @@ SlotModel::CellTerms SlotModel::cell_terms(double Q, std::span<const double> y, 
     // fixed-point pass; exact where F is 1). c_b is capped at the hindered flux's maximum
     // 1 / (1 + n) (Kynch), as the instant estimate's.
     const double lambda = lt.mixing / (w_s_ * G), c_kynch = 1.0 / (1.0 + n_rz_);
-    const double F0 = cl::hindered_settling_factor(
-        std::min(cl::cloud_profile(zeta_s, lambda).bed_ratio * ci, c_kynch), n_rz_);
-    const cl::CloudProfile p = cl::cloud_profile(zeta_s, lambda / F0);
+    const cl::CloudProfile p0 = cl::cloud_profile(zeta_s, lambda);
+    const double F0 = cl::hindered_settling_factor(std::min(p0.bed_ratio * ci, c_kynch), n_rz_);
+    const cl::CloudProfile p = cl::cloud_profile(zeta_s, lambda / F0, p0.uniform_height); // from p0's a
     const double c_bed = std::min(p.bed_ratio * ci, c_kynch);
     const double wF = w_s_ * cl::hindered_settling_factor(c_bed, n_rz_);
     t.net_deposition = wF * c_bed - lt.entrain;

@@ -47,7 +47,10 @@ struct CloudProfile {
 /// The profile of a cloud of mean height zeta (gap units, floored at 1e-4) at the inverse Peclet
 /// number lambda = eps / (w_s G) >= 0 (0: no mixing). Above 1/2 (a cloud put in high), the bank ratio
 /// continues linearly, C1, to 0 at zeta = 1: 2 - 2 zeta (and the top ratio 2 zeta).
-CloudProfile cloud_profile(double mean_height, double inverse_peclet);
+/// uniform_height_guess: where the inversion for a starts (the a of a nearby cloud, e.g. the same
+/// one at a slightly different lambda); negative: the ballistic guess 2 zeta - 2 lambda. The result
+/// does not depend on it beyond the inversion's tolerance (1e-14 in a).
+CloudProfile cloud_profile(double mean_height, double inverse_peclet, double uniform_height_guess = -1.0);
 
 /// c_b / c_mean of the equilibrium (exponential) profile over the gap: 1 / (lambda (1 - e^(-1/lambda)));
 /// infinite at lambda = 0 (no mixing: no suspension is held).
