@@ -10,6 +10,7 @@
 
 #include "propdune/cfd/column_coupling.hpp"
 #include "propdune/cfd/column_flow.hpp"
+#include "propdune/closures/bed_shear.hpp"
 #include "propdune/closures/laws.hpp"
 #include "propdune/core/error.hpp"
 
@@ -105,6 +106,37 @@ TEST_CASE("column flow: the law of the wall in a turbulent channel", "[cfd][colu
   CHECK(in_log_layer > 100);
   CHECK(worst_edge < 0.03);
   CHECK(worst_log < 0.01);
+}
+
+TEST_CASE("column flow against the ROM's channel: clear turbulent fluid, the two levels' friction agree",
+          "[cfd][column][bed_shear]") {
+  // The bedload cell's fluid over a smooth floor (no grains) and the ROM's channel over a smooth bank
+  // (closures::partition_bed_shear, no roughness) at the same gap, aperture and flow rate per unit
+  // aperture, in turbulent flow (the cell's turbulent share 1): the levels' consistency where no
+  // bed takes part (docs/results.md section 6.1; with a rough bed they part in transitional flow).
+  // Measured: -dp/dx of the cell over the ROM's 0.94-1.01, the floor's shear over the bank's
+  // 1.00-1.16 (Einstein's equal-velocity split gives a near-square channel's bank less than the
+  // resolved profile does).
+  const double W = 6e-3, nu = 1e-6;
+  for (const auto& [gap, q] : {std::pair{4.2e-3, 4e-3}, std::pair{4.2e-3, 2e-2}, std::pair{7e-3, 6e-3},
+                              std::pair{7e-3, 2e-2}, std::pair{11.2e-3, 6e-3}, std::pair{11.2e-3, 2e-2}}) {
+    CAPTURE(gap, q);
+    cfd::ColumnFlowSettings s;
+    s.height = gap;
+    s.cells = 100;
+    s.aperture = W;
+    cfd::ColumnFlow f(s);
+    march(f, 1e-4, {cfd::ColumnDrive::Kind::flow_rate, q}, 40000, 1e-9);
+    REQUIRE(f.turbulent_share() > 0.99);
+    const closures::ChannelWalls walls{W, 0.0, nu, 1.4e-3, 0.0, 0.0, 1.0};
+    const closures::BedShear rom = closures::partition_bed_shear(q / gap, gap, walls);
+    const double ratio_dpdx = f.pressure_gradient() / (s.density * rom.pressure_gradient_over_rho);
+    const double ratio_floor = f.shear_stress(0) / (s.density * rom.tau_bank_over_rho);
+    INFO("cell / ROM: -dp/dx " << ratio_dpdx << ", floor shear " << ratio_floor);
+    CHECK(std::abs(ratio_dpdx - 1) < 0.08);
+    CHECK(ratio_floor > 0.95);
+    CHECK(ratio_floor < 1.25);
+  }
 }
 
 TEST_CASE("column flow: the flow-rate drive carries the given rate in every step", "[cfd][column]") {
