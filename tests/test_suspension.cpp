@@ -51,11 +51,17 @@ TEST_CASE("cloud profile: the family's moments, its limits and the equilibrium",
       CHECK(p.bed_ratio == Approx(q.bed_ratio).epsilon(1e-4));
       CHECK(p.top_ratio == Approx(q.top_ratio).epsilon(1e-3).margin(1e-9));
       if (p.uniform_height > 0) { // the tail length of a cloud that still has its uniform part
-        // The matched edge's length l_e solves l_e^2 + 2 lambda l_e = 2 lambda (1 - a) (the header).
+        // The matched edge's length l_e, the root of l_e^2 + 2 lambda l_e = 2 lambda (1 - a) (the header).
         const double a = p.uniform_height, edge = 2 * lambda * (1 - a);
         const double l_edge = -lambda + std::sqrt(lambda * lambda + edge);
-        CHECK(l_edge * l_edge + 2 * lambda * l_edge == Approx(edge).margin(1e-12));
-        CHECK(p.tail_length == Approx(std::sqrt(lambda * lambda + edge * a / (a + l_edge))).margin(1e-9));
+        CHECK(p.tail_length == Approx(std::sqrt(lambda * lambda + edge * a / (a + l_edge))).margin(1e-12));
+      }
+      if (lambda > 0 && lambda <= 1) { // a start guess changes the root by no more than rounding
+        for (double guess : {0.0, 0.5, 1.0}) {
+          const auto pg = cloud_profile(zeta, lambda, guess);
+          CHECK(pg.bed_ratio == Approx(p.bed_ratio).epsilon(1e-12));
+          CHECK(pg.uniform_height == Approx(p.uniform_height).margin(1e-11));
+        }
       }
     }
   }
@@ -162,13 +168,13 @@ TEST_CASE("ROM suspension: an injected slurry over a flat bed against a resolved
     double peclet;   // w_s G / eps; 0: what the flow gives (laminar here: no mixing)
     double l2_tolerance;
   };
-  // The issue's 5 % on the deposit at every mixing it names (none, weak, strong) and between and
-  // beyond (Pe = 6, 100). Measured 3.4, 2.0, 1.5, 1.9 and 1.6 %. With the tail damped by a alone
-  // (l^2 = lambda^2 + 2 lambda a (1 - a)) Pe = 100 gives 6.3 % and fails; with the older, narrower
-  // tail (lambda^2 + lambda a (1 - a)) Pe = 20 gives 6.1 % and fails too.
-  for (const Mixing mix : {Mixing{"none (laminar)", 0.05, 0, 0.05}, Mixing{"very weak", 1.0, 100, 0.05},
-                           Mixing{"weak", 1.0, 20, 0.05}, Mixing{"moderate", 1.0, 6, 0.05},
-                           Mixing{"strong", 1.0, 2, 0.05}}) {
+  // The issue asks for 5 % on the deposit at no, weak and strong mixing; measured 3.4 % (laminar)
+  // and 2.0, 1.5, 1.9, 1.6 % at Pe = 100, 20, 6, 2. The mixing cases are held to 3 %, which the tail
+  // damped by a alone (l^2 = lambda^2 + 2 lambda a (1 - a): 6.3 and 4.3 % at Pe = 100 and 20) and the
+  // older, narrower tail (lambda^2 + lambda a (1 - a): 7.5, 6.1, 3.9 %) both fail.
+  for (const Mixing mix : {Mixing{"none (laminar)", 0.05, 0, 0.05}, Mixing{"very weak", 1.0, 100, 0.03},
+                           Mixing{"weak", 1.0, 20, 0.03}, Mixing{"moderate", 1.0, 6, 0.03},
+                           Mixing{"strong", 1.0, 2, 0.03}}) {
     CAPTURE(mix.name);
     const std::string rate = "inlet_velocity = \"" + std::to_string(mix.velocity) + " m/s\"";
     auto case_of = [&](double length, int cells, double duration) {
@@ -230,6 +236,6 @@ TEST_CASE("ROM suspension: an injected slurry over a flat bed against a resolved
     const double out_ref = ref.suspended.back();
     INFO("deposit L2 error " << l2 << "; share out ROM " << out_rom << ", reference " << out_ref);
     CHECK(l2 < mix.l2_tolerance);
-    CHECK(std::abs(out_rom - out_ref) < 0.02);
+    CHECK(std::abs(out_rom - out_ref) < 0.005); // the issue's 0.02; measured 0.003 at most
   }
 }

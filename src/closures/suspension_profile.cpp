@@ -65,7 +65,10 @@ double solve_increasing(const G& g, double target, double lo, double hi, double 
     const double f = r.v - target;
     // Converged: the Newton step is below the tolerance (or x is a root). Tested before the bracket,
     // which a step smaller than x's last bit would fail, sending a found root to the midpoint.
-    if (f == 0 || (r.d > 0 && std::abs(f / r.d) < kTolerance)) return x - (r.d > 0 ? f / r.d : 0.0);
+    // Clamped: at a bracket's end (a root at 0 found from a g(lo) a rounding above the target) the
+    // last step must not leave it.
+    if (f == 0 || (r.d > 0 && std::abs(f / r.d) < kTolerance))
+      return std::clamp(x - (r.d > 0 ? f / r.d : 0.0), lo, hi);
     if (f > 0) hi = x; else lo = x;
     double next = r.d > 0 ? x - f / r.d : 0.5 * (lo + hi);
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi); // Newton left the bracket: bisect

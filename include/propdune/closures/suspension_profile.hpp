@@ -48,8 +48,10 @@ struct CloudProfile {
 /// number lambda = eps / (w_s G) >= 0 (0: no mixing). Above 1/2 (a cloud put in high), the bank ratio
 /// continues linearly, C1, to 0 at zeta = 1: 2 - 2 zeta (and the top ratio 2 zeta).
 /// uniform_height_guess: where the inversion for a starts (the a of a nearby cloud, e.g. the same
-/// one at a slightly different lambda); negative: the ballistic guess 2 zeta - 2 lambda. The result
-/// does not depend on it beyond the inversion's tolerance (1e-14 in a).
+/// one at a slightly different lambda); negative: the ballistic guess 2 zeta - 2 lambda. The root is
+/// the same to the inversion's tolerance (a Newton step below 1e-14), which bounds a itself less
+/// tightly where the mean height hardly moves with a: near zeta = 1/2 a spreads by up to 3e-12 (lambda
+/// <= 3), and above lambda ~ 100 by up to 2e-4; the bank ratio agrees to 1e-15 for lambda <= 1.
 CloudProfile cloud_profile(double mean_height, double inverse_peclet, double uniform_height_guess = -1.0);
 
 /// c_b / c_mean of the equilibrium (exponential) profile over the gap: 1 / (lambda (1 - e^(-1/lambda)));
