@@ -192,7 +192,7 @@ template <RollingModel R, bool Periodic> void System::pair_forces(bool kick) {
             geo.arm2 = rj - 0.5 * geo.overlap;
             geo.R_roll = 2.0 * geo.R_eff; // R_r = 2 R* for a pair (contact_law.hpp, Eq. 23)
             geo.inv_I = inv_Ii + inv_Ij;
-            if constexpr (rolling_history)
+            if constexpr (R == RollingModel::epsd) // only EPSD's viscous torque uses it (five divisions)
               geo.I_roll = 1.0 / (1.0 / (1.0 / inv_Ii + ri * ri / inv_mi) + 1.0 / (1.0 / inv_Ij + rj * rj / inv_mj));
             else
               geo.I_roll = 0;
@@ -239,7 +239,7 @@ template <RollingModel R, bool Periodic> void System::pair_forces(bool kick) {
           geo.arm2 = 0;
           geo.R_roll = ri;
           geo.inv_I = inv_Ii;
-          geo.I_roll = 1.0 / inv_Ii + ri * ri / inv_mi;
+          geo.I_roll = R == RollingModel::epsd ? 1.0 / inv_Ii + ri * ri / inv_mi : 0.0;
           const WallPose& pose = face.pose;
           const Vec3 v_wall = pose.velocity + pose.omega.cross(q - pose.hinge);
           const RelativeMotion rel{vi - (geo.arm1 * wi).cross(nrm) - v_wall, wi - pose.omega,

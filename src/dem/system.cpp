@@ -40,6 +40,7 @@ PairCoefficients pair_coefficients(const Material& a, const Material& b, const C
   c.G_star = 1.0 / ((2 - a.poisson_ratio) / a.shear_modulus() + (2 - b.poisson_ratio) / b.shear_modulus());
   // Eqs 15-18 (Tsuji et al. 1992): eta = 2 sqrt(5/6) |beta| sqrt(S m*); the constant part here.
   c.damping = 2.0 * std::sqrt(5.0 / 6.0) * std::abs(restitution_beta(spec.restitution));
+  c.tangential_damping = c.damping * std::sqrt(4.0 * c.G_star / c.E_star); // S_t / S_n = 8 G* / (2 E*)
   c.mu_s = spec.static_friction;
   c.mu_r = spec.rolling_friction;
   c.rolling_viscous = rolling_viscous;

@@ -58,6 +58,7 @@ struct PairCoefficients {
   double E_star = 0;       // effective Young's modulus, Pa (Eq. 13)
   double G_star = 0;       // effective shear modulus, Pa (Eq. 21 corrected)
   double damping = 0;      // 2 sqrt(5/6) |beta|, beta from the restitution (Eq. 17)
+  double tangential_damping = 0; // damping sqrt(S_t / S_n) = damping sqrt(4 G* / E*): eta_t over sqrt(S_n m*)
   double mu_s = 0;         // static (Coulomb) friction
   double mu_r = 0;         // rolling friction
   double rolling_viscous = 0.3; // eta_r of the EPSD model (Ai et al. 2011)
@@ -73,7 +74,7 @@ struct ContactGeometry {
   double arm2;     // same for body 2 (0 for a wall)
   double R_roll;   // lever of the rolling torque, m
   double inv_I;    // 1/I1 + 1/I2 (rolling cap), 1/(kg m^2)
-  double I_roll;   // equivalent rolling inertia of the pair (EPSD damping), kg m^2
+  double I_roll;   // equivalent rolling inertia of the pair (EPSD damping), kg m^2; set for EPSD only
 };
 
 /// Result of one contact evaluation, on body 1 (body 2 receives -force, torque2).
@@ -150,7 +151,10 @@ PROPDUNE_DEM_INLINE ContactResult hertz_mindlin(const PairCoefficients& c, const
   const double S_n = 2.0 * c.E_star * sqrt_Rd; // Hertz normal stiffness (file header)
   const double S_t = 8.0 * c.G_star * sqrt_Rd; // Mindlin no-slip tangential stiffness (file header)
   // Normal: Hertz spring (k d^{3/2} = (2/3) S_n d) and restitution damping opposing v_n.
-  double fn = (2.0 / 3.0) * S_n * g.overlap - c.damping * std::sqrt(S_n * g.m_eff) * vn;
+  // eta_n = damping sqrt(S_n m*); eta_t = damping sqrt(S_t m*), the same root times the pair's
+  // constant sqrt(S_t / S_n) (one square root per contact fewer).
+  const double sqrt_Sn_m = std::sqrt(S_n * g.m_eff);
+  double fn = (2.0 / 3.0) * S_n * g.overlap - c.damping * sqrt_Sn_m * vn;
   // Tangential spring: rotate the history into the current tangent plane, keeping its length.
   const double xi2 = xi.squaredNorm();
   if (xi2 > 0) {
@@ -159,7 +163,7 @@ PROPDUNE_DEM_INLINE ContactResult hertz_mindlin(const PairCoefficients& c, const
     if (l2 > 0) xi *= std::sqrt(xi2 / l2);
   }
   xi += vt_mid * dt;
-  Vec3 ft = -S_t * xi - c.damping * std::sqrt(S_t * g.m_eff) * vt;
+  Vec3 ft = -S_t * xi - (c.tangential_damping * sqrt_Sn_m) * vt;
   const double fn_pos = std::max(fn, 0.0);
   const double ft2 = ft.squaredNorm();
   const double ft_max = c.mu_s * fn_pos;
