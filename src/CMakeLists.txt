@@ -46,6 +46,8 @@ target_compile_definitions(propdune_core PUBLIC
 
 # The build's git commit, for the provenance of a fitted closure set (calib/closure_fit.cpp alone
 # sees it, so a new commit recompiles one file): read at configure time, "unknown" outside a git tree.
+# The configure step depends on git's HEAD log, which every commit, checkout and reset appends to,
+# so a build after a new commit re-reads it (without this a fitted set named a stale commit).
 find_package(Git QUIET)
 set(PROPDUNE_GIT_COMMIT unknown)
 if(GIT_FOUND)
@@ -53,6 +55,12 @@ if(GIT_FOUND)
                   OUTPUT_VARIABLE _commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
   if(_rc EQUAL 0 AND _commit MATCHES "^[0-9a-f]+$")
     set(PROPDUNE_GIT_COMMIT ${_commit})
+    execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --absolute-git-dir WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                    OUTPUT_VARIABLE _git_dir OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
+    if(_rc EQUAL 0 AND EXISTS "${_git_dir}/logs/HEAD")
+      set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${_git_dir}/logs/HEAD")
+    endif()
+    unset(_git_dir)
   endif()
   unset(_commit)
   unset(_rc)

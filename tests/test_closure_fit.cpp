@@ -332,15 +332,16 @@ TEST_CASE("closure fit: a fixed coefficient is held, written into the set, and n
 
 TEST_CASE("closure fit: the repose law with standard errors from a sweep", "[closurefit]") {
   TempDir tmp;
-  // Seed Table 5 (12 runs) and one run not at rest, which is left out and counted.
+  // Seed Table 5 (12 runs) as the surface-fit angles, Eq. 5 angles 3 deg lower (a stand-in that
+  // tells the two apart), and one run not at rest, which is left out and counted.
   std::string runs;
   const double t5[12][3] = {{0.6, 0.005, 17.05}, {0.5, 0.005, 16.69}, {0.4, 0.005, 15.99}, {0.3, 0.005, 15.64},
                             {0.6, 0.01, 18.43},  {0.5, 0.01, 18.09},  {0.4, 0.01, 17.74},  {0.3, 0.01, 17.05},
                             {0.6, 0.05, 24.39},  {0.5, 0.05, 23.75},  {0.4, 0.05, 23.43},  {0.3, 0.05, 23.11}};
   for (const auto& r : t5)
-    runs += fmt::format("{{\"mu_s\": {}, \"mu_r\": {}, \"angle_eq5_deg\": {}, \"angle_fit_deg\": 0, \"at_rest\": true}},",
-                        r[0], r[1], r[2]);
-  runs += R"({"mu_s": 0.9, "mu_r": 0.1, "angle_eq5_deg": 40, "angle_fit_deg": 0, "at_rest": false})";
+    runs += fmt::format("{{\"mu_s\": {}, \"mu_r\": {}, \"angle_eq5_deg\": {}, \"angle_fit_deg\": {}, \"at_rest\": true}},",
+                        r[0], r[1], r[2] - 3.0, r[2]);
+  runs += R"({"mu_s": 0.9, "mu_r": 0.1, "angle_eq5_deg": 40, "angle_fit_deg": 41, "at_rest": false})";
   write(tmp.path / "sweep.json", "{\"runs\": [" + runs + "]}");
   const auto data = calib::read_repose_sweep_runs(tmp.path / "sweep.json");
   CHECK(data.runs.size() == 12);
@@ -354,8 +355,17 @@ TEST_CASE("closure fit: the repose law with standard errors from a sweep", "[clo
   CHECK(f.a1_se > 0);
   CHECK(f.a2_se > 0);
   CHECK(f.a2_se < 0.1 * f.a2);
-  write(tmp.path / "bad.json", R"({"runs": [{"mu_s": 0.6, "mu_r": "x", "angle_eq5_deg": 20, "at_rest": true}]})");
+  CHECK(f.angle == calib::ReposeAngle::surface_fit);
+  // The seed's Eq. 5 angle on request: the same law 3 deg lower.
+  const auto e = calib::fit_repose_law(calib::read_repose_sweep_runs(tmp.path / "sweep.json", calib::ReposeAngle::eq5));
+  CHECK(e.a0 == Approx(10.9693 - 3.0).epsilon(1e-4));
+  CHECK(e.a1 == Approx(4.52667).epsilon(1e-4));
+  CHECK(e.a2 == Approx(47.7306).epsilon(1e-4));
+  CHECK(e.angle == calib::ReposeAngle::eq5);
+  write(tmp.path / "bad.json", R"({"runs": [{"mu_s": 0.6, "mu_r": "x", "angle_fit_deg": 20, "at_rest": true}]})");
   CHECK_THROWS_WITH(calib::read_repose_sweep_runs(tmp.path / "bad.json"), Catch::Contains("mu_r"));
+  write(tmp.path / "no-fit.json", R"({"runs": [{"mu_s": 0.6, "mu_r": 0.05, "angle_eq5_deg": 20, "at_rest": true}]})");
+  CHECK_THROWS_WITH(calib::read_repose_sweep_runs(tmp.path / "no-fit.json"), Catch::Contains("angle_fit_deg"));
 }
 
 namespace {
@@ -496,6 +506,15 @@ TEST_CASE("closure matrix: an unknown key and a value out of range are named", "
                         "[fit]\nstatic_base_diameters = 40\n");
   CHECK_THROWS_WITH(calib::read_closure_matrix(rule), Catch::Contains("fit.static_base_diameters") &&
                                                           Catch::Contains("40") && Catch::Contains("[0, 20]"));
+  const auto four = std::string("[[axis]]\nkey = \"contacts.pp_static_friction\"\nvalues = [0.3, 0.6, 0.8, 0.9]\n");
+  const auto angle_unknown = bad(four + "[repose]\nsweep = \"sweep.json\"\nangle = \"fit\"\n");
+  CHECK_THROWS_WITH(calib::read_closure_matrix(angle_unknown), Catch::Contains("[repose] angle") &&
+                                                                   Catch::Contains("'fit'") &&
+                                                                   Catch::Contains("surface-fit") && Catch::Contains("eq5"));
+  CHECK(calib::read_closure_matrix(bad(four + "[repose]\nsweep = \"s.json\"\n")).repose_angle ==
+        calib::ReposeAngle::surface_fit);
+  CHECK(calib::read_closure_matrix(bad(four + "[repose]\nsweep = \"s.json\"\nangle = \"eq5\"\n")).repose_angle ==
+        calib::ReposeAngle::eq5);
   const auto unknown_table = bad("[matrixx]\n");
   CHECK_THROWS_WITH(calib::read_closure_matrix(unknown_table), Catch::Contains("matrixx"));
 }

@@ -136,9 +136,12 @@ CellPrediction predict_cell(const Case& c, const BedloadResult& r, const closure
   return p;
 }
 
-ReposeSweepData read_repose_sweep_runs(const std::filesystem::path& file) {
+std::string_view repose_angle_name(ReposeAngle a) { return a == ReposeAngle::eq5 ? "eq5" : "surface-fit"; }
+
+ReposeSweepData read_repose_sweep_runs(const std::filesystem::path& file, ReposeAngle angle) {
   ReposeSweepData d;
   d.file = file.string();
+  d.angle = angle;
   const std::string name = printable(file.string());
   json j;
   try {
@@ -156,7 +159,8 @@ ReposeSweepData read_repose_sweep_runs(const std::filesystem::path& file) {
         throw InputError(fmt::format("{}: runs[{}]: '{}' is missing or not a finite number", name, i, key));
       return r.at(key).get<double>();
     };
-    ReposeObservation o{number("mu_s"), number("mu_r"), number("angle_eq5_deg")};
+    ReposeObservation o{number("mu_s"), number("mu_r"),
+                        number(angle == ReposeAngle::eq5 ? "angle_eq5_deg" : "angle_fit_deg")};
     if (!r.contains("at_rest") || !r.at("at_rest").is_boolean())
       throw InputError(fmt::format("{}: runs[{}]: 'at_rest' is missing or not true or false", name, i));
     if (o.mu_r < 0) throw InputError(fmt::format("{}: runs[{}]: mu_r = {} is negative", name, i, o.mu_r));
@@ -187,6 +191,7 @@ ReposeLawFit fit_repose_law(const ReposeSweepData& data) {
   out.runs = data.runs.size();
   out.excluded = data.excluded;
   out.source = data.file;
+  out.angle = data.angle;
   return out;
 }
 
@@ -433,8 +438,9 @@ std::string fitted_set_toml(const ClosureFit& fit, std::string_view base_text, c
     repose.insert_or_assign("a0_deg", fit.repose->a0);
     repose.insert_or_assign("a1_deg", fit.repose->a1);
     repose.insert_or_assign("a2_deg", fit.repose->a2);
-    repose_words = fmt::format("repose law fitted to {} collapse runs at rest of {} (rms {:.2g} deg)", fit.repose->runs,
-                               fit.repose->source, fit.repose->rms_deg);
+    repose_words = fmt::format("repose law fitted to the {} angles of {} collapse runs at rest of {} (rms {:.2g} deg)",
+                               repose_angle_name(fit.repose->angle), fit.repose->runs, fit.repose->source,
+                               fit.repose->rms_deg);
   }
   toml::table& set = table_of(root, "set");
   set.insert_or_assign("name", std::string(name));

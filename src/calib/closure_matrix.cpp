@@ -270,9 +270,15 @@ ClosureMatrix read_closure_matrix(const std::filesystem::path& file) {
   if (const toml::node* rn = root.get("repose")) {
     const toml::table* t = rn->as_table();
     if (!t) rd.fail("[repose] must be a table (sweep = \"sweep.json\")");
-    rd.keys(*t, "repose", {"sweep"});
+    rd.keys(*t, "repose", {"sweep", "angle"});
     const std::filesystem::path s = rd.text(*t, "repose", "sweep", true);
     m.repose_sweep = s.is_relative() ? folder / s : s;
+    const std::string angle = rd.text(*t, "repose", "angle", false, "surface-fit");
+    if (angle == "eq5") m.repose_angle = ReposeAngle::eq5;
+    else if (angle != "surface-fit")
+      rd.fail(fmt::format("[repose] angle = '{}': allowed \"surface-fit\" (the slope of the pile's free surface, the "
+                          "default) or \"eq5\" (the seed's atan(H/L))",
+                          printable(angle)));
   }
   if (const toml::node* rn = root.get("report")) {
     // ROM cases whose equilibrium heights the fitted set reports, with the fit's errors.
@@ -564,7 +570,7 @@ ClosureCalibration calibrate_closures(io::OutputDir& out, const ClosureMatrix& m
   const closures::ClosureSet given_set = closures::load_closure_set(m.base.numerics.closure_set);
   const closures::ClosureSet& base_set = given_set;
   std::optional<ReposeLawFit> repose;
-  if (m.repose_sweep) repose = fit_repose_law(read_repose_sweep_runs(*m.repose_sweep));
+  if (m.repose_sweep) repose = fit_repose_law(read_repose_sweep_runs(*m.repose_sweep, m.repose_angle));
   cal.runs = run_closure_matrix(out, m, opt);
   std::vector<CellObservation> cells;
   for (const auto& r : cal.runs) cells.push_back({r.run.id, r.run.c, r.result});
@@ -681,6 +687,7 @@ json closure_matrix_json(const ClosureMatrix& m, const ClosureCalibration& cal) 
           {"base", m.base_file.string()},
           {"hold_out", {{"every", m.hold_out.every}, {"offset", m.hold_out.offset}}},
           {"repose_sweep", m.repose_sweep ? json(m.repose_sweep->string()) : json(nullptr)},
+          {"repose_angle", m.repose_sweep ? json(std::string(repose_angle_name(m.repose_angle))) : json(nullptr)},
           {"runs", runs},
           {"fit", closure_fit_json(cal.fit)},
           {"report", report_json(m, cal)},

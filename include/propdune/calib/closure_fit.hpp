@@ -34,7 +34,7 @@
 // while the ROM's law is the transport over a deep bank with a static base (docs/design.md
 // section 6). Cells without transport stay (they observe the threshold).
 // Repose law (optional): phi_r = a0 + a1 mu_s + a2 sqrt(mu_r) (deg) fitted to a repose sweep's
-// runs at rest with standard errors (the scatter estimated from the residuals), before the
+// runs at rest (their surface-fit angle by default, ReposeAngle) with standard errors (the scatter estimated from the residuals), before the
 // transport fit, which then sees the new phi_r.
 #include <cstddef>
 #include <filesystem>
@@ -94,14 +94,23 @@ double coefficient(const closures::ClosureSet& set, std::string_view name);
 struct ReposeObservation {
   double mu_s = 0, mu_r = 0, angle_deg = 0;
 };
-/// The runs at rest of a sweep.json (calib/repose_sweep.hpp), their Eq. 5 angle; `excluded` counts
-/// those not at rest. InputError naming the file and the fault.
+/// Which of a collapse run's two angles the repose law is fitted to. The ROM's phi_r is the slope
+/// a face stands at (its avalanche threshold), so the default is the line fit of the free surface
+/// between 15 % and 85 % of the pile's height; Eq. 5's atan(H/L) also carries the toe's rounding
+/// and the grains that roll on beyond it (docs/results.md 3), and is kept for the seed's measure.
+enum class ReposeAngle { surface_fit, eq5 };
+std::string_view repose_angle_name(ReposeAngle a); // "surface-fit" or "eq5"
+
+/// The runs at rest of a sweep.json (calib/repose_sweep.hpp), their angle by `angle`; `excluded`
+/// counts those not at rest. InputError naming the file and the fault.
 struct ReposeSweepData {
   std::vector<ReposeObservation> runs;
   std::size_t excluded = 0;
   std::string file;
+  ReposeAngle angle = ReposeAngle::surface_fit;
 };
-ReposeSweepData read_repose_sweep_runs(const std::filesystem::path& sweep_json);
+ReposeSweepData read_repose_sweep_runs(const std::filesystem::path& sweep_json,
+                                       ReposeAngle angle = ReposeAngle::surface_fit);
 
 /// phi_r = a0 + a1 mu_s + a2 sqrt(mu_r) (deg) by calib::fit_least_squares, with standard errors.
 struct ReposeLawFit {
@@ -110,6 +119,7 @@ struct ReposeLawFit {
   double rms_deg = 0;
   std::size_t runs = 0, excluded = 0;
   std::string source; // the sweep file
+  ReposeAngle angle = ReposeAngle::surface_fit;
 };
 ReposeLawFit fit_repose_law(const ReposeSweepData& data);
 

@@ -13,6 +13,7 @@
 //   [[run]]   "bedload.flow_rate" = "2e-3 m2/s", ...  explicit override sets, after the product
 //   [repose]  sweep = "sweep.json"       (optional) a repose-sweep's output: the repose law is
 //                                        refitted from it, else the base set's is kept
+//             angle = "surface-fit"      (optional) or "eq5": which angle of each run (ReposeAngle)
 //   [report]  cases = ["case1.toml", ...]  (optional) ROM cases whose equilibrium heights the fitted
 //                                        set reports with the fit's errors (calib/closure_report.hpp)
 //   [fit]     free = ["saltation.K", ...] (optional) the coefficients fitted; all three by default
@@ -77,6 +78,7 @@ struct ClosureMatrix {
   HoldOut hold_out{};
   std::vector<MatrixRun> runs; // the product, then the explicit runs
   std::optional<std::filesystem::path> repose_sweep;
+  ReposeAngle repose_angle = ReposeAngle::surface_fit;
   std::vector<std::filesystem::path> report_files; // [report] cases: ROM cases reported at the fitted set
   std::vector<Case> report_cases;
   std::vector<std::string> free; // empty: default_free_coefficients()
