@@ -29,6 +29,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <numbers>
 #include <random>
 #include <string>
 #include <vector>
@@ -330,6 +331,16 @@ TEST_CASE("closure fit: a fixed coefficient is held, written into the set, and n
   CHECK_THROWS_WITH(calib::fit_closures(base, cells, o), Catch::Contains("out of range"));
 }
 
+namespace {
+/// A sweep.json as `calibrate repose-sweep` writes it: the cell in its resolved inputs, the runs.
+std::string sweep_json(double mu_w, double diameter, double depth, const std::string& runs) {
+  return fmt::format(R"({{"resolved_inputs": [
+    {{"key": "contacts.pw_static_friction", "value": "{}"}}, {{"key": "proppant.diameter", "value": "{}"}},
+    {{"key": "repose.cell_depth", "value": "{}"}}], "runs": [{}]}})",
+                     mu_w, diameter, depth, runs);
+}
+} // namespace
+
 TEST_CASE("closure fit: the repose law with standard errors from a sweep", "[closurefit]") {
   TempDir tmp;
   // Seed Table 5 (12 runs) as the surface-fit angles, Eq. 5 angles 3 deg lower (a stand-in that
@@ -342,10 +353,11 @@ TEST_CASE("closure fit: the repose law with standard errors from a sweep", "[clo
     runs += fmt::format("{{\"mu_s\": {}, \"mu_r\": {}, \"angle_eq5_deg\": {}, \"angle_fit_deg\": {}, \"at_rest\": true}},",
                         r[0], r[1], r[2] - 3.0, r[2]);
   runs += R"({"mu_s": 0.9, "mu_r": 0.1, "angle_eq5_deg": 40, "angle_fit_deg": 41, "at_rest": false})";
-  write(tmp.path / "sweep.json", "{\"runs\": [" + runs + "]}");
+  write(tmp.path / "sweep.json", sweep_json(0.1944, 7.1e-4, 4e-3, runs));
   const auto data = calib::read_repose_sweep_runs(tmp.path / "sweep.json");
   CHECK(data.runs.size() == 12);
   CHECK(data.excluded == 1);
+  CHECK(data.runs[0].confinement == Approx(0.1944 * 7.1e-4 / 4e-3));
   const auto f = calib::fit_repose_law(data);
   // The default set's numbers (closures/default.toml: the same 12 runs by gsl_multifit_linear).
   CHECK(f.a0 == Approx(10.9693).epsilon(1e-4));
@@ -356,16 +368,64 @@ TEST_CASE("closure fit: the repose law with standard errors from a sweep", "[clo
   CHECK(f.a2_se > 0);
   CHECK(f.a2_se < 0.1 * f.a2);
   CHECK(f.angle == calib::ReposeAngle::surface_fit);
+  CHECK_FALSE(f.wall_fitted); // one cell: no wall term
+  CHECK(f.wall == 0);
   // The seed's Eq. 5 angle on request: the same law 3 deg lower.
   const auto e = calib::fit_repose_law(calib::read_repose_sweep_runs(tmp.path / "sweep.json", calib::ReposeAngle::eq5));
   CHECK(e.a0 == Approx(10.9693 - 3.0).epsilon(1e-4));
   CHECK(e.a1 == Approx(4.52667).epsilon(1e-4));
   CHECK(e.a2 == Approx(47.7306).epsilon(1e-4));
   CHECK(e.angle == calib::ReposeAngle::eq5);
-  write(tmp.path / "bad.json", R"({"runs": [{"mu_s": 0.6, "mu_r": "x", "angle_fit_deg": 20, "at_rest": true}]})");
-  CHECK_THROWS_WITH(calib::read_repose_sweep_runs(tmp.path / "bad.json"), Catch::Contains("mu_r"));
-  write(tmp.path / "no-fit.json", R"({"runs": [{"mu_s": 0.6, "mu_r": 0.05, "angle_eq5_deg": 20, "at_rest": true}]})");
-  CHECK_THROWS_WITH(calib::read_repose_sweep_runs(tmp.path / "no-fit.json"), Catch::Contains("angle_fit_deg"));
+  const auto bad_run = [&](const std::string& name, const std::string& run) {
+    write(tmp.path / name, sweep_json(0.1944, 7.1e-4, 4e-3, run));
+    return tmp.path / name;
+  };
+  CHECK_THROWS_WITH(calib::read_repose_sweep_runs(bad_run("bad.json", R"({"mu_s": 0.6, "mu_r": "x", "angle_fit_deg": 20, "at_rest": true})")),
+                    Catch::Contains("mu_r"));
+  CHECK_THROWS_WITH(calib::read_repose_sweep_runs(bad_run("no-fit.json", R"({"mu_s": 0.6, "mu_r": 0.05, "angle_eq5_deg": 20, "at_rest": true})")),
+                    Catch::Contains("angle_fit_deg"));
+  write(tmp.path / "no-cell.json", R"({"runs": [{"mu_s": 0.6, "mu_r": 0.05, "angle_fit_deg": 20, "at_rest": true}]})");
+  CHECK_THROWS_WITH(calib::read_repose_sweep_runs(tmp.path / "no-cell.json"), Catch::Contains("repose.cell_depth") ||
+                                                                                    Catch::Contains("pw_static_friction"));
+}
+
+TEST_CASE("closure fit: the repose law's wall term recovered from cells of three depths", "[closurefit]") {
+  // Angles made by the law tan phi = tan(a0 + a1 mu_s + a2 sqrt(mu_r)) + c_w mu_w d / W with known
+  // coefficients, in cells 3, 6 and 12 mm deep: the fit gives them back; closures::ClosureSet's
+  // repose_angle, fed the fitted set, reproduces every angle.
+  TempDir tmp;
+  const double a0 = 12.0, a1 = 4.0, a2 = 30.0, c_w = 1.7, mu_w = 0.1944, d = 7.1e-4;
+  closures::ClosureSet law = closures::load_closure_set("default");
+  law.repose_a0 = a0, law.repose_a1 = a1, law.repose_a2 = a2, law.repose_wall = c_w;
+  std::vector<fs::path> files;
+  for (double depth : {3e-3, 6e-3, 12e-3}) {
+    std::string runs;
+    for (double mu_s : {0.3, 0.6})
+      for (double mu_r : {0.005, 0.05}) {
+        Contacts k{};
+        k.pp_static_friction = mu_s, k.pp_rolling_friction = mu_r, k.pw_static_friction = mu_w;
+        const double phi = law.repose_angle(k, d / depth) * 180 / std::numbers::pi;
+        runs += fmt::format("{}{{\"mu_s\": {}, \"mu_r\": {}, \"angle_eq5_deg\": 0, \"angle_fit_deg\": {:.17g}, \"at_rest\": true}}",
+                            runs.empty() ? "" : ",", mu_s, mu_r, phi);
+      }
+    files.push_back(tmp.path / fmt::format("sweep-{}.json", depth));
+    write(files.back(), sweep_json(mu_w, d, depth, runs));
+  }
+  const auto f = calib::fit_repose_law(calib::read_repose_sweeps(files));
+  REQUIRE(f.wall_fitted);
+  CHECK(f.runs == 12);
+  CHECK(f.a0 == Approx(a0).epsilon(1e-6));
+  CHECK(f.a1 == Approx(a1).epsilon(1e-6));
+  CHECK(f.a2 == Approx(a2).epsilon(1e-6));
+  CHECK(f.wall == Approx(c_w).epsilon(1e-6));
+  CHECK(f.confinement_min == Approx(mu_w * d / 12e-3));
+  CHECK(f.confinement_max == Approx(mu_w * d / 3e-3));
+  // The term steepens: the narrowest cell's angle exceeds the widest's, and no term leaves the law.
+  Contacts k{};
+  k.pp_static_friction = 0.6, k.pp_rolling_friction = 0.05, k.pw_static_friction = mu_w;
+  CHECK(law.repose_angle(k, d / 3e-3) > law.repose_angle(k, d / 12e-3) + 2 * std::numbers::pi / 180);
+  law.repose_wall = 0;
+  CHECK(law.repose_angle(k, d / 3e-3) == law.repose_angle(k));
 }
 
 namespace {
@@ -515,6 +575,13 @@ TEST_CASE("closure matrix: an unknown key and a value out of range are named", "
         calib::ReposeAngle::surface_fit);
   CHECK(calib::read_closure_matrix(bad(four + "[repose]\nsweep = \"s.json\"\nangle = \"eq5\"\n")).repose_angle ==
         calib::ReposeAngle::eq5);
+  const auto two = calib::read_closure_matrix(bad(four + "[repose]\nsweep = [\"a.json\", \"/b.json\"]\n"));
+  REQUIRE(two.repose_sweeps.size() == 2);
+  CHECK(two.repose_sweeps[0] == tmp.path / "a.json"); // relative to the matrix file
+  CHECK(two.repose_sweeps[1] == fs::path("/b.json"));
+  CHECK_THROWS_WITH(calib::read_closure_matrix(bad(four + "[repose]\nsweep = []\n")), Catch::Contains("sweep = []"));
+  CHECK_THROWS_WITH(calib::read_closure_matrix(bad(four + "[repose]\nsweep = [1]\n")),
+                    Catch::Contains("array of paths"));
   const auto unknown_table = bad("[matrixx]\n");
   CHECK_THROWS_WITH(calib::read_closure_matrix(unknown_table), Catch::Contains("matrixx"));
 }

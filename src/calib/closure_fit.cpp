@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <ctime>
 #include <limits>
 #include <numbers>
@@ -151,6 +152,28 @@ ReposeSweepData read_repose_sweep_runs(const std::filesystem::path& file, Repose
   }
   if (!j.is_object() || !j.contains("runs") || !j.at("runs").is_array())
     throw InputError(fmt::format("{}: no 'runs' array: not the sweep.json of propdune calibrate repose-sweep", name));
+  // The cell of every run: the faces' friction, the grains' diameter and the cell's depth, from the
+  // sweep's resolved inputs (SI values as text).
+  auto resolved = [&](const char* key) {
+    if (j.contains("resolved_inputs") && j.at("resolved_inputs").is_array())
+      for (const json& p : j.at("resolved_inputs"))
+        if (p.is_object() && p.value("key", "") == key && p.contains("value") && p.at("value").is_string()) {
+          const std::string v = p.at("value").get<std::string>();
+          char* end = nullptr;
+          const double x = std::strtod(v.c_str(), &end);
+          if (end != v.c_str() && *end == '\0' && std::isfinite(x) && x >= 0) return x;
+          throw InputError(fmt::format("{}: resolved input '{}' = '{}' is not a finite number >= 0", name, key,
+                                       printable(v)));
+        }
+    throw InputError(fmt::format("{}: no resolved input '{}': not the sweep.json of propdune calibrate repose-sweep",
+                                 name, key));
+  };
+  const double mu_w = resolved("contacts.pw_static_friction"), diameter = resolved("proppant.diameter"),
+               depth = resolved("repose.cell_depth");
+  if (!(depth > 0 && diameter > 0))
+    throw InputError(fmt::format("{}: proppant.diameter {} m and repose.cell_depth {} m: allowed both > 0", name,
+                                 diameter, depth));
+  const double confinement = mu_w * diameter / depth;
   const json& runs = j.at("runs");
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const json& r = runs[i];
@@ -160,7 +183,7 @@ ReposeSweepData read_repose_sweep_runs(const std::filesystem::path& file, Repose
       return r.at(key).get<double>();
     };
     ReposeObservation o{number("mu_s"), number("mu_r"),
-                        number(angle == ReposeAngle::eq5 ? "angle_eq5_deg" : "angle_fit_deg")};
+                        number(angle == ReposeAngle::eq5 ? "angle_eq5_deg" : "angle_fit_deg"), confinement};
     if (!r.contains("at_rest") || !r.at("at_rest").is_boolean())
       throw InputError(fmt::format("{}: runs[{}]: 'at_rest' is missing or not true or false", name, i));
     if (o.mu_r < 0) throw InputError(fmt::format("{}: runs[{}]: mu_r = {} is negative", name, i, o.mu_r));
@@ -170,11 +193,33 @@ ReposeSweepData read_repose_sweep_runs(const std::filesystem::path& file, Repose
   return d;
 }
 
+ReposeSweepData read_repose_sweeps(const std::vector<std::filesystem::path>& files, ReposeAngle angle) {
+  ReposeSweepData all;
+  all.angle = angle;
+  for (const auto& f : files) {
+    ReposeSweepData one = read_repose_sweep_runs(f, angle);
+    all.runs.insert(all.runs.end(), one.runs.begin(), one.runs.end());
+    all.excluded += one.excluded;
+    if (!all.file.empty()) all.file += ", ";
+    all.file += one.file;
+  }
+  return all;
+}
+
 ReposeLawFit fit_repose_law(const ReposeSweepData& data) {
-  if (data.runs.size() < 4)
-    throw InputError(fmt::format("{}: {} runs at rest ({} not): the repose law's 3 coefficients and their errors need "
-                                 "at least 4",
-                                 printable(data.file), data.runs.size(), data.excluded));
+  ReposeLawFit out;
+  out.confinement_min = out.confinement_max = data.runs.empty() ? 0.0 : data.runs[0].confinement;
+  for (const auto& r : data.runs) {
+    out.confinement_min = std::min(out.confinement_min, r.confinement);
+    out.confinement_max = std::max(out.confinement_max, r.confinement);
+  }
+  // The wall term needs runs in two cells at least (a relative spread of 1e-6 tells two apart).
+  out.wall_fitted = out.confinement_max > out.confinement_min * (1 + 1e-6);
+  const std::size_t n_coef = out.wall_fitted ? 4 : 3;
+  if (data.runs.size() < n_coef + 1)
+    throw InputError(fmt::format("{}: {} runs at rest ({} not): the repose law's {} coefficients and their errors "
+                                 "need at least {}",
+                                 printable(data.file), data.runs.size(), data.excluded, n_coef, n_coef + 1));
   LeastSquaresProblem pr;
   pr.names = {"repose.a0_deg", "repose.a1_deg", "repose.a2_deg"};
   pr.initial = {20.0, 0.0, 0.0}; // linear in the coefficients: any start converges
@@ -182,11 +227,28 @@ ReposeLawFit fit_repose_law(const ReposeSweepData& data) {
   pr.model = [&data](const std::vector<double>& p, std::size_t i) {
     return p[0] + p[1] * data.runs[i].mu_s + p[2] * std::sqrt(data.runs[i].mu_r);
   };
+  if (out.wall_fitted) {
+    // tan phi = tan phi_r + c_w x (closures::ClosureSet::repose_angle): nonlinear in a0..a2, from
+    // the unconfined start c_w = 0.
+    pr.names.push_back("repose.wall_coefficient");
+    pr.initial.push_back(0.0);
+    pr.model = [&data](const std::vector<double>& p, std::size_t i) {
+      const auto& r = data.runs[i];
+      const double phi_r = (p[0] + p[1] * r.mu_s + p[2] * std::sqrt(r.mu_r)) * kDeg;
+      return std::atan(std::tan(phi_r) + p[3] * r.confinement) / kDeg;
+    };
+  }
   // The sweep's angles have no stated error: the scatter is estimated from the residuals.
   const auto f = fit_least_squares(pr);
-  ReposeLawFit out;
   out.a0 = f.value[0], out.a1 = f.value[1], out.a2 = f.value[2];
   out.a0_se = f.standard_error[0], out.a1_se = f.standard_error[1], out.a2_se = f.standard_error[2];
+  if (out.wall_fitted) {
+    out.wall = f.value[3], out.wall_se = f.standard_error[3];
+    if (!(out.wall >= 0))
+      throw SolverError(fmt::format("{}: the repose law's wall coefficient came out {:.4g} +- {:.2g}, below 0: the "
+                                    "runs do not steepen with confinement, so the wall term does not describe them",
+                                    printable(data.file), out.wall, out.wall_se));
+  }
   out.rms_deg = f.rms;
   out.runs = data.runs.size();
   out.excluded = data.excluded;
@@ -240,6 +302,7 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     set.repose_a0 = opt.repose->a0;
     set.repose_a1 = opt.repose->a1;
     set.repose_a2 = opt.repose->a2;
+    set.repose_wall = opt.repose->wall; // 0 where one confinement cannot fit it
     out.repose = opt.repose;
   }
 
@@ -438,9 +501,14 @@ std::string fitted_set_toml(const ClosureFit& fit, std::string_view base_text, c
     repose.insert_or_assign("a0_deg", fit.repose->a0);
     repose.insert_or_assign("a1_deg", fit.repose->a1);
     repose.insert_or_assign("a2_deg", fit.repose->a2);
-    repose_words = fmt::format("repose law fitted to the {} angles of {} collapse runs at rest of {} (rms {:.2g} deg)",
-                               repose_angle_name(fit.repose->angle), fit.repose->runs, fit.repose->source,
-                               fit.repose->rms_deg);
+    repose.insert_or_assign("wall_coefficient", fit.repose->wall);
+    repose_words = fmt::format(
+        "repose law fitted to the {} angles of {} collapse runs at rest of {} (rms {:.2g} deg){}",
+        repose_angle_name(fit.repose->angle), fit.repose->runs, fit.repose->source, fit.repose->rms_deg,
+        fit.repose->wall_fitted
+            ? fmt::format(", with its wall term over mu_w d / W = {:.3g} .. {:.3g}", fit.repose->confinement_min,
+                          fit.repose->confinement_max)
+            : fmt::format(", all at mu_w d / W = {:.3g} (no wall term fitted)", fit.repose->confinement_min));
   }
   toml::table& set = table_of(root, "set");
   set.insert_or_assign("name", std::string(name));
@@ -469,6 +537,7 @@ std::string fitted_set_toml(const ClosureFit& fit, std::string_view base_text, c
     ft.insert_or_assign("repose_a0_deg_stderr", fit.repose->a0_se);
     ft.insert_or_assign("repose_a1_deg_stderr", fit.repose->a1_se);
     ft.insert_or_assign("repose_a2_deg_stderr", fit.repose->a2_se);
+    if (fit.repose->wall_fitted) ft.insert_or_assign("repose_wall_coefficient_stderr", fit.repose->wall_se);
   }
   ft.insert_or_assign("rms_residual_m2_per_s", fit.rms);
   ft.insert_or_assign("chi2_per_dof", fit.chi2_per_dof);

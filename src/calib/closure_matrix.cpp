@@ -271,8 +271,18 @@ ClosureMatrix read_closure_matrix(const std::filesystem::path& file) {
     const toml::table* t = rn->as_table();
     if (!t) rd.fail("[repose] must be a table (sweep = \"sweep.json\")");
     rd.keys(*t, "repose", {"sweep", "angle"});
-    const std::filesystem::path s = rd.text(*t, "repose", "sweep", true);
-    m.repose_sweep = s.is_relative() ? folder / s : s;
+    std::vector<std::filesystem::path> files;
+    if (const toml::array* a = t->get("sweep") ? t->get("sweep")->as_array() : nullptr) {
+      if (a->empty()) rd.fail("[repose] sweep = []: name one sweep.json or more");
+      for (const auto& e : *a) {
+        auto v = e.value_exact<std::string>();
+        if (!v) rd.fail("[repose] sweep: expected an array of paths (strings)");
+        files.emplace_back(*v);
+      }
+    } else {
+      files.emplace_back(rd.text(*t, "repose", "sweep", true));
+    }
+    for (const auto& s : files) m.repose_sweeps.push_back(s.is_relative() ? folder / s : s);
     const std::string angle = rd.text(*t, "repose", "angle", false, "surface-fit");
     if (angle == "eq5") m.repose_angle = ReposeAngle::eq5;
     else if (angle != "surface-fit")
@@ -570,7 +580,7 @@ ClosureCalibration calibrate_closures(io::OutputDir& out, const ClosureMatrix& m
   const closures::ClosureSet given_set = closures::load_closure_set(m.base.numerics.closure_set);
   const closures::ClosureSet& base_set = given_set;
   std::optional<ReposeLawFit> repose;
-  if (m.repose_sweep) repose = fit_repose_law(read_repose_sweep_runs(*m.repose_sweep, m.repose_angle));
+  if (!m.repose_sweeps.empty()) repose = fit_repose_law(read_repose_sweeps(m.repose_sweeps, m.repose_angle));
   cal.runs = run_closure_matrix(out, m, opt);
   std::vector<CellObservation> cells;
   for (const auto& r : cal.runs) cells.push_back({r.run.id, r.run.c, r.result});
@@ -686,8 +696,12 @@ json closure_matrix_json(const ClosureMatrix& m, const ClosureCalibration& cal) 
           {"description", m.description},
           {"base", m.base_file.string()},
           {"hold_out", {{"every", m.hold_out.every}, {"offset", m.hold_out.offset}}},
-          {"repose_sweep", m.repose_sweep ? json(m.repose_sweep->string()) : json(nullptr)},
-          {"repose_angle", m.repose_sweep ? json(std::string(repose_angle_name(m.repose_angle))) : json(nullptr)},
+          {"repose_sweeps", [&] {
+             json a = json::array();
+             for (const auto& f : m.repose_sweeps) a.push_back(f.string());
+             return a;
+           }()},
+          {"repose_angle", m.repose_sweeps.empty() ? json(nullptr) : json(std::string(repose_angle_name(m.repose_angle)))},
           {"runs", runs},
           {"fit", closure_fit_json(cal.fit)},
           {"report", report_json(m, cal)},

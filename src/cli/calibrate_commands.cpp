@@ -81,13 +81,22 @@ int cmd_closures(const CalibrateOptions& o) {
   fmt::print("\n{:<40} {:>12} {:>12} {:>12}\n", "coefficient", "fitted", "std. error", "base");
   for (const auto& c : f.coefficients)
     fmt::print("{:<40} {:>12.5g} {:>12.3g} {:>12.5g}\n", c.name, c.value, c.standard_error, c.start);
-  if (f.repose)
-    fmt::print("{:<40} {:>12.5g} {:>12.3g}\n{:<40} {:>12.5g} {:>12.3g}\n{:<40} {:>12.5g} {:>12.3g}\n"
-               "  (repose law from {} runs at rest of {}; rms {:.3g} deg)\n",
+  if (f.repose) {
+    fmt::print("{:<40} {:>12.5g} {:>12.3g}\n{:<40} {:>12.5g} {:>12.3g}\n{:<40} {:>12.5g} {:>12.3g}\n",
                "repose.a0_deg", f.repose->a0, f.repose->a0_se, "repose.a1_deg", f.repose->a1, f.repose->a1_se,
-               "repose.a2_deg", f.repose->a2, f.repose->a2_se, f.repose->runs, printable(f.repose->source),
-               f.repose->rms_deg);
-  else
+               "repose.a2_deg", f.repose->a2, f.repose->a2_se);
+    if (f.repose->wall_fitted)
+      fmt::print("{:<40} {:>12.5g} {:>12.3g}\n  (repose law from {} runs at rest of {}, mu_w d / W = {:.3g} .. {:.3g}; "
+                 "{} angles; rms {:.3g} deg)\n",
+                 "repose.wall_coefficient", f.repose->wall, f.repose->wall_se, f.repose->runs,
+                 printable(f.repose->source), f.repose->confinement_min, f.repose->confinement_max,
+                 calib::repose_angle_name(f.repose->angle), f.repose->rms_deg);
+    else
+      fmt::print("  (repose law from {} runs at rest of {}, all at mu_w d / W = {:.3g}: no wall term; {} angles; rms "
+                 "{:.3g} deg)\n",
+                 f.repose->runs, printable(f.repose->source), f.repose->confinement_min,
+                 calib::repose_angle_name(f.repose->angle), f.repose->rms_deg);
+  } else
     fmt::print("  (repose law kept from the base set '{}')\n", printable(f.base_set));
   fmt::print("\nfitted {} runs: rms residual {:.3g} m^2/s, chi2/dof {:.3g} ({} dof)\n", f.fitted_ids.size(), f.rms,
              f.chi2_per_dof, f.dof);

@@ -65,10 +65,12 @@ Spec choice(std::string_view key, std::vector<std::string_view> choices, std::st
 Spec flag(std::string_view key, std::string_view doc, std::function<void(ClosureSet&, std::size_t, const ParamValue&)> bind) {
   return Spec{key, K::boolean, units::Dim::dimensionless, {}, 0, 1, doc, {}, "required", std::move(bind)};
 }
-/// A table of a closure set: every key is required (a set states all its coefficients).
+/// A table of a closure set: every key is required (a set states all its coefficients), but for
+/// one given a stated default by with_default (a term added after the sets were written).
 Table table(std::string_view name, std::string_view doc, std::vector<Spec> params) {
   std::vector<std::string_view> keys;
-  for (const auto& p : params) keys.push_back(p.key);
+  for (const auto& p : params)
+    if (p.default_text == "required") keys.push_back(p.key);
   Table t{name, false, true, doc, std::move(params), {}};
   t.rules.push_back({"every key is required", "", true,
                      [keys](const SetScope& s) -> std::optional<BasicRule<ClosureSet>::Broken> {
@@ -223,10 +225,19 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
                     "laminar flow); 0.0683 = kappa / 6, the depth mean of the parabolic eddy diffusivity, Schmidt "
                     "number 1. Used by profile = cloud.",
                     SET(suspension_diffusivity))}),
-      table("repose", "Angle of repose of the bank: phi_r [deg] = a0 + a1 mu_s + a2 sqrt(mu_r).",
+      table("repose",
+            "Angle of repose of the bank: phi_r [deg] = a0 + a1 mu_s + a2 sqrt(mu_r), and in a slot of aperture W "
+            "tan phi = tan phi_r + wall_coefficient x mu_w x d / W (docs/design.md 2.3.5).",
             {number("a0_deg", -90, 90, "a0 (deg).", SET(repose_a0)),
              number("a1_deg", -200, 200, "a1 (deg).", SET(repose_a1)),
-             number("a2_deg", -500, 500, "a2 (deg).", SET(repose_a2))}),
+             number("a2_deg", -500, 500, "a2 (deg).", SET(repose_a2)),
+             with_default(number("wall_coefficient", 0, 100,
+                                 "c_w: the faces' friction mu_w (contacts.pw_static_friction) steepens a bank between "
+                                 "faces W apart by c_w mu_w d / W in tan phi (Taberlet et al. 2003, Phys. Rev. Lett. "
+                                 "91, 264301: tan theta = mu + mu_w h / W, h the moving layer's depth, here taken "
+                                 "as a multiple of d); fitted from collapse tests in cells of several depths.",
+                                 SET(repose_wall)),
+                          "0: the law as measured, no confinement term")}),
       table("avalanche", "Downhill flux K softplus(|S| - tan phi_r) where the slope exceeds repose.",
             {number("K", 0, 10, "K_a (m^2/s).", SET(avalanche_K)),
              number("softplus_width", 1e-4, 1, "Width of the smooth onset, slope units.", SET(avalanche_width))}),
@@ -283,6 +294,8 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
                            SET_FIT(repose_a1_deg)),
            optional_number("repose_a2_deg_stderr", 0, 1e3, "(optional) Standard error of repose.a2_deg.",
                            SET_FIT(repose_a2_deg)),
+           optional_number("repose_wall_coefficient_stderr", 0, 1e3,
+                           "(optional) Standard error of repose.wall_coefficient.", SET_FIT(repose_wall_coefficient)),
            number("rms_residual_m2_per_s", 0, 1, "Root mean square flux residual of the fitted runs (m^2/s).",
                   SET_FIT(rms_residual)),
            number("chi2_per_dof", 0, 1e12, "Weighted chi^2 per degree of freedom.", SET_FIT(chi2_per_dof)),
@@ -350,9 +363,12 @@ std::string closure_set_reference_markdown() {
 
 std::string case_file_reference_markdown() { return case_tables_reference_markdown() + closure_set_reference_markdown(); }
 
-double ClosureSet::repose_angle(const Contacts& k) const {
+double ClosureSet::repose_angle(const Contacts& k, double diameter_over_aperture) const {
   const double phi_deg = repose_a0 + repose_a1 * k.pp_static_friction + repose_a2 * std::sqrt(k.pp_rolling_friction);
-  return std::clamp(phi_deg, kMinFrictionAngleDeg, kMaxFrictionAngleDeg) * deg;
+  const double phi = std::clamp(phi_deg, kMinFrictionAngleDeg, kMaxFrictionAngleDeg) * deg;
+  if (!(repose_wall > 0) || !(diameter_over_aperture > 0)) return phi;
+  const double tan_phi = std::tan(phi) + repose_wall * k.pw_static_friction * diameter_over_aperture;
+  return std::min(std::atan(tan_phi), kMaxFrictionAngleDeg * deg);
 }
 
 // The submerged variant buoys the layer's weight in its thickness, delta = rho_f u*^2 /

@@ -108,7 +108,7 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
 
   // Threshold: Soulsby-Whitehouse on a flat bed, scaled by the bank's friction (its repose angle
   // from the DEM-fitted law) relative to the natural sand the curve was made for.
-  phi_r_ = set.repose_angle(c.contacts);
+  phi_r_ = set.repose_angle(c.contacts, d_ / W_); // between the faces W apart (design.md 2.3.5)
   tan_phi_ = std::tan(phi_r_);
   const double Dstar = cl::dimensionless_diameter(d_, R_, g_, nu_);
   theta_c0_ = cl::critical_shields_soulsby(Dstar) * tan_phi_ / std::tan(set.shields_reference_angle);

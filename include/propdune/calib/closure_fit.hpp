@@ -90,9 +90,10 @@ CellPrediction predict_cell(const Case& c, const BedloadResult& r, const closure
 void set_coefficient(closures::ClosureSet& set, std::string_view name, double value);
 double coefficient(const closures::ClosureSet& set, std::string_view name);
 
-/// One run of a repose sweep.
+/// One run of a repose sweep; `confinement` = mu_w d / W of its cell (the faces' friction, the
+/// grains' Sauter diameter over the cell's depth), the variable of the repose law's wall term.
 struct ReposeObservation {
-  double mu_s = 0, mu_r = 0, angle_deg = 0;
+  double mu_s = 0, mu_r = 0, angle_deg = 0, confinement = 0;
 };
 /// Which of a collapse run's two angles the repose law is fitted to. The ROM's phi_r is the slope
 /// a face stands at (its avalanche threshold), so the default is the line fit of the free surface
@@ -111,11 +112,20 @@ struct ReposeSweepData {
 };
 ReposeSweepData read_repose_sweep_runs(const std::filesystem::path& sweep_json,
                                        ReposeAngle angle = ReposeAngle::surface_fit);
+/// Several sweeps (cells of several depths or faces) as one data set; `file` lists them.
+ReposeSweepData read_repose_sweeps(const std::vector<std::filesystem::path>& sweep_jsons,
+                                   ReposeAngle angle = ReposeAngle::surface_fit);
 
-/// phi_r = a0 + a1 mu_s + a2 sqrt(mu_r) (deg) by calib::fit_least_squares, with standard errors.
+/// phi_r = a0 + a1 mu_s + a2 sqrt(mu_r) (deg) by calib::fit_least_squares, with standard errors;
+/// where the runs span two or more confinements x = mu_w d / W, also the wall coefficient c_w of
+/// tan phi = tan phi_r + c_w x (closures::ClosureSet::repose_angle), and phi_r is then the
+/// unconfined angle. With one confinement c_w is not fitted (`wall_fitted` false, c_w = 0).
 struct ReposeLawFit {
   double a0 = 0, a1 = 0, a2 = 0;          // deg
   double a0_se = 0, a1_se = 0, a2_se = 0; // deg
+  bool wall_fitted = false;
+  double wall = 0, wall_se = 0;           // c_w
+  double confinement_min = 0, confinement_max = 0;
   double rms_deg = 0;
   std::size_t runs = 0, excluded = 0;
   std::string source; // the sweep file

@@ -11,8 +11,9 @@
 //   [[axis]]  key = "contacts.pp_static_friction", values = [0.3, 0.6, 0.8]
 //             the runs are the cartesian product of the axes (the first axis the outermost loop)
 //   [[run]]   "bedload.flow_rate" = "2e-3 m2/s", ...  explicit override sets, after the product
-//   [repose]  sweep = "sweep.json"       (optional) a repose-sweep's output: the repose law is
-//                                        refitted from it, else the base set's is kept
+//   [repose]  sweep = "sweep.json"       (optional) a repose-sweep's output, or a list of them (cells
+//                                        of several depths: the law's wall term is then fitted too);
+//                                        the repose law is refitted from them, else the base set's is kept
 //             angle = "surface-fit"      (optional) or "eq5": which angle of each run (ReposeAngle)
 //   [report]  cases = ["case1.toml", ...]  (optional) ROM cases whose equilibrium heights the fitted
 //                                        set reports with the fit's errors (calib/closure_report.hpp)
@@ -77,7 +78,7 @@ struct ClosureMatrix {
   std::string name, description;
   HoldOut hold_out{};
   std::vector<MatrixRun> runs; // the product, then the explicit runs
-  std::optional<std::filesystem::path> repose_sweep;
+  std::vector<std::filesystem::path> repose_sweeps; // empty: the base set's repose law is kept
   ReposeAngle repose_angle = ReposeAngle::surface_fit;
   std::vector<std::filesystem::path> report_files; // [report] cases: ROM cases reported at the fitted set
   std::vector<Case> report_cases;

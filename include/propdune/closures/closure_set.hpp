@@ -36,7 +36,7 @@ struct InputRange {
 struct SetFitRecord {
   // Standard errors of the fitted coefficients (absent: not fitted), in the coefficients' units.
   std::optional<double> saltation_K, creep_K, reference_friction_angle_deg;
-  std::optional<double> repose_a0_deg, repose_a1_deg, repose_a2_deg;
+  std::optional<double> repose_a0_deg, repose_a1_deg, repose_a2_deg, repose_wall_coefficient;
   double rms_residual = 0;         // m^2/s, of the fitted runs' flux
   double chi2_per_dof = 0;         // weighted
   double hold_out_rms = 0;         // m^2/s, on the held-out runs (0 when none)
@@ -102,8 +102,10 @@ struct ClosureSet {
   double suspension_diffusivity; // eps = coefficient x (Churchill's turbulent share) x u*_b x R_h
 
   // angle of repose of the bank: phi_r[deg] = a0 + a1 mu_s + a2 sqrt(mu_r), fitted to DEM
-  // collapse tests (seed Table 5).
+  // collapse tests (seed Table 5), steepened by the faces' friction in a narrow slot:
+  //   tan phi = tan phi_r + c_w mu_w d / W   (docs/design.md 2.3.5; Taberlet et al. 2003)
   double repose_a0, repose_a1, repose_a2; // deg
+  double repose_wall = 0;                 // c_w; 0: the law as measured, no confinement term
 
   // avalanche: downhill flux K_a softplus(|S| - tan phi_r) where the slope S exceeds repose; a
   // face fed at a bedload flux q stands about q / K_a (in slope) above repose.
@@ -132,8 +134,9 @@ struct ClosureSet {
   std::optional<SetInputRange> range;
   std::optional<SetProvenance> fit_provenance;
 
-  /// Angle of repose (rad) for the proppant-proppant contact parameters.
-  double repose_angle(const Contacts& k) const;
+  /// Angle of repose (rad) for the proppant-proppant contact parameters and, with c_w > 0, the
+  /// faces' friction k.pw_static_friction over the grain-to-aperture ratio d / W.
+  double repose_angle(const Contacts& k, double diameter_over_aperture = 0) const;
   /// Creep-law parameters for a case.
   CreepParams creep_params(const Case& c) const;
 };
