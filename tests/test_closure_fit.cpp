@@ -424,8 +424,20 @@ TEST_CASE("closure fit: the repose law's wall term recovered from cells of three
   Contacts k{};
   k.pp_static_friction = 0.6, k.pp_rolling_friction = 0.05, k.pw_static_friction = mu_w;
   CHECK(law.repose_angle(k, d / 3e-3) > law.repose_angle(k, d / 12e-3) + 2 * std::numbers::pi / 180);
+  // The ROM's bank sees its own slot: the paper slot's 6 mm aperture against a 12 mm one, 1.4 mm
+  // grains, the faces' friction of the case (Table 6: 0.1944).
+  law.repose_wall = c_w;
+  const Case narrow = io::read_case(fs::path(PROPDUNE_SOURCE_DIR) / "examples" / "paper-slot-vertical.toml");
+  Case wide = narrow;
+  wide.slot.aperture = 2 * narrow.slot.aperture;
+  const double phi_narrow = rom::SlotModel(narrow, law).repose_angle(), phi_wide = rom::SlotModel(wide, law).repose_angle();
+  const double expected = std::atan(std::tan(law.repose_angle(narrow.contacts)) +
+                                    c_w * narrow.contacts.pw_static_friction * narrow.proppant.diameter() / narrow.slot.aperture);
+  CHECK(phi_narrow == Approx(expected).epsilon(1e-12));
+  CHECK(phi_narrow > phi_wide);
   law.repose_wall = 0;
   CHECK(law.repose_angle(k, d / 3e-3) == law.repose_angle(k));
+  CHECK(rom::SlotModel(narrow, law).repose_angle() == law.repose_angle(narrow.contacts));
 }
 
 namespace {
