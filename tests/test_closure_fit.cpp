@@ -307,6 +307,46 @@ TEST_CASE("closure fit: cells whose whole bed slides are excluded by the stated 
   CHECK_THROWS_WITH(calib::fit_closures(base, cells, o), Catch::Contains("static_base_diameters"));
 }
 
+TEST_CASE("closure fit: a repose law with its wall term is written, read back and its range warned", "[closurefit]") {
+  const auto truth = truth_set();
+  const auto cells = synthetic_cells(truth, 5);
+  const auto base = closures::load_closure_set("default");
+  auto o = synthetic_options();
+  calib::ReposeLawFit law;
+  law.a0 = 14, law.a1 = 3, law.a2 = 25, law.a0_se = law.a1_se = law.a2_se = 0.1;
+  law.wall_fitted = true, law.wall = 1.5, law.wall_se = 0.2;
+  law.confinement_min = 0.01, law.confinement_max = 0.05, law.runs = 16, law.source = "s.json";
+  o.repose = law;
+  const auto fit = calib::fit_closures(base, cells, o);
+  CHECK(fit.set.repose_wall == 1.5);
+  TempDir tmp;
+  const std::string text = calib::fitted_set_toml(fit, io::read_regular_file(base.path, 1 << 20, "closure set"),
+                                                  calib::fit_provenance(tmp.path / "m.toml"), "dem", "test");
+  const auto set = calib::write_fitted_set(tmp.path / "wall.toml", text);
+  CHECK(set.repose_wall == 1.5);
+  REQUIRE(set.fit);
+  REQUIRE(set.fit->repose_wall_coefficient);
+  CHECK(*set.fit->repose_wall_coefficient == 0.2);
+  REQUIRE(set.range);
+  REQUIRE(set.range->repose_confinement);
+  CHECK(set.range->repose_confinement->min == 0.01);
+  CHECK(set.range->repose_confinement->max == 0.05);
+  CHECK(set.provenance.find("wall term") != std::string::npos);
+  // The paper slot (mu_w d / W = 0.1944 x 1.4 / 6 = 0.045) lies inside; a ten times wider slot not.
+  const Case slot = io::read_case(fs::path(PROPDUNE_SOURCE_DIR) / "examples" / "paper-slot-vertical.toml");
+  auto confinement_warned = [&](const Case& c) {
+    for (const auto& w : closures::range_warnings(set, c, {}))
+      if (w.find("confinement") != std::string::npos) return true;
+    return false;
+  };
+  CHECK_FALSE(confinement_warned(slot));
+  Case wide = slot;
+  wide.slot.aperture = 10 * slot.slot.aperture;
+  CHECK(confinement_warned(wide));
+  // A set without the term has no such range (the literature sets, a one-cell sweep).
+  CHECK_FALSE(closures::load_closure_set("default").range);
+}
+
 TEST_CASE("closure fit: a fixed coefficient is held, written into the set, and never also free", "[closurefit]") {
   const auto truth = truth_set();
   const auto cells = synthetic_cells(truth, 5);

@@ -563,6 +563,9 @@ std::string fitted_set_toml(const ClosureFit& fit, std::string_view base_text, c
                                              {"pw_static_friction", range_array(r.pw_static_friction)},
                                              {"pw_rolling_friction", range_array(r.pw_rolling_friction)},
                                              {"pw_restitution", range_array(r.pw_restitution)}});
+  if (fit.repose && fit.repose->wall_fitted)
+    table_of(root, "range").insert_or_assign(
+        "repose_confinement", range_array({fit.repose->confinement_min, fit.repose->confinement_max}));
   root.insert_or_assign("provenance", toml::table{{"version", prov.version},
                                                   {"git_commit", prov.git_commit},
                                                   {"matrix", prov.matrix},

@@ -135,6 +135,7 @@ InputRange* range_field(SetInputRange& r, std::string_view key) {
   if (key == "pw_static_friction") return &r.pw_static_friction;
   if (key == "pw_rolling_friction") return &r.pw_rolling_friction;
   if (key == "pw_restitution") return &r.pw_restitution;
+  if (key == "repose_confinement") return &r.repose_confinement.emplace();
   return nullptr;
 }
 
@@ -331,7 +332,10 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
            special("pp_restitution", 0, 1, "contacts.pp_restitution."),
            special("pw_static_friction", 0, 10, "contacts.pw_static_friction."),
            special("pw_rolling_friction", 0, 10, "contacts.pw_rolling_friction."),
-           special("pw_restitution", 0, 1, "contacts.pw_restitution.")},
+           special("pw_restitution", 0, 1, "contacts.pw_restitution."),
+           with_default(special("repose_confinement", 0, 10,
+                                "(optional) mu_w d / W of the collapse cells the repose law's wall term was fitted on."),
+                        "absent: no wall term fitted")},
           {"gap_diameters", "flow_rate_m2_per_s", "rom_shields", "density_ratio", "diameter_aperture_ratio",
            "pp_static_friction", "pp_rolling_friction", "pp_restitution", "pw_static_friction", "pw_rolling_friction",
            "pw_restitution"}),
@@ -477,6 +481,9 @@ std::vector<std::string> range_warnings(const ClosureSet& set, const Case& c, co
   check("contacts.pw_static_friction", c.contacts.pw_static_friction, r.pw_static_friction);
   check("contacts.pw_rolling_friction", c.contacts.pw_rolling_friction, r.pw_rolling_friction);
   check("contacts.pw_restitution", c.contacts.pw_restitution, r.pw_restitution);
+  if (r.repose_confinement && c.slot.aperture > 0)
+    check("the repose law's confinement mu_w d / W", c.contacts.pw_static_friction * d / c.slot.aperture,
+          *r.repose_confinement);
   // The flow per unit aperture, Q / W, is the cell's flow_rate (it does not depend on the bank).
   for (std::size_t k = 0; k < c.schedule.size(); ++k)
     if (c.schedule[k].rate > 0 && c.slot.aperture > 0)
