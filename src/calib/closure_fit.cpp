@@ -157,7 +157,8 @@ ReposeSweepData read_repose_sweep_runs(const std::filesystem::path& file, Repose
   auto resolved = [&](const char* key) {
     if (j.contains("resolved_inputs") && j.at("resolved_inputs").is_array())
       for (const json& p : j.at("resolved_inputs"))
-        if (p.is_object() && p.value("key", "") == key && p.contains("value") && p.at("value").is_string()) {
+        if (p.is_object() && p.contains("key") && p.at("key").is_string() && p.at("key").get<std::string>() == key &&
+            p.contains("value") && p.at("value").is_string()) {
           const std::string v = p.at("value").get<std::string>();
           char* end = nullptr;
           const double x = std::strtod(v.c_str(), &end);
@@ -187,6 +188,9 @@ ReposeSweepData read_repose_sweep_runs(const std::filesystem::path& file, Repose
     if (!r.contains("at_rest") || !r.at("at_rest").is_boolean())
       throw InputError(fmt::format("{}: runs[{}]: 'at_rest' is missing or not true or false", name, i));
     if (o.mu_r < 0) throw InputError(fmt::format("{}: runs[{}]: mu_r = {} is negative", name, i, o.mu_r));
+    if (o.mu_s < 0) throw InputError(fmt::format("{}: runs[{}]: mu_s = {} is negative", name, i, o.mu_s));
+    if (!(o.angle_deg > 0 && o.angle_deg < 90))
+      throw InputError(fmt::format("{}: runs[{}]: the angle {} deg is outside (0, 90) deg", name, i, o.angle_deg));
     if (r.at("at_rest").get<bool>()) d.runs.push_back(o);
     else ++d.excluded; // a pile still moving has no angle of repose
   }
@@ -196,7 +200,12 @@ ReposeSweepData read_repose_sweep_runs(const std::filesystem::path& file, Repose
 ReposeSweepData read_repose_sweeps(const std::vector<std::filesystem::path>& files, ReposeAngle angle) {
   ReposeSweepData all;
   all.angle = angle;
-  for (const auto& f : files) {
+  for (std::size_t k = 0; k < files.size(); ++k) {
+    const auto& f = files[k];
+    for (std::size_t m = 0; m < k; ++m)
+      if (std::filesystem::absolute(files[m]).lexically_normal() == std::filesystem::absolute(f).lexically_normal())
+        throw InputError(fmt::format("[repose] sweep: {} is listed twice (its runs would count twice)",
+                                     printable(f.string())));
     ReposeSweepData one = read_repose_sweep_runs(f, angle);
     all.runs.insert(all.runs.end(), one.runs.begin(), one.runs.end());
     all.excluded += one.excluded;
@@ -213,8 +222,17 @@ ReposeLawFit fit_repose_law(const ReposeSweepData& data) {
     out.confinement_min = std::min(out.confinement_min, r.confinement);
     out.confinement_max = std::max(out.confinement_max, r.confinement);
   }
-  // The wall term needs runs in two cells at least (a relative spread of 1e-6 tells two apart).
-  out.wall_fitted = out.confinement_max > out.confinement_min * (1 + 1e-6);
+  // The wall term needs runs in two cells at least, 10 % apart in mu_w d / W (two sweeps of one cell,
+  // their values apart by rounding, would leave c_w undetermined).
+  out.wall_fitted = out.confinement_max > out.confinement_min * 1.1;
+  if (!data.runs.empty()) {
+    out.mu_s_range = {data.runs[0].mu_s, data.runs[0].mu_s};
+    out.mu_r_range = {data.runs[0].mu_r, data.runs[0].mu_r};
+    for (const auto& r : data.runs) {
+      out.mu_s_range = {std::min(out.mu_s_range.min, r.mu_s), std::max(out.mu_s_range.max, r.mu_s)};
+      out.mu_r_range = {std::min(out.mu_r_range.min, r.mu_r), std::max(out.mu_r_range.max, r.mu_r)};
+    }
+  }
   const std::size_t n_coef = out.wall_fitted ? 4 : 3;
   if (data.runs.size() < n_coef + 1)
     throw InputError(fmt::format("{}: {} runs at rest ({} not): the repose law's {} coefficients and their errors "
@@ -229,7 +247,8 @@ ReposeLawFit fit_repose_law(const ReposeSweepData& data) {
   };
   if (out.wall_fitted) {
     // tan phi = tan phi_r + c_w x (closures::ClosureSet::repose_angle): nonlinear in a0..a2, from
-    // the unconfined start c_w = 0.
+    // the unconfined start c_w = 0. repose_angle also clamps phi_r to 5..60 deg and phi to 60 deg;
+    // the model does not, which is the same wherever the sweeps' angles lie (5..60 deg).
     pr.names.push_back("repose.wall_coefficient");
     pr.initial.push_back(0.0);
     pr.model = [&data](const std::vector<double>& p, std::size_t i) {
@@ -538,6 +557,8 @@ std::string fitted_set_toml(const ClosureFit& fit, std::string_view base_text, c
     ft.insert_or_assign("repose_a1_deg_stderr", fit.repose->a1_se);
     ft.insert_or_assign("repose_a2_deg_stderr", fit.repose->a2_se);
     if (fit.repose->wall_fitted) ft.insert_or_assign("repose_wall_coefficient_stderr", fit.repose->wall_se);
+  } else if (fit.set.fit && fit.set.fit->repose_wall_coefficient) { // kept from the base set, with its error
+    ft.insert_or_assign("repose_wall_coefficient_stderr", *fit.set.fit->repose_wall_coefficient);
   }
   ft.insert_or_assign("rms_residual_m2_per_s", fit.rms);
   ft.insert_or_assign("chi2_per_dof", fit.chi2_per_dof);
@@ -563,9 +584,23 @@ std::string fitted_set_toml(const ClosureFit& fit, std::string_view base_text, c
                                              {"pw_static_friction", range_array(r.pw_static_friction)},
                                              {"pw_rolling_friction", range_array(r.pw_rolling_friction)},
                                              {"pw_restitution", range_array(r.pw_restitution)}});
-  if (fit.repose && fit.repose->wall_fitted)
-    table_of(root, "range").insert_or_assign(
-        "repose_confinement", range_array({fit.repose->confinement_min, fit.repose->confinement_max}));
+  // The repose law's own inputs: the sweeps' contact pairs and cells (a base set's, where the law is
+  // kept from it).
+  toml::table& range = table_of(root, "range");
+  const closures::SetInputRange* kept = fit.repose || !fit.set.range ? nullptr : &*fit.set.range;
+  if (fit.repose) {
+    range.insert_or_assign("repose_pp_static_friction", range_array(fit.repose->mu_s_range));
+    range.insert_or_assign("repose_pp_rolling_friction", range_array(fit.repose->mu_r_range));
+    if (fit.repose->wall_fitted)
+      range.insert_or_assign("repose_confinement",
+                             range_array({fit.repose->confinement_min, fit.repose->confinement_max}));
+  } else if (kept) {
+    if (kept->repose_pp_static_friction)
+      range.insert_or_assign("repose_pp_static_friction", range_array(*kept->repose_pp_static_friction));
+    if (kept->repose_pp_rolling_friction)
+      range.insert_or_assign("repose_pp_rolling_friction", range_array(*kept->repose_pp_rolling_friction));
+    if (kept->repose_confinement) range.insert_or_assign("repose_confinement", range_array(*kept->repose_confinement));
+  }
   root.insert_or_assign("provenance", toml::table{{"version", prov.version},
                                                   {"git_commit", prov.git_commit},
                                                   {"matrix", prov.matrix},
@@ -648,7 +683,10 @@ json closure_fit_json(const ClosureFit& fit) {
                    {"a0_deg_stderr", fit.repose->a0_se}, {"a1_deg_stderr", fit.repose->a1_se},
                    {"a2_deg_stderr", fit.repose->a2_se}, {"rms_deg", fit.repose->rms_deg},
                    {"runs", fit.repose->runs},       {"excluded_not_at_rest", fit.repose->excluded},
-                   {"sweep", fit.repose->source}};
+                   {"sweep", fit.repose->source},    {"angle", std::string(repose_angle_name(fit.repose->angle))},
+                   {"wall_fitted", fit.repose->wall_fitted}, {"wall_coefficient", fit.repose->wall},
+                   {"wall_coefficient_stderr", fit.repose->wall_se},
+                   {"confinement_min", fit.repose->confinement_min}, {"confinement_max", fit.repose->confinement_max}};
   else
     j["repose"] = nullptr;
   return j;

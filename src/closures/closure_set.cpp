@@ -136,6 +136,8 @@ InputRange* range_field(SetInputRange& r, std::string_view key) {
   if (key == "pw_rolling_friction") return &r.pw_rolling_friction;
   if (key == "pw_restitution") return &r.pw_restitution;
   if (key == "repose_confinement") return &r.repose_confinement.emplace();
+  if (key == "repose_pp_static_friction") return &r.repose_pp_static_friction.emplace();
+  if (key == "repose_pp_rolling_friction") return &r.repose_pp_rolling_friction.emplace();
   return nullptr;
 }
 
@@ -335,7 +337,13 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
            special("pw_restitution", 0, 1, "contacts.pw_restitution."),
            with_default(special("repose_confinement", 0, 10,
                                 "(optional) mu_w d / W of the collapse cells the repose law's wall term was fitted on."),
-                        "absent: no wall term fitted")},
+                        "absent: no wall term fitted"),
+           with_default(special("repose_pp_static_friction", 0, 10,
+                                "(optional) contacts.pp_static_friction of the collapse runs the repose law was fitted on."),
+                        "absent: the repose law not fitted"),
+           with_default(special("repose_pp_rolling_friction", 0, 10,
+                                "(optional) contacts.pp_rolling_friction of the collapse runs the repose law was fitted on."),
+                        "absent: the repose law not fitted")},
           {"gap_diameters", "flow_rate_m2_per_s", "rom_shields", "density_ratio", "diameter_aperture_ratio",
            "pp_static_friction", "pp_rolling_friction", "pp_restitution", "pw_static_friction", "pw_rolling_friction",
            "pw_restitution"}),
@@ -360,7 +368,8 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
 
 std::string closure_set_reference_markdown() {
   return "\n# Closure-set reference\n\n"
-         "A closure set is a TOML file in closures/ (or any path ending in .toml); every key is required. Numbers "
+         "A closure set is a TOML file in closures/ (or any path ending in .toml); every key is required but for those "
+         "that state their default. Numbers "
          "are bare (the unit is in the key's name where it has one).\n" +
          tables_markdown(closure_set_spec());
 }
@@ -481,6 +490,12 @@ std::vector<std::string> range_warnings(const ClosureSet& set, const Case& c, co
   check("contacts.pw_static_friction", c.contacts.pw_static_friction, r.pw_static_friction);
   check("contacts.pw_rolling_friction", c.contacts.pw_rolling_friction, r.pw_rolling_friction);
   check("contacts.pw_restitution", c.contacts.pw_restitution, r.pw_restitution);
+  if (r.repose_pp_static_friction)
+    check("contacts.pp_static_friction (the repose law's collapse runs)", c.contacts.pp_static_friction,
+          *r.repose_pp_static_friction);
+  if (r.repose_pp_rolling_friction)
+    check("contacts.pp_rolling_friction (the repose law's collapse runs)", c.contacts.pp_rolling_friction,
+          *r.repose_pp_rolling_friction);
   if (r.repose_confinement && c.slot.aperture > 0)
     check("the repose law's confinement mu_w d / W", c.contacts.pw_static_friction * d / c.slot.aperture,
           *r.repose_confinement);

@@ -126,6 +126,7 @@ struct ReposeLawFit {
   bool wall_fitted = false;
   double wall = 0, wall_se = 0;           // c_w
   double confinement_min = 0, confinement_max = 0;
+  closures::InputRange mu_s_range{}, mu_r_range{}; // the sweeps' pp contact pairs
   double rms_deg = 0;
   std::size_t runs = 0, excluded = 0;
   std::string source; // the sweep file

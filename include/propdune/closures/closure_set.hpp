@@ -60,6 +60,7 @@ struct SetInputRange {
   InputRange pp_static_friction, pp_rolling_friction, pp_restitution;
   InputRange pw_static_friction, pw_rolling_friction, pw_restitution;
   std::optional<InputRange> repose_confinement; // mu_w d / W of the repose sweeps' cells (wall term fitted)
+  std::optional<InputRange> repose_pp_static_friction, repose_pp_rolling_friction; // the repose sweeps' pairs
 };
 
 /// [provenance] of a fitted set: what made it.
