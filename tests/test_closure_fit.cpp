@@ -343,8 +343,26 @@ TEST_CASE("closure fit: a repose law with its wall term is written, read back an
   Case wide = slot;
   wide.slot.aperture = 10 * slot.slot.aperture;
   CHECK(confinement_warned(wide));
-  // A set without the term has no such range (the literature sets, a one-cell sweep).
-  CHECK_FALSE(closures::load_closure_set("default").range);
+  // A one-cell sweep fits no wall term: the written set has c_w = 0, no confinement range, and the
+  // contact range of its runs.
+  law.wall_fitted = false, law.wall = 0, law.mu_s_range = {0.3, 0.6}, law.mu_r_range = {0.005, 0.05};
+  o.repose = law;
+  const auto one_cell = calib::write_fitted_set(
+      tmp.path / "one.toml", calib::fitted_set_toml(calib::fit_closures(base, cells, o),
+                                                    io::read_regular_file(base.path, 1 << 20, "closure set"),
+                                                    calib::fit_provenance(tmp.path / "m.toml"), "dem", "test"));
+  CHECK(one_cell.repose_wall == 0);
+  REQUIRE(one_cell.range);
+  CHECK_FALSE(one_cell.range->repose_confinement);
+  REQUIRE(one_cell.range->repose_pp_static_friction);
+  CHECK(one_cell.range->repose_pp_static_friction->max == 0.6);
+  Case rough = slot;
+  rough.contacts.pp_static_friction = 0.8; // Table 8 case 3's: beyond the collapse runs
+  bool warned = false;
+  for (const auto& w : closures::range_warnings(one_cell, rough, {}))
+    warned = warned || w.find("repose law's collapse runs") != std::string::npos;
+  CHECK(warned);
+  CHECK_FALSE(one_cell.fit->repose_wall_coefficient);
 }
 
 TEST_CASE("closure fit: a fixed coefficient is held, written into the set, and never also free", "[closurefit]") {
@@ -424,9 +442,53 @@ TEST_CASE("closure fit: the repose law with standard errors from a sweep", "[clo
                     Catch::Contains("mu_r"));
   CHECK_THROWS_WITH(calib::read_repose_sweep_runs(bad_run("no-fit.json", R"({"mu_s": 0.6, "mu_r": 0.05, "angle_eq5_deg": 20, "at_rest": true})")),
                     Catch::Contains("angle_fit_deg"));
+  CHECK_THROWS_WITH(calib::read_repose_sweep_runs(bad_run("steep.json", R"({"mu_s": 0.6, "mu_r": 0.05, "angle_fit_deg": 95, "at_rest": true})")),
+                    Catch::Contains("outside (0, 90)"));
+  // A sweep's cell that is not one: a key of the wrong type, a value that is not a number, a zero depth.
+  write(tmp.path / "key-type.json", R"({"resolved_inputs": [{"key": 5, "value": "1"}], "runs": []})");
+  CHECK_THROWS_AS(calib::read_repose_sweep_runs(tmp.path / "key-type.json"), InputError);
+  write(tmp.path / "value.json", sweep_json(0.1944, 7.1e-4, 4e-3, "").replace(
+                                     sweep_json(0.1944, 7.1e-4, 4e-3, "").find("\"0.004\""), 7, "\"4 mm\""));
+  CHECK_THROWS_WITH(calib::read_repose_sweep_runs(tmp.path / "value.json"),
+                    Catch::Contains("repose.cell_depth") && Catch::Contains("4 mm"));
+  write(tmp.path / "zero.json", sweep_json(0.1944, 7.1e-4, 0, ""));
+  CHECK_THROWS_WITH(calib::read_repose_sweep_runs(tmp.path / "zero.json"), Catch::Contains("repose.cell_depth"));
+  // One sweep listed twice would count its runs twice.
+  CHECK_THROWS_WITH(calib::read_repose_sweeps({tmp.path / "sweep.json", tmp.path / "." / "sweep.json"}),
+                    Catch::Contains("listed twice"));
   write(tmp.path / "no-cell.json", R"({"runs": [{"mu_s": 0.6, "mu_r": 0.05, "angle_fit_deg": 20, "at_rest": true}]})");
   CHECK_THROWS_WITH(calib::read_repose_sweep_runs(tmp.path / "no-cell.json"), Catch::Contains("repose.cell_depth") ||
                                                                                     Catch::Contains("pw_static_friction"));
+}
+
+TEST_CASE("closure fit: the bundled dem set's repose law is the fit of the committed collapse runs", "[closurefit]") {
+  // validation/bedload/matrix.toml names the five sweeps of validation/dem/results; refitting them
+  // must give closures/dem.toml's coefficients (a refit that moved, or a set edited by hand, fails).
+  const fs::path src(PROPDUNE_SOURCE_DIR);
+  const auto m = calib::read_closure_matrix(src / "validation" / "bedload" / "matrix.toml");
+  REQUIRE(m.repose_sweeps.size() == 5);
+  CHECK(m.repose_angle == calib::ReposeAngle::surface_fit);
+  const auto f = calib::fit_repose_law(calib::read_repose_sweeps(m.repose_sweeps, m.repose_angle));
+  const auto dem = closures::load_closure_set("dem");
+  REQUIRE(f.wall_fitted);
+  CHECK(f.runs == 27);
+  CHECK(f.excluded == 1);
+  CHECK(f.a0 == Approx(dem.repose_a0).epsilon(1e-6));
+  CHECK(f.a1 == Approx(dem.repose_a1).epsilon(1e-6));
+  CHECK(f.a2 == Approx(dem.repose_a2).epsilon(1e-6));
+  CHECK(f.wall == Approx(dem.repose_wall).epsilon(1e-6));
+  REQUIRE(dem.range);
+  REQUIRE(dem.range->repose_confinement);
+  CHECK(dem.range->repose_confinement->min == Approx(f.confinement_min));
+  CHECK(dem.range->repose_confinement->max == Approx(f.confinement_max));
+  REQUIRE(dem.range->repose_pp_rolling_friction);
+  CHECK(dem.range->repose_pp_rolling_friction->max == Approx(0.05));
+  // The measured steepening: the best pair's angle in the 3 mm cell exceeds the 12 mm cell's by 10 deg.
+  const auto narrow = calib::read_repose_sweep_runs(src / "validation" / "dem" / "results" / "cell-3mm.json");
+  const auto wide = calib::read_repose_sweep_runs(src / "validation" / "dem" / "results" / "cell-12mm.json");
+  REQUIRE(!narrow.runs.empty());
+  REQUIRE(!wide.runs.empty());
+  CHECK(narrow.runs[0].angle_deg - wide.runs[0].angle_deg > 9.0);
 }
 
 TEST_CASE("closure fit: the repose law's wall term recovered from cells of three depths", "[closurefit]") {
