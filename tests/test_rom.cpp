@@ -252,7 +252,8 @@ TEST_CASE("seed trends: case 3 above case 1, and restitution alone changes nothi
   const double t3 = run(c3).res.snapshots.back().metrics.crest_height;
   CHECK(t3 > t1);
   // Regression guard: case 2 differs from case 1 in restitution (and wall friction), which no
-  // ROM closure reads; the answers must stay identical.
+  // closure of these cases' set reads (the `default` set: no repose wall term, design.md 2.3.5);
+  // the answers must stay identical.
   CHECK(estimate(c2).height == Approx(e1.height).epsilon(1e-12));
   const Case c1e = load_case("validation/table8-case1.toml",
                              {{"pp_restitution = 0.21", "pp_restitution = 0.9"}, {"pw_restitution = 0.24", "pw_restitution = 0.9"}});

@@ -139,8 +139,8 @@ void register_calibrate_commands(CLI::App& app, Action& action) {
   static CalibrateOptions o;
   CLI::App* cal = app.get_subcommand("calibrate");
   auto* sub = cal->add_subcommand(
-      "closures", "Fit the ROM's closures (saltation.K, creep.K, the Shields reference angle; the repose law from a "
-                  "repose sweep) to a matrix of periodic bedload cells (MATRIX.toml: base case, axes, runs); each "
+      "closures", "Fit the ROM's closures (saltation.K, creep.K, the Shields reference angle; the repose law from "
+                  "repose sweeps, with the faces' wall term where they span several cells) to a matrix of periodic bedload cells (MATRIX.toml: base case, axes, runs); each "
                   "finished run is saved at once and --resume continues a killed matrix. Writes matrix.csv, "
                   "matrix.json and the fitted set dem.toml.");
   sub->add_option("matrix", o.matrix, "Matrix file (TOML)")->required()->check(CLI::ExistingFile);
