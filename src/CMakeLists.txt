@@ -44,29 +44,20 @@ target_compile_definitions(propdune_core PUBLIC
   PROPDUNE_VERSION="${PROJECT_VERSION}"
   PROPDUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# The build's git commit, for the provenance of a fitted closure set (calib/closure_fit.cpp alone
-# sees it, so a new commit recompiles one file): read at configure time, "unknown" outside a git tree.
-# The configure step depends on git's HEAD log, which every commit, checkout and reset appends to,
-# so a build after a new commit re-reads it (without this a fitted set named a stale commit).
+# The build's git commit, for the provenance of a fitted closure set: a header regenerated at every
+# build (cmake/GitCommit.cmake; "+dirty" for a tree that differs from HEAD, "unknown" outside a git
+# tree), which calib/closure_fit.cpp alone includes, so a new commit recompiles one file. Read at
+# configure time it went stale, and a fitted set named a commit older than its code.
 find_package(Git QUIET)
-set(PROPDUNE_GIT_COMMIT unknown)
-if(GIT_FOUND)
-  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                  OUTPUT_VARIABLE _commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
-  if(_rc EQUAL 0 AND _commit MATCHES "^[0-9a-f]+$")
-    set(PROPDUNE_GIT_COMMIT ${_commit})
-    execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --absolute-git-dir WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                    OUTPUT_VARIABLE _git_dir OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
-    if(_rc EQUAL 0 AND EXISTS "${_git_dir}/logs/HEAD")
-      set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${_git_dir}/logs/HEAD")
-    endif()
-    unset(_git_dir)
-  endif()
-  unset(_commit)
-  unset(_rc)
-endif()
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/calib/closure_fit.cpp PROPERTIES
-  COMPILE_DEFINITIONS "PROPDUNE_GIT_COMMIT=\"${PROPDUNE_GIT_COMMIT}\"")
+set(PROPDUNE_GIT_COMMIT_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/propdune_git_commit.hpp)
+add_custom_target(propdune_git_commit
+  COMMAND ${CMAKE_COMMAND} -DGIT=${GIT_EXECUTABLE} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DOUTPUT=${PROPDUNE_GIT_COMMIT_HEADER} -P ${PROJECT_SOURCE_DIR}/cmake/GitCommit.cmake
+  BYPRODUCTS ${PROPDUNE_GIT_COMMIT_HEADER}
+  COMMENT "propdune: the build's git commit"
+  VERBATIM)
+add_dependencies(propdune_calib propdune_git_commit)
+target_include_directories(propdune_calib PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 # Every module but cli: what the tests, the benchmarks and the fuzzers link. The commands are the
 # executable's alone (none of them is tested through the library), and leaving them out keeps a

@@ -114,6 +114,11 @@ TEST_CASE("repose sweep: the best pair is the angle closest to the measured one,
   CHECK(best_repose_run(runs, 10.0) == 0);
   // Equally close: the first one.
   CHECK(best_repose_run({finished_run(0.6, 0.05, 23.0), finished_run(0.5, 0.05, 25.0)}, 24.0) == 0);
+  // A pile still moving is passed over while another came to rest, and chosen only when none did.
+  auto moving = finished_run(0.3, 0.05, 24.2);
+  moving.at_rest = false;
+  CHECK(best_repose_run({finished_run(0.6, 0.05, 23.0), moving, finished_run(0.5, 0.05, 26.0)}) == 0);
+  CHECK(best_repose_run({moving}) == 0);
   const auto msg = testing::error_message<InputError>([] { best_repose_run({}); });
   CHECK_THAT(msg, Catch::Contains("no runs"));
 }

@@ -17,9 +17,7 @@
 #include "propdune/core/error.hpp"
 #include "propdune/io/files.hpp"
 
-#ifndef PROPDUNE_GIT_COMMIT
-#define PROPDUNE_GIT_COMMIT "unknown"
-#endif
+#include "propdune_git_commit.hpp" // generated at build time (cmake/GitCommit.cmake): PROPDUNE_GIT_COMMIT
 
 namespace propdune::calib {
 

@@ -2,10 +2,12 @@
 // pairs, each finished run saved at once, the table and the best pair against the lab's angle.
 #include "propdune/calib/repose_sweep.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <system_error>
 
 #include <fmt/format.h>
@@ -110,10 +112,15 @@ double repose_difference_pct(double angle_deg, double measured_deg) {
 
 std::size_t best_repose_run(const std::vector<ReposeSweepRun>& runs, double measured_deg) {
   if (runs.empty()) throw InputError("repose sweep: no runs to choose the best pair from");
-  std::size_t best = 0;
-  for (std::size_t k = 0; k < runs.size(); ++k)
-    if (std::abs(runs[k].angle_eq5_deg - measured_deg) < std::abs(runs[best].angle_eq5_deg - measured_deg)) best = k;
-  return best;
+  // A pile still moving has no angle of repose: it is the best only when no run came to rest.
+  const bool any_at_rest = std::any_of(runs.begin(), runs.end(), [](const ReposeSweepRun& r) { return r.at_rest; });
+  std::optional<std::size_t> best;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    if (any_at_rest && !runs[k].at_rest) continue;
+    if (!best || std::abs(runs[k].angle_eq5_deg - measured_deg) < std::abs(runs[*best].angle_eq5_deg - measured_deg))
+      best = k;
+  }
+  return *best;
 }
 
 std::string repose_run_tag(double mu_s, double mu_r) { return fmt::format("mu_s_{:.4g}_mu_r_{:.4g}", mu_s, mu_r); }

@@ -70,8 +70,8 @@ struct ReposeSweepRun {
 /// The seed's percent difference, (measured - simulated) / measured * 100: positive when the
 /// simulated pile is flatter than the lab's.
 double repose_difference_pct(double angle_deg, double measured_deg = seed_measured_repose_angle_deg);
-/// Index of the run whose Eq. 5 angle is closest to `measured_deg` (the first of equals).
-/// InputError when `runs` is empty.
+/// Index of the run whose Eq. 5 angle is closest to `measured_deg` (the first of equals), among
+/// the runs at rest where there is one. InputError when `runs` is empty.
 std::size_t best_repose_run(const std::vector<ReposeSweepRun>& runs,
                             double measured_deg = seed_measured_repose_angle_deg);
 
