@@ -24,6 +24,16 @@ double friction_factor(const closures::ClosureSet& set, double mu_s, double mu_r
   return mu_m > mu_d ? std::sqrt(mu_m - mu_d) / (mu_m * mu_m) : 0.0;
 }
 
+/// The rest of Eq. 27's u*-independent part, rho_f^2 / (2 rho_w^2 eps g) / sqrt(c d g) (s^3/m^2 with
+/// K_c = 1 and F(mu) taken out): what sets q at given u* and F across grains and fluids. Dividing it
+/// out lets runs of several grain sizes and densities enter one fit of n and m.
+double grain_factor(const closures::ClosureSet& set, const Case& c) {
+  closures::CreepParams p = set.creep_params(c);
+  p.K_c = 1.0;
+  return closures::creep_coefficient(p) /
+         friction_factor(set, c.contacts.pp_static_friction, c.contacts.pp_rolling_friction);
+}
+
 } // namespace
 
 Eq27Check check_eq27(const std::vector<Case>& cases, const std::vector<BedloadResult>& runs,
@@ -59,7 +69,7 @@ Eq27Check check_eq27(const std::vector<Case>& cases, const std::vector<BedloadRe
   const std::size_t p = out.friction_varied ? 3 : 2, n = use.size();
   if (n <= p) return out;
 
-  // ln q = ln A + n ln u* [+ m ln F], weighted by 1 / var(ln q).
+  // ln (q / G) = ln A + n ln u* [+ m ln F], G the grain factor, weighted by 1 / var(ln q).
   gsl_matrix* X = gsl_matrix_alloc(n, p);
   gsl_vector *y = gsl_vector_alloc(n), *w = gsl_vector_alloc(n), *c = gsl_vector_alloc(p);
   gsl_matrix* cov = gsl_matrix_alloc(p, p);
@@ -69,7 +79,7 @@ Eq27Check check_eq27(const std::vector<Case>& cases, const std::vector<BedloadRe
     gsl_matrix_set(X, k, 0, 1.0);
     gsl_matrix_set(X, k, 1, std::log(row.u_star));
     if (p == 3) gsl_matrix_set(X, k, 2, std::log(friction_factor(set, row.mu_s, row.mu_r)));
-    gsl_vector_set(y, k, std::log(row.flux));
+    gsl_vector_set(y, k, std::log(row.flux / grain_factor(set, cases[use[k]])));
     const double rel = row.flux_stderr / row.flux;
     gsl_vector_set(w, k, 1.0 / (rel * rel + out.relative_floor * out.relative_floor));
   }

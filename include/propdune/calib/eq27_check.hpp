@@ -2,8 +2,10 @@
 // The seed's Eq. 27 tested against the bedload cell (docs/design.md section 6). Eq. 27, the creep
 // law the seed takes from aeolian creep, reads
 //   q = K_c rho_f^2 / (2 rho_w^2 eps g mu_m^2) sqrt((mu_m - mu_d) / (c d g)) u*^4,
-// so at fixed grains and fluid log q = log A + n log u* + m log F(mu) with n = 4, m = 1 and
-// F = sqrt(mu_m - mu_d) / mu_m^2, mu_m = s_m mu_s and mu_d = s_d mu_r (the closure set's mapping).
+// so log (q / G) = log A + n log u* + m log F(mu) with n = 4, m = 1, A = K_c,
+// F = sqrt(mu_m - mu_d) / mu_m^2, mu_m = s_m mu_s and mu_d = s_d mu_r (the closure set's mapping),
+// and G = rho_f^2 / (2 rho_w^2 eps g sqrt(c d g)) the law's own grain and fluid factor (divided
+// out, so runs of several grains and fluids enter one fit).
 // The check fits n and m (and A) to the cell's transporting runs by weighted linear least squares
 // in the logarithms (GSL gsl_multifit_wlinear, weights from the flux's standard errors with a
 // relative floor), each with its standard error, and lists every run beside Eq. 27's flux at the
@@ -34,7 +36,7 @@ struct Eq27Check {
   bool friction_varied = false;   // more than one value of F(mu) among the fitted runs: m is fitted
   double exponent = 0, exponent_stderr = 0; // n of q ~ u*^n (Eq. 27: 4)
   double friction_power = 0, friction_power_stderr = 0; // m of q ~ F(mu)^m (Eq. 27: 1)
-  double log_prefactor = 0;      // ln A
+  double log_prefactor = 0;      // ln A (Eq. 27: ln K_c)
   double rms_log_residual = 0;   // of ln q
   double median_ratio = 0;       // median of q_cell / q_Eq27 over the fitted runs (0: the set's Eq. 27 gives none)
   double relative_floor = 0.05;  // of the flux, in quadrature with its standard error
