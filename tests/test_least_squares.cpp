@@ -134,3 +134,21 @@ TEST_CASE("least squares: ill-posed problems are refused by name", "[calib][fit]
   pr.model = [](const std::vector<double>& p, std::size_t) { return p[0] + p[1]; }; // b not separable
   CHECK_THROWS_AS(calib::fit_least_squares(pr), SolverError);
 }
+
+TEST_CASE("least squares: a held-out zero is measured against its scale, not itself", "[calib][fit]") {
+  const std::vector<double> truth{8.0, 0.047, 1.5};
+  const auto s = synthetic(truth, 0.02, 5);
+  auto pr = problem(s, true);
+  pr.observed[2] = 1e-12; // held out (i % 5 == 2): a run without transport, a flux at rounding level
+  const auto bare = calib::fit_with_hold_out(pr, calib::HoldOut{5, 2});
+  CHECK(bare.held_max_relative > 1e6); // relative to its own noise: meaningless
+  pr.scale.resize(pr.observed.size());
+  for (std::size_t i = 0; i < pr.scale.size(); ++i) pr.scale[i] = std::max(std::abs(pr.observed[i]), 1e-3);
+  const auto scaled = calib::fit_with_hold_out(pr, calib::HoldOut{5, 2});
+  CHECK(scaled.fit.value == bare.fit.value); // the scale enters the report, not the fit
+  const double r2 = std::abs(pr.observed[2] - pr.model(scaled.fit.value, 2));
+  CHECK(scaled.held_max_relative >= r2 / 1e-3 * (1 - 1e-12));
+  CHECK(scaled.held_max_relative < std::max(r2 / 1e-3, 0.07) * (1 + 1e-12));
+  pr.scale[0] = 0;
+  CHECK_THROWS_WITH(calib::fit_with_hold_out(pr, calib::HoldOut{5, 2}), Catch::Contains("relative-error scale of point 0"));
+}

@@ -345,6 +345,7 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     const double floor_abs = opt.no_transport_flux_star * sqrt_rgd3(o);
     const double s = std::max(std::hypot(r.flux_stderr, opt.relative_floor * r.flux), floor_abs);
     pr.observed.push_back(r.flux);
+    pr.scale.push_back(std::max(std::abs(r.flux), floor_abs)); // a cell without transport: its q at q*_0
     sigma.push_back(s);
   }
   pr.sigma = sigma;
@@ -406,8 +407,7 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     for (std::size_t i : hf.held) {
       const double r = cells[i].r.flux - predict_cell(cells[i].c, cells[i].r, base).flux;
       held2 += r * r;
-      if (cells[i].r.flux != 0)
-        out.base_error.hold_out_max_relative = std::max(out.base_error.hold_out_max_relative, std::abs(r / cells[i].r.flux));
+      out.base_error.hold_out_max_relative = std::max(out.base_error.hold_out_max_relative, std::abs(r) / pr.scale[i]);
     }
     if (!hf.kept.empty()) out.base_error.rms = std::sqrt(sum2 / static_cast<double>(hf.kept.size()));
     if (!hf.kept.empty()) out.base_error.chi2_per_point = chi2 / static_cast<double>(hf.kept.size());

@@ -45,6 +45,8 @@ void check_problem(const LeastSquaresProblem& pr) {
                                  n, p));
   if (!pr.sigma.empty() && pr.sigma.size() != n)
     throw InputError(fmt::format("least squares: {} standard errors for {} points", pr.sigma.size(), n));
+  if (!pr.scale.empty() && pr.scale.size() != n)
+    throw InputError(fmt::format("least squares: {} relative-error scales for {} points", pr.scale.size(), n));
   for (std::size_t j = 0; j < p; ++j)
     if (!std::isfinite(pr.initial[j]))
       throw InputError(fmt::format("least squares: the start of {} is {}", pr.names[j], pr.initial[j]));
@@ -53,6 +55,9 @@ void check_problem(const LeastSquaresProblem& pr) {
     if (!pr.sigma.empty() && !(pr.sigma[i] > 0 && std::isfinite(pr.sigma[i])))
       throw InputError(fmt::format("least squares: the standard error of point {} is {}; it must be positive", i,
                                    pr.sigma[i]));
+    if (!pr.scale.empty() && !(pr.scale[i] > 0 && std::isfinite(pr.scale[i])))
+      throw InputError(fmt::format("least squares: the relative-error scale of point {} is {}; it must be positive",
+                                   i, pr.scale[i]));
   }
 }
 
@@ -134,6 +139,7 @@ HoldOutFit fit_with_hold_out(const LeastSquaresProblem& pr, const HoldOut& split
   LeastSquaresProblem sub = pr;
   sub.observed.clear();
   sub.sigma.clear();
+  sub.scale.clear(); // the held-out points' alone
   for (std::size_t i : kept) {
     sub.observed.push_back(pr.observed[i]);
     if (!pr.sigma.empty()) sub.sigma.push_back(pr.sigma[i]);
@@ -145,7 +151,8 @@ HoldOutFit fit_with_hold_out(const LeastSquaresProblem& pr, const HoldOut& split
     const double r = pr.observed[i] - pr.model(out.fit.value, i);
     out.held_residual.push_back(r);
     sum2 += r * r;
-    if (pr.observed[i] != 0) out.held_max_relative = std::max(out.held_max_relative, std::abs(r / pr.observed[i]));
+    const double scale = pr.scale.empty() ? std::abs(pr.observed[i]) : pr.scale[i];
+    if (scale > 0) out.held_max_relative = std::max(out.held_max_relative, std::abs(r) / scale);
   }
   if (!out.held.empty()) out.held_rms = std::sqrt(sum2 / static_cast<double>(out.held.size()));
   return out;

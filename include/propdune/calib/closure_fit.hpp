@@ -188,6 +188,8 @@ struct ClosureFit {
   double chi2 = 0, chi2_per_dof = 0;
   std::size_t dof = 0;
   int iterations = 0;
+  /// On the runs held out: the rms error, and the largest |q - q_pred| / max(|q|, q*_0 sqrt(R g d^3))
+  /// (q*_0 = no_transport_flux_star: a cell without transport is measured at the flux that counts as none).
   double hold_out_rms = 0, hold_out_max_relative = 0;
   std::vector<std::string> fitted_ids, held_ids, excluded_ids;
   double static_base_diameters = 0; // the validity rule's s (0: none)

@@ -21,6 +21,9 @@ struct LeastSquaresProblem {
   std::function<double(const std::vector<double>& p, std::size_t i)> model;
   std::vector<double> observed;    // y_i
   std::vector<double> sigma{};     // standard errors of y_i (> 0); empty: unknown, equal
+  /// What a held-out point's relative error is measured against (> 0): a floor under |y_i| where
+  /// y_i may be zero or noise (a cell without transport); empty: |y_i|, zeros skipped.
+  std::vector<double> scale{};
   int max_iterations = 200;
 };
 
@@ -54,7 +57,7 @@ struct HoldOutFit {
   std::vector<std::size_t> held;       // indices held out
   std::vector<double> held_residual;   // y_i - f_i on them
   double held_rms = 0;                 // their root mean square
-  double held_max_relative = 0;        // max |y_i - f_i| / |y_i| on them (y_i != 0)
+  double held_max_relative = 0;        // max |y_i - f_i| / scale_i on them (scale_i = |y_i| by default, y_i != 0)
 };
 
 /// Fits on the points `split` keeps and evaluates the model on the ones it holds out. Points with
