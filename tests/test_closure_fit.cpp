@@ -631,7 +631,13 @@ TEST_CASE("closure matrix: the product, then the explicit runs, read into checke
 TEST_CASE("closure matrix: the example matrices read", "[closurefit]") {
   const fs::path dir = fs::path(PROPDUNE_SOURCE_DIR) / "validation" / "bedload";
   const auto full = calib::read_closure_matrix(dir / "matrix.toml");
-  CHECK(full.runs.size() == 38);
+  REQUIRE(full.runs.size() == 51);
+  // The families beyond the seed's grain: their runs carry the grain and the aperture they name.
+  CHECK(full.runs[38].c.proppant.density == Approx(2650));
+  CHECK(full.runs[38].c.proppant.diameter() == Approx(0.7e-3));
+  CHECK(full.runs[38].c.slot.aperture == Approx(3e-3));
+  CHECK(full.runs[47].c.slot.aperture == Approx(12e-3));
+  CHECK(full.runs[47].c.proppant.diameter() == Approx(1.4e-3));
   CHECK(full.report_cases.size() == 3); // seed Table 8 cases 1-3
   CHECK(full.free.size() == 2);
   REQUIRE(full.fixed.size() == 1);
