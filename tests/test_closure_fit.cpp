@@ -631,7 +631,7 @@ TEST_CASE("closure matrix: the product, then the explicit runs, read into checke
 TEST_CASE("closure matrix: the example matrices read", "[closurefit]") {
   const fs::path dir = fs::path(PROPDUNE_SOURCE_DIR) / "validation" / "bedload";
   const auto full = calib::read_closure_matrix(dir / "matrix.toml");
-  REQUIRE(full.runs.size() == 51);
+  REQUIRE(full.runs.size() == 55);
   // The families beyond the seed's grain: their runs carry the grain and the aperture they name.
   CHECK(full.runs[38].c.proppant.density == Approx(2650));
   CHECK(full.runs[38].c.proppant.diameter() == Approx(0.7e-3));
