@@ -195,6 +195,34 @@ TEST_CASE("closure fit: the ROM's coefficients recovered from cells of its own l
   CHECK(fit.range.rom_shields.max > 0.5);
 }
 
+TEST_CASE("closure fit: a held-out cell without transport is scored at the no-transport flux", "[closurefit]") {
+  // Held out every 7th from 3: cells 3, 10, 17. Cell 3's flux set to 0 (the cell carried nothing)
+  // where the ROM predicts transport: its relative error is |q_pred| / (q*_0 sqrt(R g d^3)), for
+  // the fit and for the base set alike (not |q_pred| / 0, nor skipped).
+  const auto truth = truth_set();
+  auto cells = synthetic_cells(truth, 7);
+  auto o = synthetic_options();
+  o.hold_out = calib::HoldOut{7, 3};
+  cells[3].r.flux = cells[3].r.flux_star = 0;
+  const auto base = closures::load_closure_set("default");
+  const auto fit = calib::fit_closures(base, cells, o);
+  REQUIRE(fit.held_ids.size() == 3);
+  const double d = cells[3].c.proppant.diameter(), R = cells[3].c.proppant.density / cells[3].c.fluid.density - 1;
+  const double floor = o.no_transport_flux_star * std::sqrt(R * cells[3].c.numerics.gravity * d * d * d);
+  auto largest = [&](const closures::ClosureSet& set) {
+    double m = 0;
+    for (std::size_t i : {3u, 10u, 17u}) {
+      const double q = cells[i].r.flux, r = q - calib::predict_cell(cells[i].c, cells[i].r, set).flux;
+      m = std::max(m, std::abs(r) / std::max(std::abs(q), floor));
+    }
+    return m;
+  };
+  REQUIRE(fit.rows[3].predicted > 10 * floor); // the ROM transports there: the zero's error is large
+  CHECK(fit.hold_out_max_relative == Approx(largest(fit.set)).epsilon(1e-9));
+  CHECK(fit.hold_out_max_relative >= fit.rows[3].predicted / floor * (1 - 1e-9));
+  CHECK(fit.base_error.hold_out_max_relative == Approx(largest(base)).epsilon(1e-9));
+}
+
 TEST_CASE("closure fit: the 68 % intervals cover the truth in 55-80 % of noise seeds", "[closurefit]") {
   const auto truth = truth_set();
   const auto base = closures::load_closure_set("default");
@@ -638,6 +666,13 @@ TEST_CASE("closure matrix: the example matrices read", "[closurefit]") {
   CHECK(full.runs[38].c.slot.aperture == Approx(3e-3));
   CHECK(full.runs[47].c.slot.aperture == Approx(12e-3));
   CHECK(full.runs[47].c.proppant.diameter() == Approx(1.4e-3));
+  // The swapped densities: the small grain at the ceramic's, the seed's grain at the sand's.
+  CHECK(full.runs[51].c.proppant.diameter() == Approx(0.7e-3));
+  CHECK(full.runs[51].c.proppant.density == Approx(3223));
+  CHECK(full.runs[51].c.slot.aperture == Approx(3e-3));
+  CHECK(full.runs[53].c.proppant.diameter() == Approx(1.4e-3));
+  CHECK(full.runs[53].c.proppant.density == Approx(2650));
+  CHECK(full.runs[53].c.slot.aperture == Approx(6e-3));
   CHECK(full.report_cases.size() == 3); // seed Table 8 cases 1-3
   CHECK(full.free.size() == 2);
   REQUIRE(full.fixed.size() == 1);

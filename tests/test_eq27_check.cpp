@@ -1,6 +1,7 @@
 // The Eq. 27 check (calib/eq27_check.hpp) recovers the exponents of synthetic cells: Eq. 27's own
 // u*^4 F(mu) with noise, and a u*^3 law without friction dependence.
 #include "propdune/calib/eq27_check.hpp"
+#include "propdune/calib/closure_fit.hpp"
 #include "propdune/closures/closure_set.hpp"
 #include "propdune/core/proppant_size.hpp"
 
@@ -84,8 +85,10 @@ TEST_CASE("Eq. 27 check: a u*^3 law with no friction dependence is told apart", 
 
 TEST_CASE("Eq. 27 check: runs of two grains enter one fit through the law's grain factor", "[eq27]") {
   // The sand's cells sit at lower u* (its threshold is lower): were the law's d^-1/2 and 1/rho_w^2
-  // not divided out, the grain's factor (2.4x) would load on the u* exponent.
-  const auto set = closures::load_closure_set("default");
+  // not divided out, the grain's factor ((2223/1650)^2 sqrt 2 = 2.57x) would load on the u*
+  // exponent. The set's K_c is 3, not 1, so the fitted prefactor must come out as ln 3.
+  auto set = closures::load_closure_set("default");
+  calib::set_coefficient(set, calib::kFitCreepK, 3.0);
   const auto law = [](double u, const Case& c, const closures::ClosureSet& cs) {
     return closures::creep_flux(u, cs.creep_params(c));
   };
@@ -99,6 +102,16 @@ TEST_CASE("Eq. 27 check: runs of two grains enter one fit through the law's grai
   CHECK(e.fitted == 36);
   CHECK(std::abs(e.exponent - 4) < 3 * e.exponent_stderr);
   CHECK(std::abs(e.friction_power - 1) < 3 * e.friction_power_stderr);
-  CHECK(std::abs(e.log_prefactor - std::log(set.creep_params(s.cases[0]).K_c)) < 0.05); // A = K_c
+  REQUIRE(set.creep_params(s.cases[0]).K_c == 3.0);
+  CHECK(std::abs(e.log_prefactor - std::log(3.0)) < 0.05); // A = K_c
   CHECK(e.rms_log_residual < 0.05); // one law through both grains: the noise alone
+}
+
+TEST_CASE("Eq. 27 check: a run whose grain factor is not defined is named, not fitted as NaN", "[eq27]") {
+  const auto set = closures::load_closure_set("default");
+  const auto law = [](double u, const Case&, const closures::ClosureSet&) { return 0.5 * u * u * u; };
+  auto s = synthetic(set, law, 3);
+  s.cases[4].proppant.density = 900; // lighter than the fluid: no submerged weight for Eq. 27's layer
+  CHECK_THROWS_WITH(calib::check_eq27(s.cases, s.runs, s.ids, set),
+                    Catch::Contains("run 4") && Catch::Contains("grain and fluid factor"));
 }

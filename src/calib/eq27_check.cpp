@@ -58,6 +58,14 @@ Eq27Check check_eq27(const std::vector<Case>& cases, const std::vector<BedloadRe
     // not defined), and Eq. 27 defined (mu_m > mu_d).
     row.transporting = r.flux_star > out.min_flux_star && r.u_star > 0 && r.gap >= r.grain_diameter &&
                        friction_factor(set, row.mu_s, row.mu_r) > 0;
+    if (row.transporting) {
+      const double G = grain_factor(set, cases[i]);
+      if (!(G > 0 && std::isfinite(G)))
+        throw InputError(fmt::format("Eq. 27 check: run {}: the law's grain and fluid factor is {} (fluid density "
+                                     "{} kg/m3, grain density {} kg/m3, diameter {} m): allowed a finite value > 0",
+                                     printable(row.id), G, cases[i].fluid.density, cases[i].proppant.density,
+                                     cases[i].proppant.diameter()));
+    }
     if (row.transporting) use.push_back(i);
     out.rows.push_back(row);
   }

@@ -139,7 +139,7 @@ HoldOutFit fit_with_hold_out(const LeastSquaresProblem& pr, const HoldOut& split
   LeastSquaresProblem sub = pr;
   sub.observed.clear();
   sub.sigma.clear();
-  sub.scale.clear(); // the held-out points' alone
+  sub.scale.clear(); // the sub-fit uses no scale: only the held-out points below read pr.scale
   for (std::size_t i : kept) {
     sub.observed.push_back(pr.observed[i]);
     if (!pr.sigma.empty()) sub.sigma.push_back(pr.sigma[i]);
