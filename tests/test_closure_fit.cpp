@@ -221,6 +221,8 @@ TEST_CASE("closure fit: a held-out cell without transport is scored at the no-tr
   CHECK(fit.hold_out_max_relative == Approx(largest(fit.set)).epsilon(1e-9));
   CHECK(fit.hold_out_max_relative >= fit.rows[3].predicted / floor * (1 - 1e-9));
   CHECK(fit.base_error.hold_out_max_relative == Approx(largest(base)).epsilon(1e-9));
+  CHECK(fit.hold_out_worst_id == cells[3].id); // named in the report: the zero-flux run
+  CHECK(fit.base_error.hold_out_worst_id == cells[3].id);
 }
 
 TEST_CASE("closure fit: the 68 % intervals cover the truth in 55-80 % of noise seeds", "[closurefit]") {

@@ -391,6 +391,9 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
   out.iterations = f.iterations;
   out.hold_out_rms = hf.held_rms;
   out.hold_out_max_relative = hf.held_max_relative;
+  for (std::size_t k = 0; k < hf.held.size(); ++k) // the run behind the largest relative error
+    if (std::abs(hf.held_residual[k]) / pr.scale[hf.held[k]] == hf.held_max_relative)
+      out.hold_out_worst_id = cells[hf.held[k]].id;
   for (std::size_t i : hf.kept) out.fitted_ids.push_back(cells[i].id);
   for (std::size_t i : hf.held) out.held_ids.push_back(cells[i].id);
   for (std::size_t i = 0; i < cells.size(); ++i)
@@ -407,7 +410,10 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
     for (std::size_t i : hf.held) {
       const double r = cells[i].r.flux - predict_cell(cells[i].c, cells[i].r, base).flux;
       held2 += r * r;
-      out.base_error.hold_out_max_relative = std::max(out.base_error.hold_out_max_relative, std::abs(r) / pr.scale[i]);
+      if (std::abs(r) / pr.scale[i] >= out.base_error.hold_out_max_relative) {
+        out.base_error.hold_out_max_relative = std::abs(r) / pr.scale[i];
+        out.base_error.hold_out_worst_id = cells[i].id;
+      }
     }
     if (!hf.kept.empty()) out.base_error.rms = std::sqrt(sum2 / static_cast<double>(hf.kept.size()));
     if (!hf.kept.empty()) out.base_error.chi2_per_point = chi2 / static_cast<double>(hf.kept.size());
@@ -668,13 +674,15 @@ json closure_fit_json(const ClosureFit& fit) {
             {"iterations", fit.iterations},
             {"hold_out_rms_m2_per_s", fit.hold_out_rms},
             {"hold_out_max_relative", fit.hold_out_max_relative},
+            {"hold_out_worst_id", fit.hold_out_worst_id},
             {"fitted_ids", fit.fitted_ids},
             {"held_out_ids", fit.held_ids},
             {"validity", {{"static_base_diameters", fit.static_base_diameters}, {"excluded_ids", fit.excluded_ids}}},
             {"base_set_error", {{"rms_residual_m2_per_s", fit.base_error.rms},
                                 {"chi2_per_run", fit.base_error.chi2_per_point},
                                 {"hold_out_rms_m2_per_s", fit.base_error.hold_out_rms},
-                                {"hold_out_max_relative", fit.base_error.hold_out_max_relative}}},
+                                {"hold_out_max_relative", fit.base_error.hold_out_max_relative},
+                                {"hold_out_worst_id", fit.base_error.hold_out_worst_id}}},
             {"runs", rows}};
   if (fit.repose)
     j["repose"] = {{"a0_deg", fit.repose->a0},       {"a1_deg", fit.repose->a1},       {"a2_deg", fit.repose->a2},

@@ -102,13 +102,14 @@ int cmd_closures(const CalibrateOptions& o) {
              f.chi2_per_dof, f.dof);
   if (f.held_ids.empty()) fmt::print("hold-out: none (hold_out_every = 0): no error on unseen runs\n");
   else
-    fmt::print("hold-out ({} runs, not fitted): rms error {:.3g} m^2/s, max relative error {:.3g}\n", f.held_ids.size(),
-               f.hold_out_rms, f.hold_out_max_relative);
+    fmt::print("hold-out ({} runs, not fitted): rms error {:.3g} m^2/s, max relative error {:.3g} (run {})\n",
+               f.held_ids.size(), f.hold_out_rms, f.hold_out_max_relative, printable(f.hold_out_worst_id));
   fmt::print("the base set '{}' as it stands on the same runs: rms residual {:.3g} m^2/s, chi2 per run {:.3g} (it fits "
-             "nothing; the fit's chi2 per run: {:.3g}); hold-out rms {:.3g} m^2/s, max relative {:.3g}\n",
+             "nothing; the fit's chi2 per run: {:.3g}); hold-out rms {:.3g} m^2/s, max relative {:.3g}{}\n",
              printable(f.base_set), f.base_error.rms, f.base_error.chi2_per_point,
              f.fitted_ids.empty() ? 0.0 : f.chi2 / static_cast<double>(f.fitted_ids.size()), f.base_error.hold_out_rms,
-             f.base_error.hold_out_max_relative);
+             f.base_error.hold_out_max_relative,
+             f.base_error.hold_out_worst_id.empty() ? "" : fmt::format(" (run {})", printable(f.base_error.hold_out_worst_id)));
   print_friction_check(f);
   const auto& e = cal.eq27;
   fmt::print("\nseed Eq. 27 against the cells ({} transporting runs; eq27.csv, eq27.svg): q ~ u*^n with n = {:.3g} +- "

@@ -191,6 +191,7 @@ struct ClosureFit {
   /// On the runs held out: the rms error, and the largest |q - q_pred| / max(|q|, q*_0 sqrt(R g d^3))
   /// (q*_0 = no_transport_flux_star: a cell without transport is measured at the flux that counts as none).
   double hold_out_rms = 0, hold_out_max_relative = 0;
+  std::string hold_out_worst_id; // the held-out run of the largest relative error ("" with none held out)
   std::vector<std::string> fitted_ids, held_ids, excluded_ids;
   double static_base_diameters = 0; // the validity rule's s (0: none)
   std::vector<std::pair<std::string, double>> fixed; // held at these values (written into the set)
@@ -200,6 +201,7 @@ struct ClosureFit {
   struct BaseSetError {
     double rms = 0, chi2_per_point = 0;                // on the runs fitted: chi2 / runs (it fits nothing)
     double hold_out_rms = 0, hold_out_max_relative = 0; // on the runs held out
+    std::string hold_out_worst_id;                       // the run of that largest error
   } base_error;
   double relative_floor = 0, no_transport_flux_star = 0;
 };
