@@ -149,6 +149,7 @@ TEST_CASE("least squares: a held-out zero is measured against its scale, not its
   const double r2 = std::abs(pr.observed[2] - pr.model(scaled.fit.value, 2));
   CHECK(scaled.held_max_relative >= r2 / 1e-3 * (1 - 1e-12));
   CHECK(scaled.held_max_relative < std::max(r2 / 1e-3, 0.07) * (1 + 1e-12));
+  CHECK(scaled.held_worst == 2); // the zero's error is the largest, and it is named
   pr.scale[0] = 0;
   CHECK_THROWS_WITH(calib::fit_with_hold_out(pr, calib::HoldOut{5, 2}), Catch::Contains("relative-error scale of point 0"));
 }

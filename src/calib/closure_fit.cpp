@@ -391,9 +391,7 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
   out.iterations = f.iterations;
   out.hold_out_rms = hf.held_rms;
   out.hold_out_max_relative = hf.held_max_relative;
-  for (std::size_t k = 0; k < hf.held.size(); ++k) // the run behind the largest relative error
-    if (std::abs(hf.held_residual[k]) / pr.scale[hf.held[k]] == hf.held_max_relative)
-      out.hold_out_worst_id = cells[hf.held[k]].id;
+  if (!hf.held.empty()) out.hold_out_worst_id = cells[hf.held_worst].id;
   for (std::size_t i : hf.kept) out.fitted_ids.push_back(cells[i].id);
   for (std::size_t i : hf.held) out.held_ids.push_back(cells[i].id);
   for (std::size_t i = 0; i < cells.size(); ++i)

@@ -42,6 +42,7 @@ Eq27Check check_eq27(const std::vector<Case>& cases, const std::vector<BedloadRe
     throw InputError(fmt::format("Eq. 27 check: {} cases, {} runs and {} ids", cases.size(), runs.size(), ids.size()));
   Eq27Check out;
   std::vector<std::size_t> use;
+  std::vector<double> factor; // the grain factor G of each run in use
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const auto& r = runs[i];
     Eq27Row row;
@@ -65,8 +66,9 @@ Eq27Check check_eq27(const std::vector<Case>& cases, const std::vector<BedloadRe
                                      "{} kg/m3, grain density {} kg/m3, diameter {} m): allowed a finite value > 0",
                                      printable(row.id), G, cases[i].fluid.density, cases[i].proppant.density,
                                      cases[i].proppant.diameter()));
+      use.push_back(i);
+      factor.push_back(G);
     }
-    if (row.transporting) use.push_back(i);
     out.rows.push_back(row);
   }
   out.fitted = use.size();
@@ -87,7 +89,7 @@ Eq27Check check_eq27(const std::vector<Case>& cases, const std::vector<BedloadRe
     gsl_matrix_set(X, k, 0, 1.0);
     gsl_matrix_set(X, k, 1, std::log(row.u_star));
     if (p == 3) gsl_matrix_set(X, k, 2, std::log(friction_factor(set, row.mu_s, row.mu_r)));
-    gsl_vector_set(y, k, std::log(row.flux / grain_factor(set, cases[use[k]])));
+    gsl_vector_set(y, k, std::log(row.flux / factor[k]));
     const double rel = row.flux_stderr / row.flux;
     gsl_vector_set(w, k, 1.0 / (rel * rel + out.relative_floor * out.relative_floor));
   }

@@ -152,7 +152,10 @@ HoldOutFit fit_with_hold_out(const LeastSquaresProblem& pr, const HoldOut& split
     out.held_residual.push_back(r);
     sum2 += r * r;
     const double scale = pr.scale.empty() ? std::abs(pr.observed[i]) : pr.scale[i];
-    if (scale > 0) out.held_max_relative = std::max(out.held_max_relative, std::abs(r) / scale);
+    if (scale > 0 && std::abs(r) / scale >= out.held_max_relative) {
+      out.held_max_relative = std::abs(r) / scale;
+      out.held_worst = i;
+    }
   }
   if (!out.held.empty()) out.held_rms = std::sqrt(sum2 / static_cast<double>(out.held.size()));
   return out;

@@ -58,6 +58,7 @@ struct HoldOutFit {
   std::vector<double> held_residual;   // y_i - f_i on them
   double held_rms = 0;                 // their root mean square
   double held_max_relative = 0;        // max |y_i - f_i| / scale_i on them (scale_i = |y_i| by default, y_i != 0)
+  std::size_t held_worst = 0;          // the index (into the problem's points) of that largest error; 0 if none
 };
 
 /// Fits on the points `split` keeps and evaluates the model on the ones it holds out. Points with
