@@ -443,6 +443,35 @@ TEST_CASE("cfd: [[perforation]] tables need a [slot]", "[cfd][perforations]") {
                     Catch::Contains("perforation") && Catch::Contains("need a [slot]"));
 }
 
+TEST_CASE("cfd: the grain flux of a bed moving at u is phi u h, split at the surface + band", "[cfd][slot][flux]") {
+  // A simple cubic lattice of grains of diameter d, 4 layers deep over [0, L) x [0, W), moving
+  // at u_b, and two loose grains moving at u_s: one inside the band above the surface, one above it.
+  const double d = 1e-3, W = 6 * d, L = 8 * d, H = 20 * d, bin = 2 * d, layer = d, packing = 0.6;
+  const double u_b = 0.05, u_s = 0.7, band = 3 * d;
+  dem::System g = grains(1e-5);
+  for (double x = d / 2; x < L; x += d)
+    for (double y = d / 2; y < W; y += d)
+      for (double z = d / 2; z < 4 * d; z += d) g.add_particle(Vec3(x, y, z), Vec3(u_b, 0, 0), d / 2, 0);
+  g.add_particle(Vec3(0.5 * d, 0.5 * W, 4 * d + 2 * d), Vec3(u_s, 0, 0), d / 2, 0);  // bin 0, in the band
+  g.add_particle(Vec3(2.5 * d, 0.5 * W, 4 * d + 4 * d), Vec3(u_s, 0, 0), d / 2, 0);  // bin 1, above it
+  g.add_particle(Vec3(L + d, 0.5 * W, 2 * d), Vec3(u_s, 0, 0), d / 2, 0);            // past the end: not counted
+  const auto bed = cfd::bed_columns(g.particles(), L, H, W, bin, layer, packing);
+  REQUIRE(bed.surface.size() == 4);
+  const double phi = std::numbers::pi / 6, v = std::numbers::pi * d * d * d / 6;
+  for (std::size_t b = 0; b < 4; ++b) {
+    CHECK(bed.surface[b] == Approx(4 * d).epsilon(1e-12));
+    CHECK(bed.height[b] == Approx(4 * d * phi / packing).epsilon(1e-12)); // min(phi / phi_b, 1) per layer
+  }
+  CHECK(bed.height == cfd::bed_profile(g.particles(), L, H, W, bin, layer, packing));
+  const auto q = cfd::grain_flux_profile(g.particles(), L, W, bin, bed.surface, band);
+  const double q_bed = phi * u_b * 4 * d, q_one = v * u_s / (bin * W);
+  CHECK(q.total[0] == Approx(q_bed + q_one).epsilon(1e-12));
+  CHECK(q.bed[0] == Approx(q_bed + q_one).epsilon(1e-12));
+  CHECK(q.total[1] == Approx(q_bed + q_one).epsilon(1e-12));
+  CHECK(q.bed[1] == Approx(q_bed).epsilon(1e-12));
+  CHECK(q.total[3] == Approx(q_bed).epsilon(1e-12));
+}
+
 TEST_CASE("cfd: a short slot run builds a growing bank, closes the mass balance and leaks nothing",
           "[cfd][slot]") {
   const Case c = slot_case("");
@@ -472,6 +501,26 @@ TEST_CASE("cfd: a short slot run builds a growing bank, closes the mass balance 
   // Placed mass from the profile is the bed only: at most what is in the slot.
   CHECK(last.metrics.placed_mass < last.slot_mass);
   CHECK(last.metrics.placed_mass > 0.5 * last.slot_mass);
+  // The mixture is incompressible: through every section the fluid's and the grains' volume
+  // fluxes add up to the slurry's rate Q / W (the grains' mean over a bin, the fluid's at the
+  // nearest face: within 1 %; 0.5 % measured on the seed's slot), downstream of the inlet box
+  // (3 largest diameters) where grains are placed. The bed layer carries some.
+  const double inlet_box = 3 * c.proppant.sizes.largest_diameter();
+  REQUIRE(r.grain_flux.size() == 6); // one row per output interval
+  const double q_slurry = st.rate / c.slot.aperture;
+  double worst = 0, bed_max = 0;
+  for (const auto& row : r.grain_flux) {
+    REQUIRE(row.total.size() == r.x.size());
+    CHECK(row.t_end - row.t_start == Approx(0.1).epsilon(1e-9));
+    for (std::size_t b = 0; b < r.x.size(); ++b) {
+      if (r.x[b] < inlet_box) continue; // grains are placed there: not a section's flux
+      worst = std::max(worst, std::abs((row.fluid[b] + row.total[b]) / q_slurry - 1));
+      bed_max = std::max(bed_max, row.bed[b]);
+    }
+  }
+  INFO("worst |(fluid + grain flux) / (Q / W) - 1| = " << worst);
+  CHECK(worst < 0.01);
+  CHECK(bed_max > 0);
 }
 
 TEST_CASE("cfd: a killed slot run resumes from its checkpoint and ends as the uninterrupted run", "[cfd][slot]") {

@@ -450,17 +450,15 @@ double SlotFlow::continuity_residual() const {
   return r;
 }
 
-double SlotFlow::inlet_flux() const {
+double SlotFlow::section_flux(int i) const {
   double q = 0;
-  for (int j = 0; j < nz_; ++j) q += eps_u_face(0, j) * u(0, j) * dz_ * s_.aperture;
+  for (int j = 0; j < nz_; ++j) q += eps_u_face(i, j) * u(i, j) * dz_ * s_.aperture;
   return q;
 }
 
-double SlotFlow::outlet_flux() const {
-  double q = 0;
-  for (int j = 0; j < nz_; ++j) q += eps_u_face(nx_, j) * u(nx_, j) * dz_ * s_.aperture;
-  return q;
-}
+double SlotFlow::inlet_flux() const { return section_flux(0); }
+
+double SlotFlow::outlet_flux() const { return section_flux(nx_); }
 
 std::vector<std::vector<double>> SlotFlow::state() const { return {u_, w_, p_, eps_, k_, e_, nut_, inlet_}; }
 

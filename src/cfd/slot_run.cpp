@@ -28,8 +28,8 @@ using dem::Vec3;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-std::vector<double> bed_profile(const dem::Particles& p, double length, double height, double aperture, double bin,
-                                double layer, double packing) {
+BedColumns bed_columns(const dem::Particles& p, double length, double height, double aperture, double bin,
+                       double layer, double packing) {
   const int nb = std::max(1, static_cast<int>(std::ceil(length / bin - 1e-9)));
   const int nl = std::max(1, static_cast<int>(std::ceil(height / layer - 1e-9)));
   std::vector<double> vol(static_cast<std::size_t>(nb * nl), 0.0);
@@ -39,7 +39,8 @@ std::vector<double> bed_profile(const dem::Particles& p, double length, double h
     const int b = std::min(nb - 1, static_cast<int>(x / bin)), l = std::min(nl - 1, static_cast<int>(z / layer));
     vol[static_cast<std::size_t>(b * nl + l)] += 4.0 / 3.0 * std::numbers::pi * std::pow(p.radius[k], 3);
   }
-  std::vector<double> h(static_cast<std::size_t>(nb), 0.0);
+  BedColumns out{std::vector<double>(static_cast<std::size_t>(nb), 0.0),
+                 std::vector<double>(static_cast<std::size_t>(nb), 0.0)};
   for (int b = 0; b < nb; ++b) {
     const double wb = std::min(bin, length - b * bin);
     int top = -1;
@@ -52,9 +53,36 @@ std::vector<double> bed_profile(const dem::Particles& p, double length, double h
       const double lh = std::min(layer, height - l * layer);
       hb += std::min(vol[static_cast<std::size_t>(b * nl + l)] / (wb * lh * aperture) / packing, 1.0) * lh;
     }
-    h[static_cast<std::size_t>(b)] = hb;
+    out.height[static_cast<std::size_t>(b)] = hb;
+    out.surface[static_cast<std::size_t>(b)] = top < 0 ? 0.0 : std::min(height, (top + 1) * layer);
   }
-  return h;
+  return out;
+}
+
+std::vector<double> bed_profile(const dem::Particles& p, double length, double height, double aperture, double bin,
+                                double layer, double packing) {
+  return bed_columns(p, length, height, aperture, bin, layer, packing).height;
+}
+
+GrainFlux grain_flux_profile(const dem::Particles& p, double length, double aperture, double bin,
+                             const std::vector<double>& surface, double band) {
+  const int nb = static_cast<int>(surface.size());
+  GrainFlux out{std::vector<double>(surface.size(), 0.0), std::vector<double>(surface.size(), 0.0)};
+  if (nb == 0) return out;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const double x = p.x[k].x();
+    if (x < 0 || x >= length) continue;
+    const auto b = static_cast<std::size_t>(std::min(nb - 1, static_cast<int>(x / bin)));
+    const double vu = 4.0 / 3.0 * std::numbers::pi * std::pow(p.radius[k], 3) * p.v[k].x();
+    out.total[b] += vu;
+    if (p.x[k].z() < surface[b] + band) out.bed[b] += vu;
+  }
+  for (int b = 0; b < nb; ++b) {
+    const double area = std::min(bin, length - b * bin) * aperture; // the bin's length x the aperture
+    out.total[static_cast<std::size_t>(b)] /= area;
+    out.bed[static_cast<std::size_t>(b)] /= area;
+  }
+  return out;
 }
 
 namespace {
@@ -151,6 +179,9 @@ constexpr double rayleigh_fraction_warning = 0.3;
 constexpr double default_checkpoints_per_run = 10;
 // The profile bins are this many mass-mean diameters wide when cfd.profile_bin is not given.
 constexpr double profile_bin_diameters = 2;
+// The grain flux's bed layer reaches this many mass-mean diameters above the bed surface: the
+// saltation hop height of grains in water, 1.5-3 d (Abbott & Francis 1977; slot_run.hpp).
+constexpr double bedload_band_diameters = 3;
 
 double seconds_since(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
 
@@ -171,6 +202,7 @@ public:
   void exchange_forces();   // forces on the grains from the fluid at t0 (the fluid fraction is the fluid's own)
   void dem_substeps();      // the dt_c / dt_DEM DEM steps under those forces
   void remove_outflow();    // grains past the outlet (flowed out) or out of the slot (leaked)
+  void accumulate_flux();   // this step's grain and fluid fluxes along the slot, into the interval's sums
   void insert();            // the stage's solid volume c Q dt_c as a debt, paid at the inlet box
   void exchange_fraction(); // the grains' volume fraction to the fluid
   void fluid_step();        // one fluid step with the stage's inlet and the grains' drag reaction
@@ -235,6 +267,10 @@ private:
   dem::CaseRecord record_;
   Counters k_;
   std::vector<double> frame_times_;
+  // the output interval's sums of the fluxes per bin (m^2/s, summed over coupling steps)
+  double flux_band_ = 0, flux_t0_ = 0;
+  std::vector<double> flux_total_, flux_bed_, flux_fluid_;
+  long flux_steps_ = 0;
   SlotTimings tm_;
   double next_out_ = 0, next_ck_ = 0;
   long n_steps_ = 0, step_ = 0;
@@ -389,6 +425,11 @@ void SlotRun::set_up_outputs() {
   layer_ = sz_.mass_mean();
   const int nbins = static_cast<int>(std::ceil(L_ / bin_ - 1e-9));
   for (int b = 0; b < nbins; ++b) res_.x.push_back(std::min((b + 0.5) * bin_, 0.5 * (b * bin_ + L_)));
+  flux_band_ = bedload_band_diameters * sz_.mass_mean();
+  res_.grain_flux_band = flux_band_;
+  flux_total_.assign(res_.x.size(), 0.0);
+  flux_bed_.assign(res_.x.size(), 0.0);
+  flux_fluid_.assign(res_.x.size(), 0.0);
   files_ = !opt_.out_dir.empty();
   ck_file_ = opt_.out_dir / "checkpoint.bin";
   summary_file_ = opt_.out_dir / "slot_summary.json";
@@ -435,6 +476,20 @@ bool SlotRun::resume() {
     res_.samples.assign(n_samples, {});
     for (auto& q : res_.samples) get(in, q);
     in.vec(frame_times_);
+    in.vec(flux_total_);
+    in.vec(flux_bed_);
+    in.vec(flux_fluid_);
+    flux_t0_ = in.pod<double>();
+    flux_steps_ = in.pod<long>();
+    std::vector<std::vector<double>> flux_rows;
+    in.table(flux_rows);
+    for (const auto& r : flux_rows) {
+      const std::size_t n = res_.x.size();
+      if (r.size() != 2 + 3 * n) throw bad(fmt::format("a grain-flux row of {} numbers ({} here)", r.size(), 2 + 3 * n));
+      res_.grain_flux.push_back({r[0], r[1], {r.begin() + 2, r.begin() + 2 + static_cast<std::ptrdiff_t>(n)},
+                                 {r.begin() + 2 + static_cast<std::ptrdiff_t>(n), r.begin() + 2 + static_cast<std::ptrdiff_t>(2 * n)},
+                                 {r.begin() + 2 + static_cast<std::ptrdiff_t>(2 * n), r.end()}});
+    }
     next_out_ = in.pod<double>();
     next_ck_ = in.pod<double>();
     res_.max_continuity_residual = in.pod<double>();
@@ -452,6 +507,9 @@ bool SlotRun::resume() {
     for (double v : h)
       if (!(std::isfinite(v) && v >= 0)) throw bad("a profile height that is not a finite number >= 0");
   }
+  if (flux_total_.size() != res_.x.size() || flux_bed_.size() != res_.x.size() || flux_fluid_.size() != res_.x.size() ||
+      flux_steps_ < 0)
+    throw bad("grain-flux sums that do not match the profile bins");
   if (k_.frames < 0 || static_cast<std::size_t>(k_.frames) != frame_times_.size())
     throw bad(fmt::format("{} frames counted, {} frame times", k_.frames, frame_times_.size()));
   if (k_.inserted < 0 || k_.flowed_out < 0 || k_.leaked < 0 || k_.deferred < 0 || k_.dem_steps < 0 ||
@@ -481,6 +539,20 @@ void SlotRun::checkpoint() const {
   w.pod(static_cast<std::uint64_t>(res_.samples.size()));
   for (const auto& q : res_.samples) put(w, q);
   w.vec(frame_times_);
+  w.vec(flux_total_);
+  w.vec(flux_bed_);
+  w.vec(flux_fluid_);
+  w.pod(flux_t0_);
+  w.pod(flux_steps_);
+  std::vector<std::vector<double>> flux_rows;
+  for (const auto& r : res_.grain_flux) {
+    std::vector<double> v{r.t_start, r.t_end};
+    v.insert(v.end(), r.total.begin(), r.total.end());
+    v.insert(v.end(), r.bed.begin(), r.bed.end());
+    v.insert(v.end(), r.fluid.begin(), r.fluid.end());
+    flux_rows.push_back(std::move(v));
+  }
+  w.table(flux_rows);
   w.pod(next_out_);
   w.pod(next_ck_);
   w.pod(res_.max_continuity_residual);
@@ -535,6 +607,21 @@ void SlotRun::remove_outflow() {
   if (s_.statistics().removed > 0)
     throw SolverError(fmt::format("slot: {} grains left the DEM domain through a wall at t = {:.4g} s",
                                   s_.statistics().removed, t1()));
+  tm_.other += seconds_since(to);
+}
+
+void SlotRun::accumulate_flux() {
+  const auto to = Clock::now();
+  const auto& p = s_.particles();
+  const BedColumns bed = bed_columns(p, L_, H_, W_, bin_, layer_, c_.proppant.packing_fraction);
+  const GrainFlux q = grain_flux_profile(p, L_, W_, bin_, bed.surface, flux_band_);
+  for (std::size_t b = 0; b < res_.x.size(); ++b) {
+    flux_total_[b] += q.total[b];
+    flux_bed_[b] += q.bed[b];
+    const int face = std::clamp(static_cast<int>(std::lround(res_.x[b] / flow_.dx())), 0, flow_.nx());
+    flux_fluid_[b] += flow_.section_flux(face) / W_;
+  }
+  ++flux_steps_;
   tm_.other += seconds_since(to);
 }
 
@@ -642,6 +729,15 @@ void SlotRun::sample(double t) {
   res_.samples.push_back(q);
   res_.profile_times.push_back(t);
   res_.profiles.push_back(h);
+  if (flux_steps_ > 0) { // the interval's means, and fresh sums for the next one
+    GrainFluxRow r{flux_t0_, t, flux_total_, flux_bed_, flux_fluid_};
+    for (auto* v : {&r.total, &r.bed, &r.fluid})
+      for (double& x : *v) x /= static_cast<double>(flux_steps_);
+    res_.grain_flux.push_back(std::move(r));
+    for (auto* v : {&flux_total_, &flux_bed_, &flux_fluid_}) std::fill(v->begin(), v->end(), 0.0);
+    flux_steps_ = 0;
+  }
+  flux_t0_ = t;
 }
 
 void SlotRun::write_vtk(double t) {
@@ -703,6 +799,12 @@ void SlotRun::write_tables() const {
                        q.metrics.placed_mass, q.slot_mass, q.inserted_mass, q.out_mass, q.grains_in_slot,
                        q.inserted, q.flowed_out, q.leaked, q.inlet_flux, q.outlet_flux);
   io::write_file_atomic(opt_.out_dir / "slot_series.csv", ser);
+  std::string flux = "t_start_s,t_end_s,x_m,grain_flux_m2_s,bed_layer_flux_m2_s,suspended_flux_m2_s,fluid_flux_m2_s\n";
+  for (const auto& r : res_.grain_flux)
+    for (std::size_t b = 0; b < res_.x.size(); ++b)
+      flux += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", r.t_start, r.t_end, res_.x[b], r.total[b],
+                          r.bed[b], r.total[b] - r.bed[b], r.fluid[b]);
+  io::write_file_atomic(opt_.out_dir / "grain_flux.csv", flux);
 }
 
 SlotRunResult SlotRun::finish() {
@@ -753,6 +855,7 @@ void SlotRun::write_summary() {
         {"threads", res_.threads},
         {"profile_bin_m", bin_},
         {"profile_layer_m", layer_},
+        {"grain_flux_bed_layer_band_m", flux_band_},
         {"warnings", res_.warnings}}},
       {"final", samples.back()},
       {"samples", samples},
@@ -790,6 +893,7 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
     run.exchange_forces();   // fluid -> grains
     run.dem_substeps();
     run.remove_outflow();
+    run.accumulate_flux();
     run.insert();
     run.exchange_fraction(); // grains -> fluid
     run.fluid_step();

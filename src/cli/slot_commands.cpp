@@ -57,7 +57,7 @@ int cmd_slot(const SlotOptions& o) {
   const auto r = cfd::run_slot(c, opt);
   for (const auto& w : r.warnings) fmt::print(stderr, "warning: {}\n", printable(w));
   print_slot_result(r);
-  fmt::print("wrote {}/bed_profiles.csv, slot_series.csv, slot_summary.json{}\n", printable(opt.out_dir.string()),
+  fmt::print("wrote {}/bed_profiles.csv, slot_series.csv, grain_flux.csv, slot_summary.json{}\n", printable(opt.out_dir.string()),
              c.dem.vtk ? ", slot_grains.pvd, slot_fluid.pvd" : "");
   return 0;
 }

@@ -131,6 +131,8 @@ public:
   /// Volume flux (m^3/s) of fluid through the inlet and through the outlet.
   double inlet_flux() const;
   double outlet_flux() const;
+  /// Volume flux (m^3/s) of fluid through x face i = 0..nx (0 the inlet, nx the outlet).
+  double section_flux(int i) const;
 
   /// State as arrays (checkpoint): u, w, p, eps, k, epsilon, inlet.
   std::vector<std::vector<double>> state() const;

@@ -29,6 +29,18 @@
 // one mass-mean diameter high gives a solid fraction per layer; the bed surface is the top of
 // the highest layer at or above half the packing fraction, and h = sum over the layers up to it
 // of min(phi / phi_b, 1) x layer height, so suspended grains above the bed do not count.
+//
+// Grain flux along the slot (grain_flux_profile(), grain_flux.csv): per x bin, the grains' volume
+// flux per unit aperture q = sum_i V_i u_x,i / (bin W) over the grains whose centre is in the bin
+// (m^2/s, the bedload cell's q_s), split at the bed surface + grain_flux_band (3 mass-mean
+// diameters, the saltation hop height of grains in water: Abbott & Francis 1977, Phil. Trans. R.
+// Soc. A 284, 225) into the bed layer (bedload) below and the suspension above. Each output row
+// is the mean over the coupling steps since the last output, with the bed surface taken afresh
+// at each step; beside it the fluid's volume flux per unit aperture through the x face nearest
+// the bin's centre, averaged alike: the flow rate over the bank that a bedload cell is run at
+// (docs/design.md section 6.4, the two levels' consistency check). Downstream of the inlet box
+// the two add up to the slurry's Q / W (the mixture is incompressible); in the inlet box's bins
+// grains are placed, so their flux there is not a section's.
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -56,6 +68,13 @@ struct SlotSample {
   double inlet_flux = 0, outlet_flux = 0;                // m^3/s of fluid
 };
 
+/// One output interval's mean fluxes along the slot, per profile bin (file header).
+struct GrainFluxRow {
+  double t_start = 0, t_end = 0;        // s
+  std::vector<double> total, bed;       // grain volume flux per unit aperture, m^2/s: all, and the bed layer's
+  std::vector<double> fluid;            // fluid volume flux per unit aperture, m^2/s
+};
+
 struct SlotTimings {
   double dem = 0, cfd = 0, coupling = 0, other = 0; // s of wall time
 };
@@ -65,6 +84,8 @@ struct SlotRunResult {
   std::vector<double> profile_times;       // s
   std::vector<std::vector<double>> profiles; // h per bin at each profile time, m
   std::vector<SlotSample> samples;         // at the same times
+  std::vector<GrainFluxRow> grain_flux;    // one row per output interval
+  double grain_flux_band = 0;              // m: the bed layer's top above the bed surface
   SlotTimings timing;
   double wall_seconds = 0;
   double dem_dt = 0, cfd_dt = 0, rayleigh_time = 0;
@@ -82,5 +103,21 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt = {});
 /// Bed height (m) per x bin [k bin, (k+1) bin) over [0, length) from the grains (file header).
 std::vector<double> bed_profile(const dem::Particles& p, double length, double height, double aperture, double bin,
                                 double layer, double packing);
+
+/// The bed per x bin: its height h (as bed_profile) and its surface, the top of the highest layer
+/// at or above half the packing fraction (m; 0 where no layer is).
+struct BedColumns {
+  std::vector<double> height, surface;
+};
+BedColumns bed_columns(const dem::Particles& p, double length, double height, double aperture, double bin,
+                       double layer, double packing);
+
+/// The grains' volume flux per unit aperture per x bin (m^2/s, file header): all the grains with
+/// their centre in [0, length), and those below surface[bin] + band.
+struct GrainFlux {
+  std::vector<double> total, bed;
+};
+GrainFlux grain_flux_profile(const dem::Particles& p, double length, double aperture, double bin,
+                             const std::vector<double>& surface, double band);
 
 } // namespace propdune::cfd

@@ -1,0 +1,79 @@
+#!/usr/bin/env python3
+"""The slot CFD-DEM run's plateau, read for the two levels' consistency check (docs/design.md
+section 6): over the profile times in [t0, t1], the bins whose bed height is within `tol` of that
+time's crest (the plateau), and their mean gap H - h, fluid flux per unit aperture and grain
+fluxes (all, bed layer, suspension) from the run's bed_profiles.csv and grain_flux.csv. A
+periodic bedload cell run at that gap and fluid flux should carry the bed layer's flux.
+
+usage: plateau_flux.py RUN_DIR --height H [--t0 S] [--t1 S] [--tol F] [--x-min M]
+Only reads the two CSV files; prints the figures and the [bedload] keys of the matching cell."""
+import argparse
+import csv
+import math
+import os
+import sys
+
+
+def read(path):
+    with open(path, newline="") as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("run_dir")
+    ap.add_argument("--height", type=float, required=True, help="slot height H, m")
+    ap.add_argument("--t0", type=float, default=2.0, help="first profile time, s")
+    ap.add_argument("--t1", type=float, default=3.0, help="last profile time, s")
+    ap.add_argument("--tol", type=float, default=0.05, help="plateau: h >= (1 - tol) x crest")
+    ap.add_argument("--x-min", type=float, default=0.0, help="ignore bins upstream of this x, m (inlet box)")
+    a = ap.parse_args()
+    prof = read(os.path.join(a.run_dir, "bed_profiles.csv"))
+    flux = read(os.path.join(a.run_dir, "grain_flux.csv"))
+    by_t = {}
+    for r in prof:
+        by_t.setdefault(r["t_s"], {})[r["x_m"]] = r["h_m"]
+    fl = {(r["t_end_s"], r["x_m"]): r for r in flux}
+    picked = []
+    for t in sorted(by_t):
+        if t < a.t0 - 1e-9 or t > a.t1 + 1e-9:
+            continue
+        h = by_t[t]
+        crest = max(h.values())
+        for x, hx in h.items():
+            if x >= a.x_min and hx >= (1 - a.tol) * crest and (t, x) in fl:
+                picked.append((t, x, hx, fl[(t, x)]))
+    if not picked:
+        sys.exit("no plateau bins in the window")
+    n = len(picked)
+
+    def stats(vals):
+        m = sum(vals) / len(vals)
+        sd = math.sqrt(sum((v - m) ** 2 for v in vals) / max(1, len(vals) - 1))
+        return m, sd
+
+    times = sorted({p[0] for p in picked})
+    xs = sorted({p[1] for p in picked})
+    gap = stats([a.height - p[2] for p in picked])
+    qf = stats([p[3]["fluid_flux_m2_s"] for p in picked])
+    qt = stats([p[3]["grain_flux_m2_s"] for p in picked])
+    qb = stats([p[3]["bed_layer_flux_m2_s"] for p in picked])
+    qs = stats([p[3]["suspended_flux_m2_s"] for p in picked])
+    # the time series of the plateau's mean bed-layer flux, for its standard error (one value a row)
+    per_t = [sum(p[3]["bed_layer_flux_m2_s"] for p in picked if p[0] == t) /
+             sum(1 for p in picked if p[0] == t) for t in times]
+    m_t, sd_t = stats(per_t)
+    print(f"plateau: {n} bin-times, {len(times)} profile times {times[0]:g}-{times[-1]:g} s, "
+          f"x {xs[0]:.4g}-{xs[-1]:.4g} m (within {100 * a.tol:g} % of each crest)")
+    print(f"  gap H - h              {gap[0] * 1e3:.3f} mm (sd {gap[1] * 1e3:.3f})")
+    print(f"  fluid flux             {qf[0]:.4e} m^2/s (sd {qf[1]:.2e})")
+    print(f"  grain flux, all        {qt[0]:.4e} m^2/s (sd {qt[1]:.2e})")
+    print(f"  grain flux, bed layer  {qb[0]:.4e} m^2/s (sd {qb[1]:.2e}; "
+          f"standard error over the {len(times)} intervals {sd_t / math.sqrt(len(times)):.2e})")
+    print(f"  grain flux, suspension {qs[0]:.4e} m^2/s (sd {qs[1]:.2e})")
+    print("the matching cell's [bedload] keys:")
+    print(f'  gap = "{gap[0] * 1e3:.2f} mm"\n  drive = "flow-rate"\n  flow_rate = "{qf[0]:.4e} m2/s"')
+
+
+if __name__ == "__main__":
+    main()
