@@ -20,6 +20,7 @@
 #include <iterator>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include <fmt/format.h>
@@ -465,11 +466,14 @@ TEST_CASE("cfd: the grain flux of a bed moving at u is phi u h, split at the sur
   CHECK(bed.height == cfd::bed_profile(g.particles(), L, H, W, bin, layer, packing));
   const auto q = cfd::grain_flux_profile(g.particles(), L, W, bin, bed.surface, band);
   const double q_bed = phi * u_b * 4 * d, q_one = v * u_s / (bin * W);
-  CHECK(q.total[0] == Approx(q_bed + q_one).epsilon(1e-12));
-  CHECK(q.bed[0] == Approx(q_bed + q_one).epsilon(1e-12));
-  CHECK(q.total[1] == Approx(q_bed + q_one).epsilon(1e-12));
-  CHECK(q.bed[1] == Approx(q_bed).epsilon(1e-12));
-  CHECK(q.total[3] == Approx(q_bed).epsilon(1e-12));
+  CHECK(q.grains[0] == Approx(q_bed + q_one).epsilon(1e-12));
+  CHECK(q.bed_layer[0] == Approx(q_bed + q_one).epsilon(1e-12));
+  CHECK(q.grains[1] == Approx(q_bed + q_one).epsilon(1e-12));
+  CHECK(q.bed_layer[1] == Approx(q_bed).epsilon(1e-12));
+  CHECK(q.grains[3] == Approx(q_bed).epsilon(1e-12));
+  // the surface must be bed_columns' (one height per bin)
+  CHECK_THROWS_AS(cfd::grain_flux_profile(g.particles(), L, W, bin, std::vector<double>(5, 4 * d), band),
+                  std::invalid_argument);
 }
 
 TEST_CASE("cfd: a short slot run builds a growing bank, closes the mass balance and leaks nothing",
@@ -503,19 +507,20 @@ TEST_CASE("cfd: a short slot run builds a growing bank, closes the mass balance 
   CHECK(last.metrics.placed_mass > 0.5 * last.slot_mass);
   // The mixture is incompressible: through every section the fluid's and the grains' volume
   // fluxes add up to the slurry's rate Q / W (the grains' mean over a bin, the fluid's at the
-  // nearest face: within 1 %; 0.5 % measured on the seed's slot), downstream of the inlet box
+  // nearest face: within 1 %; 0.8 % measured on the seed's slot), downstream of the inlet box
   // (3 largest diameters) where grains are placed. The bed layer carries some.
   const double inlet_box = 3 * c.proppant.sizes.largest_diameter();
-  REQUIRE(r.grain_flux.size() == 6); // one row per output interval
+  REQUIRE(r.fluxes.size() == 6); // one row per output interval
   const double q_slurry = st.rate / c.slot.aperture;
   double worst = 0, bed_max = 0;
-  for (const auto& row : r.grain_flux) {
-    REQUIRE(row.total.size() == r.x.size());
+  const double bin = r.x[1] - r.x[0];
+  for (const auto& row : r.fluxes) {
+    REQUIRE(row.grains.size() == r.x.size());
     CHECK(row.t_end - row.t_start == Approx(0.1).epsilon(1e-9));
     for (std::size_t b = 0; b < r.x.size(); ++b) {
-      if (r.x[b] < inlet_box) continue; // grains are placed there: not a section's flux
-      worst = std::max(worst, std::abs((row.fluid[b] + row.total[b]) / q_slurry - 1));
-      bed_max = std::max(bed_max, row.bed[b]);
+      if (r.x[b] - 0.5 * bin < inlet_box) continue; // grains are placed there: not a section's flux
+      worst = std::max(worst, std::abs((row.fluid[b] + row.grains[b]) / q_slurry - 1));
+      bed_max = std::max(bed_max, row.bed_layer[b]);
     }
   }
   INFO("worst |(fluid + grain flux) / (Q / W) - 1| = " << worst);
@@ -532,9 +537,9 @@ TEST_CASE("cfd: a killed slot run resumes from its checkpoint and ends as the un
   const auto ra = cfd::run_slot(c, a);
   cfd::SlotRunOptions b;
   b.out_dir = dir / "b";
-  b.checkpoint_interval = 0.1;
+  b.checkpoint_interval = 0.15; // inside an output interval: the flux sums are carried half-way
   b.progress = [](double t, double, const std::string&) {
-    if (t > 0.15) throw std::runtime_error("killed");
+    if (t > 0.2) throw std::runtime_error("killed");
   };
   CHECK_THROWS_WITH(cfd::run_slot(c, b), "killed");
   REQUIRE(std::filesystem::exists(dir / "b" / "checkpoint.bin"));
@@ -546,6 +551,12 @@ TEST_CASE("cfd: a killed slot run resumes from its checkpoint and ends as the un
   CHECK(rb.samples.back().flowed_out == ra.samples.back().flowed_out);
   CHECK(rb.profiles.back() == ra.profiles.back()); // bit for bit
   CHECK(rb.samples.back().slot_mass == ra.samples.back().slot_mass);
+  REQUIRE(rb.fluxes.size() == ra.fluxes.size());
+  for (std::size_t q = 0; q < ra.fluxes.size(); ++q) { // bit for bit
+    CHECK(rb.fluxes[q].grains == ra.fluxes[q].grains);
+    CHECK(rb.fluxes[q].bed_layer == ra.fluxes[q].bed_layer);
+    CHECK(rb.fluxes[q].fluid == ra.fluxes[q].fluid);
+  }
   CHECK_FALSE(std::filesystem::exists(dir / "b" / "checkpoint.bin")); // finished: nothing to resume
 }
 

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string_view>
 
 #include <fmt/format.h>
@@ -66,21 +67,22 @@ std::vector<double> bed_profile(const dem::Particles& p, double length, double h
 
 GrainFlux grain_flux_profile(const dem::Particles& p, double length, double aperture, double bin,
                              const std::vector<double>& surface, double band) {
-  const int nb = static_cast<int>(surface.size());
+  const int nb = std::max(1, static_cast<int>(std::ceil(length / bin - 1e-9))); // bed_columns' bins
+  if (surface.size() != static_cast<std::size_t>(nb))
+    throw std::invalid_argument(fmt::format("grain_flux_profile: {} surface heights for {} bins", surface.size(), nb));
   GrainFlux out{std::vector<double>(surface.size(), 0.0), std::vector<double>(surface.size(), 0.0)};
-  if (nb == 0) return out;
   for (std::size_t k = 0; k < p.size(); ++k) {
     const double x = p.x[k].x();
     if (x < 0 || x >= length) continue;
     const auto b = static_cast<std::size_t>(std::min(nb - 1, static_cast<int>(x / bin)));
     const double vu = 4.0 / 3.0 * std::numbers::pi * std::pow(p.radius[k], 3) * p.v[k].x();
-    out.total[b] += vu;
-    if (p.x[k].z() < surface[b] + band) out.bed[b] += vu;
+    out.grains[b] += vu;
+    if (p.x[k].z() < surface[b] + band) out.bed_layer[b] += vu;
   }
   for (int b = 0; b < nb; ++b) {
     const double area = std::min(bin, length - b * bin) * aperture; // the bin's length x the aperture
-    out.total[static_cast<std::size_t>(b)] /= area;
-    out.bed[static_cast<std::size_t>(b)] /= area;
+    out.grains[static_cast<std::size_t>(b)] /= area;
+    out.bed_layer[static_cast<std::size_t>(b)] /= area;
   }
   return out;
 }
@@ -150,6 +152,16 @@ void get(dem::CheckpointReader& in, SlotSample& q) {
   for (long* v : {&q.grains_in_slot, &q.inserted, &q.flowed_out, &q.leaked}) *v = in.pod<long>();
   for (double* v : {&q.slot_mass, &q.inserted_mass, &q.out_mass, &q.inlet_flux, &q.outlet_flux}) *v = in.pod<double>();
 }
+void put(dem::CheckpointWriter& w, const FluxRow& r) {
+  w.pod(r.t_start);
+  w.pod(r.t_end);
+  for (const auto* v : {&r.grains, &r.bed_layer, &r.fluid}) w.vec(*v);
+}
+void get(dem::CheckpointReader& in, FluxRow& r) {
+  r.t_start = in.pod<double>();
+  r.t_end = in.pod<double>();
+  for (auto* v : {&r.grains, &r.bed_layer, &r.fluid}) in.vec(*v);
+}
 void put(dem::CheckpointWriter& w, const SlotTimings& t) {
   for (double v : {t.dem, t.cfd, t.coupling, t.other}) w.pod(v);
 }
@@ -181,14 +193,14 @@ constexpr double default_checkpoints_per_run = 10;
 constexpr double profile_bin_diameters = 2;
 // The grain flux's bed layer reaches this many mass-mean diameters above the bed surface: the
 // saltation hop height of grains in water, 1.5-3 d (Abbott & Francis 1977; slot_run.hpp).
-constexpr double bedload_band_diameters = 3;
+constexpr double bed_layer_band_diameters = 3;
 
 double seconds_since(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
 
 /// One coupled slot run. The constructor sets up the DEM engine, the walls, the fluid and the
 /// inlet box; each coupling step calls, in the seed's sequence (3.1.3), exchange_forces (fluid ->
-/// grains), dem_substeps, remove_outflow and insert, exchange_fraction (grains -> fluid), fluid_step
-/// and sample_and_checkpoint; finish writes the summary.
+/// grains), dem_substeps, remove_outflow and insert, exchange_fraction (grains -> fluid), fluid_step,
+/// then accumulate_flux and sample_and_checkpoint; finish writes the summary.
 class SlotRun {
 public:
   SlotRun(const Case& c, const SlotRunOptions& opt);
@@ -267,9 +279,11 @@ private:
   dem::CaseRecord record_;
   Counters k_;
   std::vector<double> frame_times_;
-  // the output interval's sums of the fluxes per bin (m^2/s, summed over coupling steps)
-  double flux_band_ = 0, flux_t0_ = 0;
-  std::vector<double> flux_total_, flux_bed_, flux_fluid_;
+  // the output interval's sums of the fluxes per bin (m^2/s, summed over coupling steps), since
+  // flux_t0_; the fluid's x face nearest each bin's centre
+  double bed_layer_band_ = 0, flux_t0_ = 0;
+  std::vector<double> sum_grains_, sum_bed_layer_, sum_fluid_;
+  std::vector<int> flux_face_;
   long flux_steps_ = 0;
   SlotTimings tm_;
   double next_out_ = 0, next_ck_ = 0;
@@ -425,11 +439,10 @@ void SlotRun::set_up_outputs() {
   layer_ = sz_.mass_mean();
   const int nbins = static_cast<int>(std::ceil(L_ / bin_ - 1e-9));
   for (int b = 0; b < nbins; ++b) res_.x.push_back(std::min((b + 0.5) * bin_, 0.5 * (b * bin_ + L_)));
-  flux_band_ = bedload_band_diameters * sz_.mass_mean();
-  res_.grain_flux_band = flux_band_;
-  flux_total_.assign(res_.x.size(), 0.0);
-  flux_bed_.assign(res_.x.size(), 0.0);
-  flux_fluid_.assign(res_.x.size(), 0.0);
+  bed_layer_band_ = bed_layer_band_diameters * sz_.mass_mean();
+  res_.bed_layer_band = bed_layer_band_;
+  for (auto* v : {&sum_grains_, &sum_bed_layer_, &sum_fluid_}) v->assign(res_.x.size(), 0.0);
+  for (double x : res_.x) flux_face_.push_back(std::clamp(static_cast<int>(std::lround(x / flow_.dx())), 0, flow_.nx()));
   files_ = !opt_.out_dir.empty();
   ck_file_ = opt_.out_dir / "checkpoint.bin";
   summary_file_ = opt_.out_dir / "slot_summary.json";
@@ -476,20 +489,15 @@ bool SlotRun::resume() {
     res_.samples.assign(n_samples, {});
     for (auto& q : res_.samples) get(in, q);
     in.vec(frame_times_);
-    in.vec(flux_total_);
-    in.vec(flux_bed_);
-    in.vec(flux_fluid_);
+    in.vec(sum_grains_);
+    in.vec(sum_bed_layer_);
+    in.vec(sum_fluid_);
     flux_t0_ = in.pod<double>();
     flux_steps_ = in.pod<long>();
-    std::vector<std::vector<double>> flux_rows;
-    in.table(flux_rows);
-    for (const auto& r : flux_rows) {
-      const std::size_t n = res_.x.size();
-      if (r.size() != 2 + 3 * n) throw bad(fmt::format("a grain-flux row of {} numbers ({} here)", r.size(), 2 + 3 * n));
-      res_.grain_flux.push_back({r[0], r[1], {r.begin() + 2, r.begin() + 2 + static_cast<std::ptrdiff_t>(n)},
-                                 {r.begin() + 2 + static_cast<std::ptrdiff_t>(n), r.begin() + 2 + static_cast<std::ptrdiff_t>(2 * n)},
-                                 {r.begin() + 2 + static_cast<std::ptrdiff_t>(2 * n), r.end()}});
-    }
+    const auto n_rows = in.pod<std::uint64_t>();
+    if (n_rows > in.left() / sizeof(double)) in.fail("the flux rows run past the end of the file");
+    res_.fluxes.assign(n_rows, {});
+    for (auto& r : res_.fluxes) get(in, r);
     next_out_ = in.pod<double>();
     next_ck_ = in.pod<double>();
     res_.max_continuity_residual = in.pod<double>();
@@ -507,9 +515,23 @@ bool SlotRun::resume() {
     for (double v : h)
       if (!(std::isfinite(v) && v >= 0)) throw bad("a profile height that is not a finite number >= 0");
   }
-  if (flux_total_.size() != res_.x.size() || flux_bed_.size() != res_.x.size() || flux_fluid_.size() != res_.x.size() ||
-      flux_steps_ < 0)
-    throw bad("grain-flux sums that do not match the profile bins");
+  // The flux sums and rows: one row per output interval (samples - 1), each on the profile bins,
+  // its times those of two consecutive samples, every value finite; the sums since the last sample.
+  auto finite = [](const std::vector<double>& v) { return std::all_of(v.begin(), v.end(), [](double z) { return std::isfinite(z); }); };
+  const std::size_t nbins = res_.x.size();
+  if (sum_grains_.size() != nbins || sum_bed_layer_.size() != nbins || sum_fluid_.size() != nbins || flux_steps_ < 0 ||
+      !finite(sum_grains_) || !finite(sum_bed_layer_) || !finite(sum_fluid_))
+    throw bad("flux sums that are not finite or do not match the profile bins");
+  if (res_.fluxes.size() + 1 != res_.samples.size())
+    throw bad(fmt::format("{} flux rows for {} samples", res_.fluxes.size(), res_.samples.size()));
+  for (std::size_t q = 0; q < res_.fluxes.size(); ++q) {
+    const FluxRow& r = res_.fluxes[q];
+    if (r.grains.size() != nbins || r.bed_layer.size() != nbins || r.fluid.size() != nbins || !finite(r.grains) ||
+        !finite(r.bed_layer) || !finite(r.fluid) || r.t_start != res_.samples[q].t || r.t_end != res_.samples[q + 1].t)
+      throw bad(fmt::format("flux row {} does not match the samples and bins, or holds a non-finite value", q));
+  }
+  if (!res_.samples.empty() && flux_t0_ != res_.samples.back().t)
+    throw bad("the flux sums do not start at the last sample");
   if (k_.frames < 0 || static_cast<std::size_t>(k_.frames) != frame_times_.size())
     throw bad(fmt::format("{} frames counted, {} frame times", k_.frames, frame_times_.size()));
   if (k_.inserted < 0 || k_.flowed_out < 0 || k_.leaked < 0 || k_.deferred < 0 || k_.dem_steps < 0 ||
@@ -539,20 +561,13 @@ void SlotRun::checkpoint() const {
   w.pod(static_cast<std::uint64_t>(res_.samples.size()));
   for (const auto& q : res_.samples) put(w, q);
   w.vec(frame_times_);
-  w.vec(flux_total_);
-  w.vec(flux_bed_);
-  w.vec(flux_fluid_);
+  w.vec(sum_grains_);
+  w.vec(sum_bed_layer_);
+  w.vec(sum_fluid_);
   w.pod(flux_t0_);
   w.pod(flux_steps_);
-  std::vector<std::vector<double>> flux_rows;
-  for (const auto& r : res_.grain_flux) {
-    std::vector<double> v{r.t_start, r.t_end};
-    v.insert(v.end(), r.total.begin(), r.total.end());
-    v.insert(v.end(), r.bed.begin(), r.bed.end());
-    v.insert(v.end(), r.fluid.begin(), r.fluid.end());
-    flux_rows.push_back(std::move(v));
-  }
-  w.table(flux_rows);
+  w.pod(static_cast<std::uint64_t>(res_.fluxes.size()));
+  for (const auto& r : res_.fluxes) put(w, r);
   w.pod(next_out_);
   w.pod(next_ck_);
   w.pod(res_.max_continuity_residual);
@@ -614,12 +629,11 @@ void SlotRun::accumulate_flux() {
   const auto to = Clock::now();
   const auto& p = s_.particles();
   const BedColumns bed = bed_columns(p, L_, H_, W_, bin_, layer_, c_.proppant.packing_fraction);
-  const GrainFlux q = grain_flux_profile(p, L_, W_, bin_, bed.surface, flux_band_);
+  const GrainFlux q = grain_flux_profile(p, L_, W_, bin_, bed.surface, bed_layer_band_);
   for (std::size_t b = 0; b < res_.x.size(); ++b) {
-    flux_total_[b] += q.total[b];
-    flux_bed_[b] += q.bed[b];
-    const int face = std::clamp(static_cast<int>(std::lround(res_.x[b] / flow_.dx())), 0, flow_.nx());
-    flux_fluid_[b] += flow_.section_flux(face) / W_;
+    sum_grains_[b] += q.grains[b];
+    sum_bed_layer_[b] += q.bed_layer[b];
+    sum_fluid_[b] += flow_.section_flux(flux_face_[b]) / W_;
   }
   ++flux_steps_;
   tm_.other += seconds_since(to);
@@ -730,11 +744,11 @@ void SlotRun::sample(double t) {
   res_.profile_times.push_back(t);
   res_.profiles.push_back(h);
   if (flux_steps_ > 0) { // the interval's means, and fresh sums for the next one
-    GrainFluxRow r{flux_t0_, t, flux_total_, flux_bed_, flux_fluid_};
-    for (auto* v : {&r.total, &r.bed, &r.fluid})
+    FluxRow r{flux_t0_, t, sum_grains_, sum_bed_layer_, sum_fluid_};
+    for (auto* v : {&r.grains, &r.bed_layer, &r.fluid})
       for (double& x : *v) x /= static_cast<double>(flux_steps_);
-    res_.grain_flux.push_back(std::move(r));
-    for (auto* v : {&flux_total_, &flux_bed_, &flux_fluid_}) std::fill(v->begin(), v->end(), 0.0);
+    res_.fluxes.push_back(std::move(r));
+    for (auto* v : {&sum_grains_, &sum_bed_layer_, &sum_fluid_}) std::fill(v->begin(), v->end(), 0.0);
     flux_steps_ = 0;
   }
   flux_t0_ = t;
@@ -800,10 +814,10 @@ void SlotRun::write_tables() const {
                        q.inserted, q.flowed_out, q.leaked, q.inlet_flux, q.outlet_flux);
   io::write_file_atomic(opt_.out_dir / "slot_series.csv", ser);
   std::string flux = "t_start_s,t_end_s,x_m,grain_flux_m2_s,bed_layer_flux_m2_s,suspended_flux_m2_s,fluid_flux_m2_s\n";
-  for (const auto& r : res_.grain_flux)
+  for (const auto& r : res_.fluxes)
     for (std::size_t b = 0; b < res_.x.size(); ++b)
-      flux += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", r.t_start, r.t_end, res_.x[b], r.total[b],
-                          r.bed[b], r.total[b] - r.bed[b], r.fluid[b]);
+      flux += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", r.t_start, r.t_end, res_.x[b], r.grains[b],
+                          r.bed_layer[b], r.grains[b] - r.bed_layer[b], r.fluid[b]);
   io::write_file_atomic(opt_.out_dir / "grain_flux.csv", flux);
 }
 
@@ -855,7 +869,7 @@ void SlotRun::write_summary() {
         {"threads", res_.threads},
         {"profile_bin_m", bin_},
         {"profile_layer_m", layer_},
-        {"grain_flux_bed_layer_band_m", flux_band_},
+        {"bed_layer_band_m", bed_layer_band_},
         {"warnings", res_.warnings}}},
       {"final", samples.back()},
       {"samples", samples},
@@ -893,10 +907,10 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
     run.exchange_forces();   // fluid -> grains
     run.dem_substeps();
     run.remove_outflow();
-    run.accumulate_flux();
     run.insert();
     run.exchange_fraction(); // grains -> fluid
     run.fluid_step();
+    run.accumulate_flux();   // grains and fluid at the step's end
     run.sample_and_checkpoint();
   }
   return run.finish();

@@ -3,6 +3,8 @@
 // options, the output folder and what is printed; the runs and the files are the library's.
 #include <filesystem>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -20,6 +22,7 @@ namespace {
 struct SlotOptions {
   std::string case_file, out_dir;
   bool resume = false, quiet = false;
+  std::vector<std::string> also_closures; // compare only
 };
 
 std::string angle(const std::optional<double>& a) { return a ? fmt::format("{:.1f} deg", *a) : "n/a"; }
@@ -79,6 +82,7 @@ int cmd_compare(const SlotOptions& o) {
   compare::ComparisonOptions opt;
   opt.resume = o.resume;
   opt.progress = progress_printer(o.quiet, 5.0);
+  opt.also_closures = o.also_closures;
   opt.rom_done = [](const rom::SimulationResult& rr) {
     fmt::print("ROM: {:.3g} s wall ({} CVODE steps)\n", rr.wall_seconds, rr.stats.steps);
   };
@@ -90,11 +94,17 @@ int cmd_compare(const SlotOptions& o) {
              "rel");
   if (!r.common.empty() && r.common.back().cfd_dem_sample + 1 == r.cfd_dem.samples.size())
     print_metrics(r.common.back());
+  for (const auto& b : r.beside)
+    if (!b.common.empty() && b.common.back().cfd_dem_sample + 1 == r.cfd_dem.samples.size()) {
+      fmt::print("ROM with closure set '{}' ({:.3g} s wall, {} CVODE steps):\n", printable(b.closure_set),
+                 b.rom.wall_seconds, b.rom.stats.steps);
+      print_metrics(b.common.back());
+    }
   const std::string plot_msg = compare::write_comparison(out_dir, c, r);
   fmt::print("\ntime: ROM {:.3g} s, CFD-DEM {:.4g} s: CFD-DEM / ROM = {:.3g}\n", r.rom.wall_seconds,
              r.cfd_dem.wall_seconds, r.time_ratio());
-  fmt::print("wrote {}/compare.csv, compare.json, {}rom/, cfd-dem/\n", printable(out_dir.path().string()),
-             plot_msg.empty() ? "compare.svg, " : "");
+  fmt::print("wrote {}/compare.csv, compare.json, {}{}rom/, cfd-dem/\n", printable(out_dir.path().string()),
+             plot_msg.empty() ? "compare.svg, " : "", r.beside.empty() ? "" : "compare_closures.csv, ");
   if (!plot_msg.empty()) fmt::print(stderr, "note: {}\n", plot_msg);
   return 0;
 }
@@ -117,6 +127,9 @@ void register_slot_commands(CLI::App& app, Action& action) {
     sub->add_flag("--resume", o.resume, "Continue the CFD-DEM run from the folder's checkpoint if a killed run left one");
     sub->add_flag("--quiet", o.quiet, "No progress on stderr");
   }
+  cmp->add_option("--also-closures", o.also_closures,
+                  "Another closure set (a bundled name or a file) for the ROM to run with against the same "
+                  "CFD-DEM run, its rows in compare_closures.csv; repeatable");
   slot->callback([&action] { action = [] { return cmd_slot(o); }; });
   cmp->callback([&action] { action = [] { return cmd_compare(o); }; });
 }

@@ -82,6 +82,12 @@ ComparisonResult run_comparison(const Case& c, ComparisonFolders& folders, const
   res.rom = rom::simulate(model, c, ro);
   rom::write_simulation(folders.rom, c, set, model, est, res.rom);
   if (opt.rom_done) opt.rom_done(res.rom);
+  // The ROM with the other sets, at the same output times (no files of their own).
+  for (const auto& name : opt.also_closures) {
+    const auto other = closures::load_closure_set(name);
+    const rom::SlotModel other_model(c, other);
+    res.beside.push_back({other.name, rom::simulate(other_model, c, ro), {}});
+  }
   // The CFD-DEM run.
   cfd::SlotRunOptions so;
   so.out_dir = folders.cfd_dem.path();
@@ -89,6 +95,7 @@ ComparisonResult run_comparison(const Case& c, ComparisonFolders& folders, const
   so.progress = opt.progress;
   res.cfd_dem = cfd::run_slot(c, so);
   res.common = common_times(res.rom, res.cfd_dem);
+  for (auto& b : res.beside) b.common = common_times(b.rom, res.cfd_dem);
   return res;
 }
 

@@ -30,15 +30,41 @@ std::string metrics_csv(const ComparisonResult& r) {
   return csv;
 }
 
-/// The "metrics" array of compare.json: the rows of compare.csv at full precision, null where empty.
-json metrics_json(const ComparisonResult& r) {
+/// compare_closures.csv: the rows of compare.csv for the case's own set and for each other set
+/// the ROM ran with, a column naming the set.
+std::string closures_csv(const ComparisonResult& r) {
+  std::string csv = "closure_set,t_s,metric,rom,cfd_dem,abs_diff,rel_diff\n";
+  auto rows = [&](const std::string& set, const std::vector<CommonTime>& common) {
+    for (const auto& ct : common)
+      for (const auto& m : ct.metrics)
+        csv += fmt::format("{},{:.6g},{},{},{},{},{}\n", set, ct.t, m.name, csv_value(m.rom), csv_value(m.cfd_dem),
+                           csv_value(m.abs_diff), csv_value(m.rel_diff));
+  };
+  rows(r.closure_set, r.common);
+  for (const auto& b : r.beside) rows(b.closure_set, b.common);
+  return csv;
+}
+
+/// A "metrics" array of compare.json: the rows of compare.csv at full precision, null where empty.
+json metrics_json(const std::vector<CommonTime>& common) {
   json rows = json::array();
-  for (const auto& ct : r.common)
+  for (const auto& ct : common)
     for (const auto& m : ct.metrics)
       rows.push_back({{"t_s", ct.t}, {"metric", m.name}, {"rom", json_value(m.rom)},
                       {"cfd_dem", json_value(m.cfd_dem)}, {"abs_diff", json_value(m.abs_diff)},
                       {"rel_diff", json_value(m.rel_diff)}});
   return rows;
+}
+
+/// The "beside" array of compare.json: per other closure set, its ROM run's wall time and rows.
+json beside_json(const ComparisonResult& r) {
+  json sets = json::array();
+  for (const auto& b : r.beside)
+    sets.push_back({{"closure_set", b.closure_set},
+                    {"rom_wall_seconds", b.rom.wall_seconds},
+                    {"rom_steps", b.rom.stats.steps},
+                    {"metrics", metrics_json(b.common)}});
+  return sets;
 }
 
 /// The plotted times: at most five common times, evenly spaced, ending with the last.
@@ -97,13 +123,15 @@ std::string write_comparison(io::OutputDir& out, const Case& c, const Comparison
   io::write_file_atomic(out / "compare_profiles.dat", profiles_dat(r, shown));
   io::write_file_atomic(out / "compare.gp", gnuplot_script(c, shown));
   const std::string plot_msg = io::render_gnuplot(out.path(), "compare.gp", "compare.svg", {c.name});
+  if (!r.beside.empty()) io::write_file_atomic(out / "compare_closures.csv", closures_csv(r));
   out.commit(json{{"propdune_version", PROPDUNE_VERSION},
                   {"case", c.name},
                   {"closure_set", r.closure_set},
                   {"rom_wall_seconds", r.rom.wall_seconds},
                   {"cfd_dem_wall_seconds", r.cfd_dem.wall_seconds},
                   {"time_ratio_cfd_dem_over_rom", r.time_ratio()},
-                  {"metrics", metrics_json(r)},
+                  {"metrics", metrics_json(r.common)},
+                  {"beside", beside_json(r)},
                   {"resolved_inputs", io::resolved_json(c)}}
                  .dump(2) +
              "\n");

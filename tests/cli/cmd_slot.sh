@@ -21,7 +21,7 @@ out=$("$bin" dem slot "$tmp/short.toml" --out "$tmp/slot" 2>"$tmp/err") || fail 
 grep -q "inserted [0-9]* (.* kg) = in slot" <<<"$out" || fail "dem slot does not print the mass balance: $out"
 grep -q "particle-steps/s" <<<"$out" || fail "dem slot does not print its speed: $out"
 grep -q "ETA" "$tmp/err" || fail "dem slot shows no progress with ETA"
-for f in bed_profiles.csv slot_series.csv slot_summary.json slot_grains.pvd slot_fluid.pvd; do
+for f in bed_profiles.csv slot_series.csv grain_flux.csv slot_summary.json slot_grains.pvd slot_fluid.pvd; do
   [[ -s "$tmp/slot/$f" ]] || fail "dem slot did not write $f"
 done
 ls "$tmp/slot/vtk/"*_fluid.vti >/dev/null 2>&1 || fail "dem slot wrote no fluid VTK"
@@ -34,7 +34,8 @@ grep -q '"resolved_inputs"' "$tmp/slot/slot_summary.json" || fail "the summary d
 diff <(grep "^grains:" <<<"$out") <(grep "^grains:" "$tmp/out2") >/dev/null || fail "a rerun differs: $(cat "$tmp/out2")"
 
 # compare: ROM and CFD-DEM side by side.
-out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp" --quiet 2>&1) || fail "compare exited $?: $out"
+out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp" --quiet --also-closures dem 2>&1) || fail "compare exited $?: $out"
+grep -q "ROM with closure set 'dem'" <<<"$out" || fail "compare does not print the other set's metrics: $out"
 grep -q "crest_height_m" <<<"$out" || fail "compare does not print the metrics: $out"
 grep -q "CFD-DEM / ROM" <<<"$out" || fail "compare does not print the time ratio: $out"
 for f in compare.csv compare.json compare.gp compare_profiles.dat rom/summary.json cfd-dem/slot_summary.json; do
@@ -111,6 +112,42 @@ print("\n".join(bad[:10]) if bad else f"ok: {len(rows)} rows, {crest_rows} crest
 sys.exit(1 if bad else 0)
 PY
 ) || fail "compare's values: $cmp_check"
+
+# --also-closures: compare_closures.csv holds compare.csv's rows under the case's set and as many
+# rows for 'dem' against the same CFD-DEM values, with the ROM's own values (the crest differs);
+# compare.json's "beside" has them at full precision.
+also_check=$(python3 - "$tmp/cmp" <<'PY'
+import csv, json, sys
+d = sys.argv[1]
+base = list(csv.DictReader(open(f"{d}/compare.csv")))
+rows = list(csv.DictReader(open(f"{d}/compare_closures.csv")))
+j = json.load(open(f"{d}/compare.json"))
+bad = []
+own = [r for r in rows if r["closure_set"] == j["closure_set"]]
+dem = [r for r in rows if r["closure_set"] == "dem"]
+if len(own) != len(base) or len(dem) != len(base) or len(rows) != 2 * len(base):
+    bad.append(f"compare_closures.csv: {len(own)} own and {len(dem)} dem rows of {len(rows)}; compare.csv {len(base)}")
+for a, b in zip(own, base):
+    if any(a[k] != b[k] for k in b):
+        bad.append(f"own row {a} != compare.csv {b}")
+for a, b in zip(dem, base):
+    if (a["t_s"], a["metric"], a["cfd_dem"]) != (b["t_s"], b["metric"], b["cfd_dem"]):
+        bad.append(f"dem row {a} not against compare.csv's CFD-DEM {b}")
+if not any(a["rom"] != b["rom"] for a, b in zip(dem, base) if a["metric"] == "crest_height_m"):
+    bad.append("the dem set's ROM crest equals the default's at every time")
+bs = j.get("beside", [])
+if len(bs) != 1 or bs[0]["closure_set"] != "dem" or len(bs[0]["metrics"]) != len(dem):
+    bad.append(f"compare.json beside: {[(b['closure_set'], len(b['metrics'])) for b in bs]}")
+print("\n".join(bad[:10]) if bad else f"ok: {len(dem)} rows beside")
+sys.exit(1 if bad else 0)
+PY
+) || fail "compare --also-closures: $also_check"
+# An unknown set fails before the CFD-DEM run: exit 2, the name given back, no result set.
+err=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp-bad" --quiet --also-closures no-such-set 2>&1 >/dev/null)
+rc=$?
+[[ $rc -eq 2 ]] || fail "--also-closures no-such-set: exit $rc, expected 2: $err"
+grep -q "no-such-set" <<<"$err" || fail "--also-closures no-such-set: the message does not name it: $err"
+[[ -e "$tmp/cmp-bad/cfd-dem/slot_summary.json" || -e "$tmp/cmp-bad/compare.json" ]] && fail "a bad --also-closures ran the CFD-DEM"
 
 # Bad input: exit 2, key and allowed values named.
 sed 's/^time_step = .*/time_step = "5e-4 s"\nturbulence = "rans"/' "$tmp/short.toml" > "$tmp/bad.toml"

@@ -32,11 +32,11 @@
 //
 // Grain flux along the slot (grain_flux_profile(), grain_flux.csv): per x bin, the grains' volume
 // flux per unit aperture q = sum_i V_i u_x,i / (bin W) over the grains whose centre is in the bin
-// (m^2/s, the bedload cell's q_s), split at the bed surface + grain_flux_band (3 mass-mean
+// (m^2/s, the bedload cell's q_s), split at the bed surface + bed_layer_band (3 mass-mean
 // diameters, the saltation hop height of grains in water: Abbott & Francis 1977, Phil. Trans. R.
 // Soc. A 284, 225) into the bed layer (bedload) below and the suspension above. Each output row
-// is the mean over the coupling steps since the last output, with the bed surface taken afresh
-// at each step; beside it the fluid's volume flux per unit aperture through the x face nearest
+// is the mean over the coupling steps since the last output (each step after the fluid's, so
+// grains and fluid are at one time), with the bed surface taken afresh at each step; beside it the fluid's volume flux per unit aperture through the x face nearest
 // the bin's centre, averaged alike: the flow rate over the bank that a bedload cell is run at
 // (docs/design.md section 6.4, the two levels' consistency check). Downstream of the inlet box
 // the two add up to the slurry's Q / W (the mixture is incompressible); in the inlet box's bins
@@ -69,10 +69,10 @@ struct SlotSample {
 };
 
 /// One output interval's mean fluxes along the slot, per profile bin (file header).
-struct GrainFluxRow {
+struct FluxRow {
   double t_start = 0, t_end = 0;        // s
-  std::vector<double> total, bed;       // grain volume flux per unit aperture, m^2/s: all, and the bed layer's
-  std::vector<double> fluid;            // fluid volume flux per unit aperture, m^2/s
+  std::vector<double> grains, bed_layer; // grain volume flux per unit aperture, m^2/s: all, and the bed layer's
+  std::vector<double> fluid;             // fluid volume flux per unit aperture, m^2/s
 };
 
 struct SlotTimings {
@@ -84,8 +84,8 @@ struct SlotRunResult {
   std::vector<double> profile_times;       // s
   std::vector<std::vector<double>> profiles; // h per bin at each profile time, m
   std::vector<SlotSample> samples;         // at the same times
-  std::vector<GrainFluxRow> grain_flux;    // one row per output interval
-  double grain_flux_band = 0;              // m: the bed layer's top above the bed surface
+  std::vector<FluxRow> fluxes;             // one row per output interval
+  double bed_layer_band = 0;               // m: the bed layer's top above the bed surface
   SlotTimings timing;
   double wall_seconds = 0;
   double dem_dt = 0, cfd_dt = 0, rayleigh_time = 0;
@@ -113,9 +113,10 @@ BedColumns bed_columns(const dem::Particles& p, double length, double height, do
                        double layer, double packing);
 
 /// The grains' volume flux per unit aperture per x bin (m^2/s, file header): all the grains with
-/// their centre in [0, length), and those below surface[bin] + band.
+/// their centre in [0, length), and those below surface[bin] + band. `surface` holds one height
+/// per bin of bed_columns (std::invalid_argument otherwise).
 struct GrainFlux {
-  std::vector<double> total, bed;
+  std::vector<double> grains, bed_layer;
 };
 GrainFlux grain_flux_profile(const dem::Particles& p, double length, double aperture, double bin,
                              const std::vector<double>& surface, double band);

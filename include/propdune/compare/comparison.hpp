@@ -11,6 +11,11 @@
 // |cfd_dem| when cfd_dem != 0 as well; a metric one model leaves undefined (no build face, say)
 // has no difference.
 //
+// Other closure sets (ComparisonOptions::also_closures): the ROM runs again with each, against
+// the same CFD-DEM run, paired and differenced the same way (RomBeside); their rows go, beside
+// the case's own set's, into compare_closures.csv and the "beside" array of compare.json. The
+// overlay plot and rom/ hold the case's own set only.
+//
 // Files (write_comparison), in the --out folder: compare.csv (the metric rows),
 // compare_profiles.dat and compare.gp (both models' bank profiles at up to five common times,
 // gnuplot script), compare.svg (rendered when gnuplot is there), and compare.json last, the
@@ -57,11 +62,19 @@ struct CommonTime {
                                      // dune length, placed mass, in that order
 };
 
+/// The ROM with another closure set, paired with the same CFD-DEM run (file header).
+struct RomBeside {
+  std::string closure_set;          // the set's name
+  rom::SimulationResult rom;
+  std::vector<CommonTime> common;   // as ComparisonResult::common, against this ROM run
+};
+
 struct ComparisonResult {
   std::string closure_set;          // the name of the ROM's closure set
   rom::SimulationResult rom;
   cfd::SlotRunResult cfd_dem;
   std::vector<CommonTime> common;   // in time order; empty when the runs share no output time
+  std::vector<RomBeside> beside;    // one per ComparisonOptions::also_closures, in that order
 
   /// Wall time of the CFD-DEM run over the ROM's (the ROM's floored at 1 ns).
   double time_ratio() const;
@@ -73,6 +86,9 @@ struct ComparisonOptions {
   std::function<void(double t, double t_end, const std::string& what)> progress{};
   /// Called once the ROM has run and its files are written, before the CFD-DEM run starts.
   std::function<void(const rom::SimulationResult&)> rom_done{};
+  /// Closure sets (bundled names or files, as [numerics] closures) the ROM also runs with; each
+  /// is loaded and run before the CFD-DEM run starts, so a bad one fails at once.
+  std::vector<std::string> also_closures{};
 };
 
 /// The ROM pair of a CFD-DEM sample time: the first snapshot within half a millisecond of t.
@@ -86,8 +102,8 @@ std::vector<CommonTime> common_times(const rom::SimulationResult& rom, const cfd
 /// the runs throw (InputError, SolverError, FileError); an empty `common` is not an error here.
 ComparisonResult run_comparison(const Case& c, ComparisonFolders& folders, const ComparisonOptions& opt = {});
 
-/// Writes compare.csv, compare_profiles.dat, compare.gp, compare.svg and, last, compare.json
-/// (out.commit) into `out`. Throws SolverError, before writing anything, when the runs have no
+/// Writes compare.csv, compare_profiles.dat, compare.gp, compare.svg, compare_closures.csv (when
+/// other closure sets ran) and, last, compare.json (out.commit) into `out`. Throws SolverError, before writing anything, when the runs have no
 /// output time in common. Returns "" when compare.svg was rendered, else why not (the data and
 /// the script stand either way).
 std::string write_comparison(io::OutputDir& out, const Case& c, const ComparisonResult& r);

@@ -1,0 +1,81 @@
+#!/usr/bin/env python3
+"""The slot CFD-DEM run's fluid over its plateau, by distance from the bed surface (docs/results.md
+section 5.3): for the fluid columns whose centre lies in [x0, x1) in the given VTK frames, the bed
+surface from the grains (the top of the highest layer one diameter deep whose solid fraction over
+the column's width and the aperture is at least 0.3, as the slot run's bed profile takes it), and
+per fluid cell its interstitial velocity u, solid fraction 1 - eps and k-epsilon eddy viscosity
+nu_t = 0.09 k^2 / epsilon (0 in a laminar run), averaged by its distance
+from that surface in whole cells. Reads the frames' raw appended VTK arrays only.
+
+usage: fluid_columns.py RUN_DIR FRAMES X0 X1 [--aperture W] [--layer D] [--height H]
+  FRAMES: comma-separated frame numbers (vtk/slot_NNNNN_*.vt?)"""
+import argparse
+import math
+import os
+import re
+import struct
+
+
+def appended_arrays(path):
+    """The Float64 arrays of a VTK XML file with raw appended data, and its header."""
+    with open(path, "rb") as f:
+        b = f.read()
+    at = b.index(b"<AppendedData")
+    head, start = b[:at], b.index(b"_", at) + 1
+    arrays = {}
+    for m in re.finditer(rb'type="Float64" Name="([^"]+)" NumberOfComponents="(\d+)" format="appended" offset="(\d+)"', head):
+        off = int(m.group(3))
+        n = struct.unpack("<Q", b[start + off:start + off + 8])[0]
+        arrays[m.group(1).decode()] = struct.unpack("<%dd" % (n // 8), b[start + off + 8:start + off + 8 + n])
+    return head, arrays
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("run_dir")
+    ap.add_argument("frames")
+    ap.add_argument("x0", type=float)
+    ap.add_argument("x1", type=float)
+    ap.add_argument("--aperture", type=float, default=0.006, help="slot aperture W, m")
+    ap.add_argument("--layer", type=float, default=1.4e-3, help="layer depth for the surface (the grain), m")
+    ap.add_argument("--height", type=float, default=0.05, help="slot height H, m")
+    a = ap.parse_args()
+    acc = {}
+    for fr in (int(v) for v in a.frames.split(",")):
+        stem = os.path.join(a.run_dir, "vtk", f"slot_{fr:05d}")
+        head, fluid = appended_arrays(stem + "_fluid.vti")
+        ext = [int(v) for v in re.search(rb'WholeExtent="([^"]+)"', head).group(1).split()]
+        sp = [float(v) for v in re.search(rb'Spacing="([^"]+)"', head).group(1).split()]
+        nx, nz, dx, dz = ext[1], ext[5], sp[0], sp[2]
+        _, grains = appended_arrays(stem + "_grains.vtu")
+        P, R = grains["Points"], grains["radius"]
+        u, eps, tke, dis = fluid["fluid_velocity"], fluid["fluid_fraction"], fluid["k"], fluid["epsilon"]
+        nl = int(a.height / a.layer) + 1
+        for i in range(nx):
+            if not a.x0 <= (i + 0.5) * dx < a.x1:
+                continue
+            vol = [0.0] * nl
+            for k in range(len(R)):
+                if i * dx <= P[3 * k] < (i + 1) * dx and 0 <= P[3 * k + 2] < a.height:
+                    vol[int(P[3 * k + 2] / a.layer)] += 4 / 3 * math.pi * R[k] ** 3
+            top = max((l for l in range(nl) if vol[l] / (dx * a.layer * a.aperture) >= 0.3), default=-1)
+            zs = (top + 1) * a.layer
+            for j in range(nz):
+                key = round(((j + 0.5) * dz - zs) / dz)
+                s = acc.setdefault(key, [0, 0.0, 0.0, 0.0])
+                c = j * nx + i
+                s[0] += 1
+                s[1] += u[3 * c]
+                s[2] += 1 - eps[c]
+                s[3] += 0.09 * tke[c] ** 2 / dis[c] if dis[c] > 0 else 0.0
+        cell = dz
+    print(f"fluid over x = {a.x0:g}-{a.x1:g} m, frames {a.frames}: by distance from the bed surface "
+          f"in cells of {cell * 1e3:.4g} mm")
+    for key in sorted(acc):
+        n, su, sf, sn = acc[key]
+        print(f"  {key:+3d} cells ({key * cell * 1e3:+6.2f} mm): u {su / n:.3f} m/s, solid fraction {sf / n:.3f}, "
+              f"nu_t {sn / n:.2e} m^2/s ({n} cells)")
+
+
+if __name__ == "__main__":
+    main()
