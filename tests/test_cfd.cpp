@@ -543,9 +543,14 @@ TEST_CASE("cfd: a killed slot run resumes from its checkpoint and ends as the un
   };
   CHECK_THROWS_WITH(cfd::run_slot(c, b), "killed");
   REQUIRE(std::filesystem::exists(dir / "b" / "checkpoint.bin"));
-  b.progress = {};
+  double first_t = -1; // the resumed run's first step ends past the checkpoint's 0.15 s
+  b.progress = [&first_t](double t, double, const std::string&) {
+    if (first_t < 0) first_t = t;
+  };
   b.resume = true;
   const auto rb = cfd::run_slot(c, b);
+  CHECK(first_t > 0.15);
+  CHECK(first_t < 0.151);
   REQUIRE(rb.samples.size() == ra.samples.size());
   CHECK(rb.samples.back().inserted == ra.samples.back().inserted);
   CHECK(rb.samples.back().flowed_out == ra.samples.back().flowed_out);

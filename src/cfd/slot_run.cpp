@@ -29,9 +29,14 @@ using dem::Vec3;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
+namespace {
+/// The number of bins of width `bin` over [0, length), the last one possibly shorter.
+int bin_count(double length, double bin) { return std::max(1, static_cast<int>(std::ceil(length / bin - 1e-9))); }
+} // namespace
+
 BedColumns bed_columns(const dem::Particles& p, double length, double height, double aperture, double bin,
                        double layer, double packing) {
-  const int nb = std::max(1, static_cast<int>(std::ceil(length / bin - 1e-9)));
+  const int nb = bin_count(length, bin);
   const int nl = std::max(1, static_cast<int>(std::ceil(height / layer - 1e-9)));
   std::vector<double> vol(static_cast<std::size_t>(nb * nl), 0.0);
   for (std::size_t k = 0; k < p.size(); ++k) {
@@ -67,7 +72,7 @@ std::vector<double> bed_profile(const dem::Particles& p, double length, double h
 
 GrainFlux grain_flux_profile(const dem::Particles& p, double length, double aperture, double bin,
                              const std::vector<double>& surface, double band) {
-  const int nb = std::max(1, static_cast<int>(std::ceil(length / bin - 1e-9))); // bed_columns' bins
+  const int nb = bin_count(length, bin); // bed_columns' bins
   if (surface.size() != static_cast<std::size_t>(nb))
     throw std::invalid_argument(fmt::format("grain_flux_profile: {} surface heights for {} bins", surface.size(), nb));
   GrainFlux out{std::vector<double>(surface.size(), 0.0), std::vector<double>(surface.size(), 0.0)};
@@ -437,7 +442,7 @@ void SlotRun::set_up_outputs() {
                                             : t_end_ / default_checkpoints_per_run;
   bin_ = cf_.profile_bin > 0 ? cf_.profile_bin : profile_bin_diameters * sz_.mass_mean();
   layer_ = sz_.mass_mean();
-  const int nbins = static_cast<int>(std::ceil(L_ / bin_ - 1e-9));
+  const int nbins = bin_count(L_, bin_);
   for (int b = 0; b < nbins; ++b) res_.x.push_back(std::min((b + 0.5) * bin_, 0.5 * (b * bin_ + L_)));
   bed_layer_band_ = bed_layer_band_diameters * sz_.mass_mean();
   res_.bed_layer_band = bed_layer_band_;
@@ -451,6 +456,9 @@ void SlotRun::set_up_outputs() {
     io::remove_file(summary_file_); // the set's commit marker: until it stands again, the folder reads as unfinished
   }
   record_ = dem::checkpoint_record(c_, "slot");
+  // The slot run's own part of the checkpoint changes with the code: a checkpoint of another layout
+  // is refused by name (flux rows per interval, the fluxes taken after the fluid step).
+  record_.emplace_back("slot_run.checkpoint_layout", "2");
   next_out_ = dt_out_;
   next_ck_ = dt_ck_;
   n_steps_ = std::lround(t_end_ / dt_c_);
@@ -495,7 +503,7 @@ bool SlotRun::resume() {
     flux_t0_ = in.pod<double>();
     flux_steps_ = in.pod<long>();
     const auto n_rows = in.pod<std::uint64_t>();
-    if (n_rows > in.left() / sizeof(double)) in.fail("the flux rows run past the end of the file");
+    if (n_rows > in.left() / (5 * sizeof(double))) in.fail("the flux rows run past the end of the file"); // 2 times, 3 counts
     res_.fluxes.assign(n_rows, {});
     for (auto& r : res_.fluxes) get(in, r);
     next_out_ = in.pod<double>();
@@ -530,8 +538,7 @@ bool SlotRun::resume() {
         !finite(r.bed_layer) || !finite(r.fluid) || r.t_start != res_.samples[q].t || r.t_end != res_.samples[q + 1].t)
       throw bad(fmt::format("flux row {} does not match the samples and bins, or holds a non-finite value", q));
   }
-  if (!res_.samples.empty() && flux_t0_ != res_.samples.back().t)
-    throw bad("the flux sums do not start at the last sample");
+  if (flux_t0_ != res_.samples.back().t) throw bad("the flux sums do not start at the last sample");
   if (k_.frames < 0 || static_cast<std::size_t>(k_.frames) != frame_times_.size())
     throw bad(fmt::format("{} frames counted, {} frame times", k_.frames, frame_times_.size()));
   if (k_.inserted < 0 || k_.flowed_out < 0 || k_.leaked < 0 || k_.deferred < 0 || k_.dem_steps < 0 ||

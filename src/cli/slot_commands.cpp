@@ -75,14 +75,14 @@ void print_metrics(const compare::CommonTime& ct) {
 
 int cmd_compare(const SlotOptions& o) {
   const Case c = io::read_case(o.case_file, io::CaseUse::dem);
+  compare::ComparisonOptions opt;
+  opt.also_closures = compare::load_other_sets(c, o.also_closures); // before any folder is touched
   io::OutputDir out_dir(o.out_dir.empty() ? std::filesystem::path("propdune-out") / "compare"
                                           : std::filesystem::path(o.out_dir));
   compare::ComparisonFolders folders(out_dir); // rom/ and cfd-dem/, each locked; compare.json removed
   fmt::print("propdune {} compare: case '{}' through the ROM and through CFD-DEM\n", PROPDUNE_VERSION, printable(c.name));
-  compare::ComparisonOptions opt;
   opt.resume = o.resume;
   opt.progress = progress_printer(o.quiet, 5.0);
-  opt.also_closures = o.also_closures;
   opt.rom_done = [](const rom::SimulationResult& rr) {
     fmt::print("ROM: {:.3g} s wall ({} CVODE steps)\n", rr.wall_seconds, rr.stats.steps);
   };
@@ -92,14 +92,17 @@ int cmd_compare(const SlotOptions& o) {
   // The metrics side by side at the run's last sample (all of them in compare.csv and compare.json).
   fmt::print("\n{:>7} {:<22} {:>12} {:>12} {:>12} {:>9}\n", "t (s)", "metric", "ROM", "CFD-DEM", "ROM - DEM",
              "rel");
-  if (!r.common.empty() && r.common.back().cfd_dem_sample + 1 == r.cfd_dem.samples.size())
-    print_metrics(r.common.back());
-  for (const auto& b : r.beside)
-    if (!b.common.empty() && b.common.back().cfd_dem_sample + 1 == r.cfd_dem.samples.size()) {
-      fmt::print("ROM with closure set '{}' ({:.3g} s wall, {} CVODE steps):\n", printable(b.closure_set),
-                 b.rom.wall_seconds, b.rom.stats.steps);
-      print_metrics(b.common.back());
-    }
+  auto last_sample = [&](const std::vector<compare::CommonTime>& common) {
+    return !common.empty() && common.back().cfd_dem_sample + 1 == r.cfd_dem.samples.size();
+  };
+  if (last_sample(r.common)) print_metrics(r.common.back());
+  for (const auto& b : r.beside) {
+    for (const auto& w : b.warnings) fmt::print(stderr, "warning: closure set '{}': {}\n", printable(b.label), printable(w));
+    if (!last_sample(b.common)) continue;
+    fmt::print("ROM with closure set '{}' ({:.3g} s wall, {} CVODE steps):\n", printable(b.label), b.rom.wall_seconds,
+               b.rom.stats.steps);
+    print_metrics(b.common.back());
+  }
   const std::string plot_msg = compare::write_comparison(out_dir, c, r);
   fmt::print("\ntime: ROM {:.3g} s, CFD-DEM {:.4g} s: CFD-DEM / ROM = {:.3g}\n", r.rom.wall_seconds,
              r.cfd_dem.wall_seconds, r.time_ratio());
@@ -128,8 +131,10 @@ void register_slot_commands(CLI::App& app, Action& action) {
     sub->add_flag("--quiet", o.quiet, "No progress on stderr");
   }
   cmp->add_option("--also-closures", o.also_closures,
-                  "Another closure set (a bundled name or a file) for the ROM to run with against the same "
-                  "CFD-DEM run, its rows in compare_closures.csv; repeatable");
+                  "Another closure set (a bundled name, or a .toml path from the working directory) for the ROM "
+                  "to run with against the same CFD-DEM run, its rows in compare_closures.csv; one per flag, "
+                  "repeatable")
+      ->allow_extra_args(false);
   slot->callback([&action] { action = [] { return cmd_slot(o); }; });
   cmp->callback([&action] { action = [] { return cmd_compare(o); }; });
 }

@@ -4,9 +4,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <string>
 #include <utility>
+#include <vector>
+
+#include <fmt/format.h>
 
 #include "propdune/closures/closure_set.hpp"
+#include "propdune/core/error.hpp"
 #include "propdune/rom/equilibrium.hpp"
 #include "propdune/rom/model.hpp"
 #include "propdune/rom/results.hpp"
@@ -67,6 +73,35 @@ std::vector<CommonTime> common_times(const rom::SimulationResult& rom, const cfd
   return common;
 }
 
+std::vector<OtherSet> load_other_sets(const Case& c, const std::vector<std::string>& args) {
+  auto refuse = [](const std::string& arg, const std::string& why) {
+    return InputError(fmt::format("--also-closures '{}': {}", printable(arg), why));
+  };
+  // A set is the file it is read from (a bundled name and its file's path are the same set).
+  auto file_of = [](const std::string& path) {
+    std::error_code ec;
+    const auto f = std::filesystem::weakly_canonical(path, ec);
+    return ec ? path : f.string();
+  };
+  std::vector<std::string> files{file_of(closures::load_closure_set(c.numerics.closure_set).path)};
+  std::vector<OtherSet> sets;
+  for (const auto& arg : args) {
+    if (arg.empty()) throw refuse(arg, "an empty name (a bundled set's name, or a path ending in .toml)");
+    OtherSet o{arg, {}};
+    try {
+      o.set = closures::load_closure_set(arg);
+    } catch (const InputError& e) {
+      throw refuse(arg, e.what());
+    }
+    const std::string file = file_of(o.set.path);
+    if (std::find(files.begin(), files.end(), file) != files.end())
+      throw refuse(arg, fmt::format("{} is the case's own set or one given before", printable(o.set.path)));
+    files.push_back(file);
+    sets.push_back(std::move(o));
+  }
+  return sets;
+}
+
 ComparisonResult run_comparison(const Case& c, ComparisonFolders& folders, const ComparisonOptions& opt) {
   ComparisonResult res;
   // The ROM, with output at the CFD-DEM profile times.
@@ -83,10 +118,11 @@ ComparisonResult run_comparison(const Case& c, ComparisonFolders& folders, const
   rom::write_simulation(folders.rom, c, set, model, est, res.rom);
   if (opt.rom_done) opt.rom_done(res.rom);
   // The ROM with the other sets, at the same output times (no files of their own).
-  for (const auto& name : opt.also_closures) {
-    const auto other = closures::load_closure_set(name);
-    const rom::SlotModel other_model(c, other);
-    res.beside.push_back({other.name, rom::simulate(other_model, c, ro), {}});
+  for (const auto& other : opt.also_closures) {
+    const rom::SlotModel other_model(c, other.set);
+    RomBeside b{other.label, other.set.name, other.set.path, rom::simulate(other_model, c, ro), {}, {}};
+    b.warnings = rom::range_warnings(other.set, c, rom::estimate_equilibrium(other_model, c));
+    res.beside.push_back(std::move(b));
   }
   // The CFD-DEM run.
   cfd::SlotRunOptions so;

@@ -20,28 +20,37 @@ using nlohmann::json;
 std::string csv_value(const std::optional<double>& z) { return z ? fmt::format("{:.6g}", *z) : std::string(); }
 json json_value(const std::optional<double>& z) { return z ? json(*z) : json(nullptr); }
 
-/// compare.csv: one row per common time and metric, values to 6 significant digits.
+/// One metric row's values: t_s,metric,rom,cfd_dem,abs_diff,rel_diff (6 significant digits).
+std::string csv_row(const CommonTime& ct, const MetricPair& m) {
+  return fmt::format("{:.6g},{},{},{},{},{}\n", ct.t, m.name, csv_value(m.rom), csv_value(m.cfd_dem),
+                     csv_value(m.abs_diff), csv_value(m.rel_diff));
+}
+
+/// A text field of a CSV row, quoted (RFC 4180): a label may hold a comma or a quote.
+std::string csv_text(const std::string& v) {
+  std::string q = "\"";
+  for (const char ch : v) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return q + "\"";
+}
+
+/// compare.csv: one row per common time and metric.
 std::string metrics_csv(const ComparisonResult& r) {
   std::string csv = "t_s,metric,rom,cfd_dem,abs_diff,rel_diff\n";
   for (const auto& ct : r.common)
-    for (const auto& m : ct.metrics)
-      csv += fmt::format("{:.6g},{},{},{},{},{}\n", ct.t, m.name, csv_value(m.rom), csv_value(m.cfd_dem),
-                         csv_value(m.abs_diff), csv_value(m.rel_diff));
+    for (const auto& m : ct.metrics) csv += csv_row(ct, m);
   return csv;
 }
 
 /// compare_closures.csv: the rows of compare.csv for the case's own set and for each other set
-/// the ROM ran with, a column naming the set.
+/// the ROM ran with, a first column naming the set (the case's by its name, the others as given).
 std::string closures_csv(const ComparisonResult& r) {
   std::string csv = "closure_set,t_s,metric,rom,cfd_dem,abs_diff,rel_diff\n";
-  auto rows = [&](const std::string& set, const std::vector<CommonTime>& common) {
+  auto rows = [&](const std::string& label, const std::vector<CommonTime>& common) {
     for (const auto& ct : common)
-      for (const auto& m : ct.metrics)
-        csv += fmt::format("{},{:.6g},{},{},{},{},{}\n", set, ct.t, m.name, csv_value(m.rom), csv_value(m.cfd_dem),
-                           csv_value(m.abs_diff), csv_value(m.rel_diff));
+      for (const auto& m : ct.metrics) csv += csv_text(label) + "," + csv_row(ct, m);
   };
   rows(r.closure_set, r.common);
-  for (const auto& b : r.beside) rows(b.closure_set, b.common);
+  for (const auto& b : r.beside) rows(b.label, b.common);
   return csv;
 }
 
@@ -60,7 +69,10 @@ json metrics_json(const std::vector<CommonTime>& common) {
 json beside_json(const ComparisonResult& r) {
   json sets = json::array();
   for (const auto& b : r.beside)
-    sets.push_back({{"closure_set", b.closure_set},
+    sets.push_back({{"label", b.label},
+                    {"closure_set", b.closure_set},
+                    {"path", b.path},
+                    {"warnings", b.warnings},
                     {"rom_wall_seconds", b.rom.wall_seconds},
                     {"rom_steps", b.rom.stats.steps},
                     {"metrics", metrics_json(b.common)}});
@@ -123,7 +135,10 @@ std::string write_comparison(io::OutputDir& out, const Case& c, const Comparison
   io::write_file_atomic(out / "compare_profiles.dat", profiles_dat(r, shown));
   io::write_file_atomic(out / "compare.gp", gnuplot_script(c, shown));
   const std::string plot_msg = io::render_gnuplot(out.path(), "compare.gp", "compare.svg", {c.name});
-  if (!r.beside.empty()) io::write_file_atomic(out / "compare_closures.csv", closures_csv(r));
+  if (r.beside.empty())
+    io::remove_file(out / "compare_closures.csv"); // a former run's: not of this set
+  else
+    io::write_file_atomic(out / "compare_closures.csv", closures_csv(r));
   out.commit(json{{"propdune_version", PROPDUNE_VERSION},
                   {"case", c.name},
                   {"closure_set", r.closure_set},

@@ -34,7 +34,7 @@ grep -q '"resolved_inputs"' "$tmp/slot/slot_summary.json" || fail "the summary d
 diff <(grep "^grains:" <<<"$out") <(grep "^grains:" "$tmp/out2") >/dev/null || fail "a rerun differs: $(cat "$tmp/out2")"
 
 # compare: ROM and CFD-DEM side by side.
-out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp" --quiet --also-closures dem 2>&1) || fail "compare exited $?: $out"
+out=$("$bin" compare --also-closures dem "$tmp/short.toml" --out "$tmp/cmp" --quiet 2>&1) || fail "compare exited $?: $out"
 grep -q "ROM with closure set 'dem'" <<<"$out" || fail "compare does not print the other set's metrics: $out"
 grep -q "crest_height_m" <<<"$out" || fail "compare does not print the metrics: $out"
 grep -q "CFD-DEM / ROM" <<<"$out" || fail "compare does not print the time ratio: $out"
@@ -136,18 +136,45 @@ for a, b in zip(dem, base):
 if not any(a["rom"] != b["rom"] for a, b in zip(dem, base) if a["metric"] == "crest_height_m"):
     bad.append("the dem set's ROM crest equals the default's at every time")
 bs = j.get("beside", [])
-if len(bs) != 1 or bs[0]["closure_set"] != "dem" or len(bs[0]["metrics"]) != len(dem):
-    bad.append(f"compare.json beside: {[(b['closure_set'], len(b['metrics'])) for b in bs]}")
+if len(bs) != 1 or bs[0]["label"] != "dem" or len(bs[0]["metrics"]) != len(dem):
+    bad.append(f"compare.json beside: {[(b['label'], len(b['metrics'])) for b in bs]}")
+else:
+    for a, m in zip(dem, bs[0]["metrics"]):
+        v = m["rom"]
+        if (a["rom"] == "") != (v is None) or (v is not None and abs(float(a["rom"]) - v) > 1e-5 * max(abs(v), 1e-300)):
+            bad.append(f"compare_closures.csv dem {a['t_s']} {a['metric']} rom {a['rom']!r}, compare.json {v}")
 print("\n".join(bad[:10]) if bad else f"ok: {len(dem)} rows beside")
 sys.exit(1 if bad else 0)
 PY
 ) || fail "compare --also-closures: $also_check"
-# An unknown set fails before the CFD-DEM run: exit 2, the name given back, no result set.
-err=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp-bad" --quiet --also-closures no-such-set 2>&1 >/dev/null)
-rc=$?
-[[ $rc -eq 2 ]] || fail "--also-closures no-such-set: exit $rc, expected 2: $err"
-grep -q "no-such-set" <<<"$err" || fail "--also-closures no-such-set: the message does not name it: $err"
-[[ -e "$tmp/cmp-bad/cfd-dem/slot_summary.json" || -e "$tmp/cmp-bad/compare.json" ]] && fail "a bad --also-closures ran the CFD-DEM"
+# A bad set fails before any folder is touched: exit 2, the option and the value named, the
+# complete comparison already in the folder left as it was (marker, rom/, files).
+before=$(cd "$tmp/cmp" && find . -type f -newer compare.json | sort; md5sum compare.json rom/summary.json)
+for arg in no-such-set "" default dem,dem; do
+  args=(--also-closures "$arg")
+  [[ $arg == dem,dem ]] && args=(--also-closures dem --also-closures dem)
+  err=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp" --quiet "${args[@]}" 2>&1 >/dev/null)
+  rc=$?
+  [[ $rc -eq 2 ]] || fail "--also-closures '$arg': exit $rc, expected 2: $err"
+  grep -q -- "--also-closures '${arg%%,*}'" <<<"$err" || fail "--also-closures '$arg': the message does not name it: $err"
+done
+after=$(cd "$tmp/cmp" && find . -type f -newer compare.json | sort; md5sum compare.json rom/summary.json)
+[[ "$before" == "$after" ]] || fail "a bad --also-closures touched the finished comparison: $before // $after"
+# The other set's [range]: at pp mu_s = 0.8, beyond the dem set's collapse runs (0.3-0.6), the
+# warning is printed and kept in compare.json's beside.
+sed 's/^pp_static_friction = .*/pp_static_friction = 0.8/' "$tmp/short.toml" > "$tmp/short-mu08.toml"
+grep -q "^pp_static_friction = 0.8" "$tmp/short-mu08.toml" || fail "the test case has no pp_static_friction line to change"
+out=$("$bin" compare "$tmp/short-mu08.toml" --out "$tmp/cmp-mu08" --quiet --also-closures dem 2>&1) || fail "compare (mu_s 0.8) exited $?: $out"
+grep -q "warning: closure set 'dem': contacts.pp_static_friction" <<<"$out" || fail "no range warning for the dem set: $out"
+python3 -c "
+import json, sys
+b = json.load(open(sys.argv[1]))['beside'][0]
+sys.exit(0 if any('pp_static_friction' in w for w in b['warnings']) else 1)" "$tmp/cmp-mu08/compare.json" ||
+  fail "compare.json's beside does not keep the dem set's range warning"
+# A rerun without --also-closures leaves no compare_closures.csv of the former run behind.
+"$bin" compare "$tmp/short.toml" --out "$tmp/cmp" --quiet > /dev/null 2>&1 || fail "compare rerun exited $?"
+[[ -e "$tmp/cmp/compare_closures.csv" ]] && fail "a rerun without --also-closures kept compare_closures.csv"
+grep -q '"beside": \[\]' "$tmp/cmp/compare.json" || fail "a rerun without --also-closures: compare.json's beside is not empty"
 
 # Bad input: exit 2, key and allowed values named.
 sed 's/^time_step = .*/time_step = "5e-4 s"\nturbulence = "rans"/' "$tmp/short.toml" > "$tmp/bad.toml"

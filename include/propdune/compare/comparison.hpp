@@ -11,15 +11,18 @@
 // |cfd_dem| when cfd_dem != 0 as well; a metric one model leaves undefined (no build face, say)
 // has no difference.
 //
-// Other closure sets (ComparisonOptions::also_closures): the ROM runs again with each, against
-// the same CFD-DEM run, paired and differenced the same way (RomBeside); their rows go, beside
-// the case's own set's, into compare_closures.csv and the "beside" array of compare.json. The
-// overlay plot and rom/ hold the case's own set only.
+// Other closure sets (ComparisonOptions::also_closures, loaded by load_other_sets before any
+// folder is touched): the ROM runs again with each, against the same CFD-DEM run, paired and
+// differenced the same way (RomBeside); their rows go, beside the case's own set's, into
+// compare_closures.csv (labelled by the name or path the user gave) and the "beside" array of
+// compare.json, with each set's range warnings. The overlay plot and rom/ hold the case's own set
+// only.
 //
 // Files (write_comparison), in the --out folder: compare.csv (the metric rows),
 // compare_profiles.dat and compare.gp (both models' bank profiles at up to five common times,
-// gnuplot script), compare.svg (rendered when gnuplot is there), and compare.json last, the
-// set's commit marker; the two runs' own files in rom/ and cfd-dem/.
+// gnuplot script), compare.svg (rendered when gnuplot is there), compare_closures.csv (only with
+// other sets; a stale one is removed), and compare.json last, the set's commit marker; the two
+// runs' own files in rom/ and cfd-dem/.
 #include <cstddef>
 #include <filesystem>
 #include <functional>
@@ -29,6 +32,7 @@
 #include <vector>
 
 #include "propdune/cfd/slot_run.hpp"
+#include "propdune/closures/closure_set.hpp"
 #include "propdune/core/case.hpp"
 #include "propdune/io/files.hpp"
 #include "propdune/rom/simulate.hpp"
@@ -62,11 +66,25 @@ struct CommonTime {
                                      // dune length, placed mass, in that order
 };
 
+/// Another closure set for the ROM, as the user named it (a bundled name or a .toml path).
+struct OtherSet {
+  std::string label;           // the name or path given (the rows' label)
+  closures::ClosureSet set;
+};
+
+/// The sets named by `args` (--also-closures), loaded and checked before any run: InputError
+/// naming "--also-closures" and the value for an empty, unknown or malformed one, or for a set
+/// given twice or the same as the case's own (by the file it is read from). A relative path is
+/// taken from the working directory.
+std::vector<OtherSet> load_other_sets(const Case& c, const std::vector<std::string>& args);
+
 /// The ROM with another closure set, paired with the same CFD-DEM run (file header).
 struct RomBeside {
-  std::string closure_set;          // the set's name
+  std::string label;                 // OtherSet::label
+  std::string closure_set, path;     // the set's name and file
   rom::SimulationResult rom;
-  std::vector<CommonTime> common;   // as ComparisonResult::common, against this ROM run
+  std::vector<CommonTime> common;    // as ComparisonResult::common, against this ROM run
+  std::vector<std::string> warnings; // the case against the set's [range] (rom::range_warnings)
 };
 
 struct ComparisonResult {
@@ -86,9 +104,8 @@ struct ComparisonOptions {
   std::function<void(double t, double t_end, const std::string& what)> progress{};
   /// Called once the ROM has run and its files are written, before the CFD-DEM run starts.
   std::function<void(const rom::SimulationResult&)> rom_done{};
-  /// Closure sets (bundled names or files, as [numerics] closures) the ROM also runs with; each
-  /// is loaded and run before the CFD-DEM run starts, so a bad one fails at once.
-  std::vector<std::string> also_closures{};
+  /// Other closure sets the ROM also runs with (load_other_sets), before the CFD-DEM run.
+  std::vector<OtherSet> also_closures{};
 };
 
 /// The ROM pair of a CFD-DEM sample time: the first snapshot within half a millisecond of t.
