@@ -219,10 +219,10 @@ public:
   void exchange_forces();   // forces on the grains from the fluid at t0 (the fluid fraction is the fluid's own)
   void dem_substeps();      // the dt_c / dt_DEM DEM steps under those forces
   void remove_outflow();    // grains past the outlet (flowed out) or out of the slot (leaked)
-  void accumulate_flux();   // this step's grain and fluid fluxes along the slot, into the interval's sums
   void insert();            // the stage's solid volume c Q dt_c as a debt, paid at the inlet box
   void exchange_fraction(); // the grains' volume fraction to the fluid
   void fluid_step();        // one fluid step with the stage's inlet and the grains' drag reaction
+  void accumulate_flux();   // this step's grain and fluid fluxes along the slot, into the interval's sums
   void sample_and_checkpoint();
   SlotRunResult finish();
 

@@ -36,9 +36,11 @@
 // diameters, the saltation hop height of grains in water: Abbott & Francis 1977, Phil. Trans. R.
 // Soc. A 284, 225) into the bed layer (bedload) below and the suspension above. Each output row
 // is the mean over the coupling steps since the last output (each step after the fluid's, so
-// grains and fluid are at one time), with the bed surface taken afresh at each step; beside it the fluid's volume flux per unit aperture through the x face nearest
-// the bin's centre, averaged alike: the flow rate over the bank that a bedload cell is run at
-// (docs/design.md section 6.4, the two levels' consistency check). Downstream of the inlet box
+// grains and fluid are at one time), with the bed surface taken afresh at each step; beside it
+// the fluid's volume flux per unit aperture through the x face nearest the bin's centre,
+// averaged alike: the flow rate over the bank that a bedload cell is run at (docs/design.md
+// section 6, the two levels' consistency check). The band is a fixed multiple of d, not the
+// measured transport-layer depth, so a thicker sheet flow counts partly as suspension. Downstream of the inlet box
 // the two add up to the slurry's Q / W (the mixture is incompressible); in the inlet box's bins
 // grains are placed, so their flux there is not a section's.
 #include <filesystem>

@@ -120,8 +120,8 @@ std::vector<CommonTime> common_times(const rom::SimulationResult& rom, const cfd
 ComparisonResult run_comparison(const Case& c, ComparisonFolders& folders, const ComparisonOptions& opt = {});
 
 /// Writes compare.csv, compare_profiles.dat, compare.gp, compare.svg, compare_closures.csv (when
-/// other closure sets ran) and, last, compare.json (out.commit) into `out`. Throws SolverError, before writing anything, when the runs have no
-/// output time in common. Returns "" when compare.svg was rendered, else why not (the data and
+/// other closure sets ran) and, last, compare.json (out.commit) into `out`. Throws SolverError,
+/// before writing anything, when the runs have no output time in common. Returns "" when compare.svg was rendered, else why not (the data and
 /// the script stand either way).
 std::string write_comparison(io::OutputDir& out, const Case& c, const ComparisonResult& r);
 
