@@ -322,8 +322,11 @@ TEST_CASE("cfd: the pressure drop through a fixed packed bed matches Ergun withi
 }
 
 TEST_CASE("cfd: the drag on the grains is minus the drag on the fluid", "[cfd][exchange]") {
-  cfd::SlotFlow f(box(0.1, 0.03, 6e-3, 20, 6, cfd::Turbulence::k_epsilon));
-  f.set_inlet(std::vector<double>(6, 0.3));
+  // Rows of 5 mm (coarser than the grains) and of 0.5 mm (finer: the sphere-slice weights).
+  const int nz = GENERATE(6, 60);
+  const auto weights = GENERATE(cfd::GrainWeights::bilinear, cfd::GrainWeights::sphere_slices);
+  cfd::SlotFlow f(box(0.1, 0.03, 6e-3, 20, nz, cfd::Turbulence::k_epsilon));
+  f.set_inlet(std::vector<double>(static_cast<std::size_t>(nz), 0.3));
   for (int n = 0; n < 20; ++n) f.step(5e-4); // a developing, non-uniform flow
   dem::System g = grains(1e-5);
   std::mt19937_64 rng(5);
@@ -331,6 +334,7 @@ TEST_CASE("cfd: the drag on the grains is minus the drag on the fluid", "[cfd][e
   for (int k = 0; k < 3000; ++k) // also outside the grid: the stencils clamp, the balance holds
     g.add_particle(Vec3(X(rng), 0.003, Z(rng)), Vec3(V(rng), V(rng), V(rng)), 0.7e-3, 0);
   cfd::CouplingSettings cs;
+  cs.weights = weights;
   for (auto form : {cfd::DragForm::gidaspow, cfd::DragForm::gidaspow_blended}) {
     cs.drag = form;
     f.set_fluid_fraction(cfd::fluid_fraction_field(g.particles(), f, cs));
@@ -343,6 +347,90 @@ TEST_CASE("cfd: the drag on the grains is minus the drag on the fluid", "[cfd][e
     CHECK(std::abs(sx + tot.drag_on_grains.x()) < 1e-12 * scale);
     CHECK(std::abs(sz + tot.drag_on_grains.z()) < 1e-12 * scale);
   }
+}
+
+TEST_CASE("cfd: a sphere's slab volumes are the cap formula's and sum to the sphere", "[cfd][slices]") {
+  const double r = 0.7e-3, zc = 0.01, V = 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  CHECK(cfd::sphere_slab_volume(zc, r, zc - 1, zc + 1) == Approx(V).epsilon(1e-14));
+  CHECK(cfd::sphere_slab_volume(zc, r, zc, zc + 1) == Approx(V / 2).epsilon(1e-14));
+  for (double h : {0.1 * r, 0.5 * r, 1.3 * r}) // a cap of height h: pi h^2 (3 r - h) / 3
+    CHECK(cfd::sphere_slab_volume(zc, r, zc + r - h, zc + 2 * r) ==
+          Approx(std::numbers::pi * h * h * (3 * r - h) / 3).epsilon(1e-12));
+  CHECK(cfd::sphere_slab_volume(zc, r, zc + r, zc + 2 * r) == 0.0);
+  CHECK(cfd::sphere_slab_volume(zc, r, zc + 0.2 * r, zc - 0.2 * r) == 0.0); // empty slab
+}
+
+TEST_CASE("cfd: sphere-slice weights give a lattice's solid fraction per row, where bilinear ones stripe it",
+          "[cfd][slices]") {
+  // A simple cubic lattice of grains d = 1.5 mm touching, over rows of d / 3 = 0.5 mm and columns
+  // of 2 d: each grain layer covers three rows, and the sphere's slabs put 28/108, 52/108 and
+  // 28/108 of its volume in them, so the rows hold (pi/2)(28, 52, 28)/108 exactly (the lattice's
+  // plane average; the mean is pi/6).
+  const double d = 1.5e-3, L = 0.024, W = 6e-3, H = 30 * d / 3;
+  cfd::SlotFlow f(box(L, H, W, 8, 30));
+  dem::System g = grains(1e-5);
+  for (double x = d / 2; x < L; x += d)
+    for (double y = d / 2; y < W; y += d)
+      for (double z = d / 2; z < H; z += d) g.add_particle(Vec3(x, y, z), Vec3::Zero(), d / 2, 0);
+  cfd::CouplingSettings cs;
+  cs.smoothing_passes = 0;
+  cs.max_solid_fraction = 0.9; // the middle rows hold 0.756
+  cs.weights = cfd::GrainWeights::sphere_slices;
+  const auto eps = cfd::fluid_fraction_field(g.particles(), f, cs);
+  const double unit = std::numbers::pi / 2 / 108;
+  for (int j = 0; j < 30; ++j) {
+    const double want = (j % 3 == 1 ? 52 : 28) * unit;
+    for (int i = 1; i < 7; ++i) { // columns away from the ends (the x weights reflect no volume in)
+      INFO("row " << j << " column " << i);
+      CHECK(1 - eps[f.cell(i, j)] == Approx(want).epsilon(1e-10));
+    }
+  }
+  // The point weights put each layer's volume in its middle row alone (the centres sit on it).
+  cs.weights = cfd::GrainWeights::bilinear;
+  const auto eb = cfd::fluid_fraction_field(g.particles(), f, cs);
+  CHECK(1 - eb[f.cell(3, 15)] < 1e-12);
+  CHECK(1 - eb[f.cell(3, 16)] == Approx(0.9)); // pi/2 of solid, capped
+}
+
+TEST_CASE("cfd: sphere-slice weights keep the grains' volume, and a stream's velocity, exactly", "[cfd][slices]") {
+  auto st = box(0.1, 0.03, 6e-3, 20, 60);
+  st.face_friction = false;
+  st.no_slip_top_bottom = false;
+  cfd::SlotFlow f(st);
+  const double U = 0.2;
+  f.set_inlet(std::vector<double>(60, U));
+  for (int n = 0; n < 10; ++n) f.step(5e-4); // plug flow: u = U on every face
+  dem::System g = grains(1e-5);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> X(0.0, 0.1), Z(-0.0005, 0.0305), R(0.5e-3, 0.9e-3);
+  double volume = 0;
+  for (int k = 0; k < 400; ++k) { // some poking out of the floor or the top: their part goes to the end row
+    const double r = R(rng);
+    g.add_particle(Vec3(X(rng), 0.003, Z(rng)), Vec3::Zero(), r, 0);
+    volume += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  }
+  cfd::CouplingSettings cs;
+  cs.weights = cfd::GrainWeights::sphere_slices;
+  cs.two_way = false;
+  const auto eps = cfd::fluid_fraction_field(g.particles(), f, cs);
+  double held = 0;
+  for (double e : eps) held += (1 - e) * f.cell_volume();
+  CHECK(held == Approx(volume).epsilon(1e-12));
+  // Each grain's fluid velocity is the weighted mean of u = U: its weights sum to one.
+  for (std::size_t k = 0; k < g.particles().size(); ++k) {
+    const auto st_u = cfd::grain_stencil(f, cfd::Grid::x_faces, g.particles().x[k].x(), g.particles().x[k].z(),
+                                         g.particles().radius[k], cs.weights);
+    const auto st_w = cfd::grain_stencil(f, cfd::Grid::z_faces, g.particles().x[k].x(), g.particles().x[k].z(),
+                                         g.particles().radius[k], cs.weights);
+    double su = 0, sw = 0, uf = 0;
+    for (int a = 0; a < st_u.n; ++a) su += st_u.weight[a], uf += st_u.weight[a] * f.u(st_u.i[a], st_u.j[a]);
+    for (int a = 0; a < st_w.n; ++a) sw += st_w.weight[a];
+    CHECK(su == Approx(1).epsilon(1e-13));
+    CHECK(sw == Approx(1).epsilon(1e-13));
+    CHECK(uf == Approx(U).epsilon(1e-9));
+  }
+  // A grain spanning more rows than the stencil holds is refused, not truncated.
+  CHECK_THROWS_AS(cfd::grain_stencil(f, cfd::Grid::cells, 0.05, 0.015, 0.02, cs.weights), std::invalid_argument);
 }
 
 TEST_CASE("cfd: a grain at rest in a uniform stream feels Eq. 24 with the corrected sign", "[cfd][exchange]") {
@@ -526,6 +614,26 @@ TEST_CASE("cfd: a short slot run builds a growing bank, closes the mass balance 
   INFO("worst |(fluid + grain flux) / (Q / W) - 1| = " << worst);
   CHECK(worst < 0.01);
   CHECK(bed_max > 0);
+  // The top row's time-mean pressure: its slope over the bins past the bank, where the channel is
+  // the open slot, is the faces' friction on the mean flow there, rho lambda_w(U) U (the law of
+  // slot_flow.hpp; the in-plane walls and the grains add a little), to 15 %.
+  const auto& last_row = r.fluxes[2];
+  const auto& h = r.profiles[3];
+  double sx = 0, sp = 0, sxx = 0, sxp = 0, u_sum = 0;
+  int n = 0;
+  for (std::size_t b = 0; b < r.x.size(); ++b) {
+    if (r.x[b] < 0.06 || r.x[b] > 0.095 || h[b] > 0.1 * c.slot.height) continue;
+    sx += r.x[b], sp += last_row.top_pressure[b], sxx += r.x[b] * r.x[b], sxp += r.x[b] * last_row.top_pressure[b];
+    u_sum += last_row.fluid[b] / (c.slot.height - h[b]);
+    ++n;
+  }
+  REQUIRE(n >= 5);
+  const double slope = (n * sxp - sx * sp) / (n * sxx - sx * sx), U = u_sum / n;
+  const double rho = c.fluid.density, nu = c.fluid.viscosity / rho;
+  const double faces = rho * cfd::face_friction_rate(U, c.slot.aperture, nu, 0.0, false) * U;
+  INFO("-dp'/dx " << -slope << " Pa/m over " << n << " bins, faces' friction at U = " << U << " m/s: " << faces);
+  CHECK(-slope == Approx(faces).epsilon(0.15));
+  CHECK(std::abs(last_row.top_pressure.back()) < 0.2 * std::abs(last_row.top_pressure.front())); // p' = 0 at the outlet
 }
 
 TEST_CASE("cfd: a killed slot run resumes from its checkpoint and ends as the uninterrupted run", "[cfd][slot]") {
@@ -561,6 +669,7 @@ TEST_CASE("cfd: a killed slot run resumes from its checkpoint and ends as the un
     CHECK(rb.fluxes[q].grains == ra.fluxes[q].grains);
     CHECK(rb.fluxes[q].bed_layer == ra.fluxes[q].bed_layer);
     CHECK(rb.fluxes[q].fluid == ra.fluxes[q].fluid);
+    CHECK(rb.fluxes[q].top_pressure == ra.fluxes[q].top_pressure);
   }
   CHECK_FALSE(std::filesystem::exists(dir / "b" / "checkpoint.bin")); // finished: nothing to resume
 }
@@ -576,4 +685,21 @@ TEST_CASE("cfd: bad slot-run input names the key, the value and the allowed rang
   }();
   CHECK(m.find("cell_size") != std::string::npos);
   CHECK(m.find("0.01") != std::string::npos); // the largest allowed: H / 3
+  auto message = [](const std::string& cfd) {
+    try {
+      slot_case(cfd);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string tall = message("[cfd]\ncell_height = \"0.02 m\"\n");
+  CHECK(tall.find("cell_height") != std::string::npos);
+  CHECK(tall.find("0.01") != std::string::npos); // H / 3 of the 3 cm slot
+  // Rows finer than a grain / 20 would overflow a sphere's stencil.
+  const std::string thin = message("[cfd]\ncell_height = \"0.05 mm\"\ngrain_weights = \"sphere-slices\"\n");
+  CHECK(thin.find("cell_height") != std::string::npos);
+  CHECK(thin.find("sphere-slices") != std::string::npos);
+  CHECK(message("[cfd]\ncell_height = \"0.05 mm\"\n").empty()); // bilinear: allowed (with a warning)
+  CHECK(message("[cfd]\ngrain_weights = \"slices\"\n").find("grain_weights") != std::string::npos);
 }

@@ -160,12 +160,12 @@ void get(dem::CheckpointReader& in, SlotSample& q) {
 void put(dem::CheckpointWriter& w, const FluxRow& r) {
   w.pod(r.t_start);
   w.pod(r.t_end);
-  for (const auto* v : {&r.grains, &r.bed_layer, &r.fluid}) w.vec(*v);
+  for (const auto* v : {&r.grains, &r.bed_layer, &r.fluid, &r.top_pressure}) w.vec(*v);
 }
 void get(dem::CheckpointReader& in, FluxRow& r) {
   r.t_start = in.pod<double>();
   r.t_end = in.pod<double>();
-  for (auto* v : {&r.grains, &r.bed_layer, &r.fluid}) in.vec(*v);
+  for (auto* v : {&r.grains, &r.bed_layer, &r.fluid, &r.top_pressure}) in.vec(*v);
 }
 void put(dem::CheckpointWriter& w, const SlotTimings& t) {
   for (double v : {t.dem, t.cfd, t.coupling, t.other}) w.pod(v);
@@ -287,8 +287,9 @@ private:
   // the output interval's sums of the fluxes per bin (m^2/s, summed over coupling steps), since
   // flux_t0_; the fluid's x face nearest each bin's centre
   double bed_layer_band_ = 0, flux_t0_ = 0;
-  std::vector<double> sum_grains_, sum_bed_layer_, sum_fluid_;
-  std::vector<int> flux_face_;
+  std::vector<double> sum_grains_, sum_bed_layer_, sum_fluid_, sum_pressure_;
+  std::vector<int> flux_face_;         // the x face nearest each bin's centre
+  std::vector<SlotFlow::Stencil> pressure_at_; // the top row's cell centres about each bin's centre
   long flux_steps_ = 0;
   SlotTimings tm_;
   double next_out_ = 0, next_ck_ = 0;
@@ -377,14 +378,14 @@ double SlotRun::face_y(double x) const {
   return rough_[i] + (f - static_cast<double>(i)) * (rough_[i + 1] - rough_[i]);
 }
 
-/// The fluid on the x-z grid of cells about cfd.cell_size.
+/// The fluid on the x-z grid of cells about cfd.cell_size by cfd.cell_height.
 FlowSettings SlotRun::fluid_settings() const {
   FlowSettings fs;
   fs.length = L_;
   fs.height = H_;
   fs.aperture = W_;
   fs.nx = std::max(3, static_cast<int>(std::lround(L_ / cf_.cell_size)));
-  fs.nz = std::max(3, static_cast<int>(std::lround(H_ / cf_.cell_size)));
+  fs.nz = std::max(3, static_cast<int>(std::lround(H_ / cf_.cell_height)));
   fs.density = c_.fluid.density;
   fs.viscosity = c_.fluid.viscosity;
   fs.turbulence = cf_.turbulence == "laminar" ? Turbulence::laminar : Turbulence::k_epsilon;
@@ -395,6 +396,7 @@ FlowSettings SlotRun::fluid_settings() const {
 CouplingSettings SlotRun::coupling_settings() const {
   CouplingSettings cs;
   cs.drag = cf_.drag == "gidaspow-blended" ? DragForm::gidaspow_blended : DragForm::gidaspow;
+  cs.weights = cf_.grain_weights == "sphere-slices" ? GrainWeights::sphere_slices : GrainWeights::bilinear;
   cs.smoothing_passes = cf_.smoothing_passes;
   cs.max_solid_fraction = cf_.max_solid_fraction;
   return cs;
@@ -404,7 +406,7 @@ CouplingSettings SlotRun::coupling_settings() const {
 std::vector<SlotRun::InletBox> SlotRun::inlet_boxes() {
   res_.nx = fs_.nx;
   res_.nz = fs_.nz;
-  if (flow_.dx() < dmax_ || flow_.dz() < dmax_)
+  if (flow_.dx() < dmax_ || (flow_.dz() < dmax_ && cs_.weights == GrainWeights::bilinear))
     res_.warnings.push_back(fmt::format("fluid cells ({:.3g} x {:.3g} m) smaller than the largest grain ({:.3g} m): "
                                         "unresolved CFD-DEM needs cells larger than the grains",
                                         flow_.dx(), flow_.dz(), dmax_));
@@ -446,8 +448,11 @@ void SlotRun::set_up_outputs() {
   for (int b = 0; b < nbins; ++b) res_.x.push_back(std::min((b + 0.5) * bin_, 0.5 * (b * bin_ + L_)));
   bed_layer_band_ = bed_layer_band_diameters * sz_.mass_mean();
   res_.bed_layer_band = bed_layer_band_;
-  for (auto* v : {&sum_grains_, &sum_bed_layer_, &sum_fluid_}) v->assign(res_.x.size(), 0.0);
-  for (double x : res_.x) flux_face_.push_back(std::clamp(static_cast<int>(std::lround(x / flow_.dx())), 0, flow_.nx()));
+  for (auto* v : {&sum_grains_, &sum_bed_layer_, &sum_fluid_, &sum_pressure_}) v->assign(res_.x.size(), 0.0);
+  for (double x : res_.x) {
+    flux_face_.push_back(std::clamp(static_cast<int>(std::lround(x / flow_.dx())), 0, flow_.nx()));
+    pressure_at_.push_back(flow_.cell_stencil(x, H_)); // clamped to the top row's centres: linear in x
+  }
   files_ = !opt_.out_dir.empty();
   ck_file_ = opt_.out_dir / "checkpoint.bin";
   summary_file_ = opt_.out_dir / "slot_summary.json";
@@ -458,7 +463,7 @@ void SlotRun::set_up_outputs() {
   record_ = dem::checkpoint_record(c_, "slot");
   // The slot run's own part of the checkpoint changes with the code: a checkpoint of another layout
   // is refused by name (flux rows per interval, the fluxes taken after the fluid step).
-  record_.emplace_back("slot_run.checkpoint_layout", "2");
+  record_.emplace_back("slot_run.checkpoint_layout", "3"); // 3: the top row's pressure per bin
   next_out_ = dt_out_;
   next_ck_ = dt_ck_;
   n_steps_ = std::lround(t_end_ / dt_c_);
@@ -500,10 +505,11 @@ bool SlotRun::resume() {
     in.vec(sum_grains_);
     in.vec(sum_bed_layer_);
     in.vec(sum_fluid_);
+    in.vec(sum_pressure_);
     flux_t0_ = in.pod<double>();
     flux_steps_ = in.pod<long>();
     const auto n_rows = in.pod<std::uint64_t>();
-    if (n_rows > in.left() / (5 * sizeof(double))) in.fail("the flux rows run past the end of the file"); // 2 times, 3 counts
+    if (n_rows > in.left() / (6 * sizeof(double))) in.fail("the flux rows run past the end of the file"); // 2 times, 4 counts
     res_.fluxes.assign(n_rows, {});
     for (auto& r : res_.fluxes) get(in, r);
     next_out_ = in.pod<double>();
@@ -527,15 +533,17 @@ bool SlotRun::resume() {
   // its times those of two consecutive samples, every value finite; the sums since the last sample.
   auto finite = [](const std::vector<double>& v) { return std::all_of(v.begin(), v.end(), [](double z) { return std::isfinite(z); }); };
   const std::size_t nbins = res_.x.size();
-  if (sum_grains_.size() != nbins || sum_bed_layer_.size() != nbins || sum_fluid_.size() != nbins || flux_steps_ < 0 ||
-      !finite(sum_grains_) || !finite(sum_bed_layer_) || !finite(sum_fluid_))
+  if (sum_grains_.size() != nbins || sum_bed_layer_.size() != nbins || sum_fluid_.size() != nbins ||
+      sum_pressure_.size() != nbins || flux_steps_ < 0 || !finite(sum_grains_) || !finite(sum_bed_layer_) ||
+      !finite(sum_fluid_) || !finite(sum_pressure_))
     throw bad("flux sums that are not finite or do not match the profile bins");
   if (res_.fluxes.size() + 1 != res_.samples.size())
     throw bad(fmt::format("{} flux rows for {} samples", res_.fluxes.size(), res_.samples.size()));
   for (std::size_t q = 0; q < res_.fluxes.size(); ++q) {
     const FluxRow& r = res_.fluxes[q];
-    if (r.grains.size() != nbins || r.bed_layer.size() != nbins || r.fluid.size() != nbins || !finite(r.grains) ||
-        !finite(r.bed_layer) || !finite(r.fluid) || r.t_start != res_.samples[q].t || r.t_end != res_.samples[q + 1].t)
+    if (r.grains.size() != nbins || r.bed_layer.size() != nbins || r.fluid.size() != nbins ||
+        r.top_pressure.size() != nbins || !finite(r.grains) || !finite(r.bed_layer) || !finite(r.fluid) ||
+        !finite(r.top_pressure) || r.t_start != res_.samples[q].t || r.t_end != res_.samples[q + 1].t)
       throw bad(fmt::format("flux row {} does not match the samples and bins, or holds a non-finite value", q));
   }
   if (flux_t0_ != res_.samples.back().t) throw bad("the flux sums do not start at the last sample");
@@ -571,6 +579,7 @@ void SlotRun::checkpoint() const {
   w.vec(sum_grains_);
   w.vec(sum_bed_layer_);
   w.vec(sum_fluid_);
+  w.vec(sum_pressure_);
   w.pod(flux_t0_);
   w.pod(flux_steps_);
   w.pod(static_cast<std::uint64_t>(res_.fluxes.size()));
@@ -641,6 +650,8 @@ void SlotRun::accumulate_flux() {
     sum_grains_[b] += q.grains[b];
     sum_bed_layer_[b] += q.bed_layer[b];
     sum_fluid_[b] += flow_.section_flux(flux_face_[b]) / W_;
+    const SlotFlow::Stencil& st = pressure_at_[b];
+    for (int a = 0; a < 4; ++a) sum_pressure_[b] += st.weight[a] * flow_.pressure(st.i[a], st.j[a]);
   }
   ++flux_steps_;
   tm_.other += seconds_since(to);
@@ -751,11 +762,11 @@ void SlotRun::sample(double t) {
   res_.profile_times.push_back(t);
   res_.profiles.push_back(h);
   if (flux_steps_ > 0) { // the interval's means, and fresh sums for the next one
-    FluxRow r{flux_t0_, t, sum_grains_, sum_bed_layer_, sum_fluid_};
-    for (auto* v : {&r.grains, &r.bed_layer, &r.fluid})
+    FluxRow r{flux_t0_, t, sum_grains_, sum_bed_layer_, sum_fluid_, sum_pressure_};
+    for (auto* v : {&r.grains, &r.bed_layer, &r.fluid, &r.top_pressure})
       for (double& x : *v) x /= static_cast<double>(flux_steps_);
     res_.fluxes.push_back(std::move(r));
-    for (auto* v : {&sum_grains_, &sum_bed_layer_, &sum_fluid_}) std::fill(v->begin(), v->end(), 0.0);
+    for (auto* v : {&sum_grains_, &sum_bed_layer_, &sum_fluid_, &sum_pressure_}) std::fill(v->begin(), v->end(), 0.0);
     flux_steps_ = 0;
   }
   flux_t0_ = t;
@@ -820,11 +831,12 @@ void SlotRun::write_tables() const {
                        q.metrics.placed_mass, q.slot_mass, q.inserted_mass, q.out_mass, q.grains_in_slot,
                        q.inserted, q.flowed_out, q.leaked, q.inlet_flux, q.outlet_flux);
   io::write_file_atomic(opt_.out_dir / "slot_series.csv", ser);
-  std::string flux = "t_start_s,t_end_s,x_m,grain_flux_m2_s,bed_layer_flux_m2_s,suspended_flux_m2_s,fluid_flux_m2_s\n";
+  std::string flux =
+      "t_start_s,t_end_s,x_m,grain_flux_m2_s,bed_layer_flux_m2_s,suspended_flux_m2_s,fluid_flux_m2_s,top_pressure_pa\n";
   for (const auto& r : res_.fluxes)
     for (std::size_t b = 0; b < res_.x.size(); ++b)
-      flux += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", r.t_start, r.t_end, res_.x[b], r.grains[b],
-                          r.bed_layer[b], r.grains[b] - r.bed_layer[b], r.fluid[b]);
+      flux += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.8g}\n", r.t_start, r.t_end, res_.x[b],
+                          r.grains[b], r.bed_layer[b], r.grains[b] - r.bed_layer[b], r.fluid[b], r.top_pressure[b]);
   io::write_file_atomic(opt_.out_dir / "grain_flux.csv", flux);
 }
 

@@ -427,8 +427,16 @@ const std::vector<TableSpec>& case_file_spec() {
        "coupling and the outputs. The grains use [dem]; profiles are written every numerics.output_interval.",
        {
            {"cell_size", K::quantity, Dim::length, 2.5e-3, 1e-4, 1.0,
-            "Fluid cell size in x and z (unresolved CFD-DEM: larger than the grains; the grid is rounded to whole "
+            "Fluid cell size in x, and in z unless cfd.cell_height is given (unresolved CFD-DEM: larger than the grains; the grid is rounded to whole "
             "cells of the slot).", {}, {}, TO(cfd.cell_size)},
+           {"cell_height", K::quantity, Dim::length, {}, 1e-5, 1.0,
+            "Fluid cell height in z (rounded to whole rows of the slot). Finer than a grain only with "
+            "cfd.grain_weights = \"sphere-slices\": the near-bed resolution of the bedload cell.", {}, "cfd.cell_size",
+            TO(cfd.cell_height), DERIVE(c.cfd.cell_size)},
+           {"grain_weights", K::choice, Dim::dimensionless, {}, 0, 0,
+            "How a grain's volume, its fluid velocity and the drag's reaction are spread over the rows: bilinear "
+            "at its centre (cells larger than the grains) or the exact slices of its sphere (rows finer than a "
+            "grain; cfd/coupling.hpp).", {"bilinear", "sphere-slices"}, {}, TO(cfd.grain_weights)},
            {"time_step", K::quantity, Dim::time, 5e-4, 1e-6, 0.1,
             "CFD time step, which is also the coupling interval (seed: 5e-4 s).", {}, {}, TO(cfd.time_step)},
            {"dem_time_step", K::quantity, Dim::time, {}, 1e-8, 1e-3,
@@ -469,6 +477,22 @@ const std::vector<TableSpec>& case_file_spec() {
               if (!s.given("dem_time_step") || f.dem_time_step <= f.time_step) return {};
               return broken(fmt::format("{} s exceeds cfd.time_step = {} s: allowed up to the CFD step",
                                         fmt_si(f.dem_time_step), fmt_si(f.time_step)));
+            }},
+           {"cell_height <= slot.height / 3", "cell_height", false,
+            [](const Scope& s) -> std::optional<Broken> {
+              const Case& c = s.target;
+              if (!s.given("cell_height") || c.cfd.cell_height <= c.slot.height / 3) return {}; // else cell_size's rule
+              return broken(fmt::format("{} m leaves fewer than 3 rows over the slot height {} m: allowed up to {} m",
+                                        fmt_si(c.cfd.cell_height), fmt_si(c.slot.height), fmt_si(c.slot.height / 3)));
+            }},
+           {"cell_height >= the largest grain / 20 (sphere-slices)", "cell_height", false,
+            [](const Scope& s) -> std::optional<Broken> {
+              const Case& c = s.target;
+              const double lim = largest_diameter(c) / 20;
+              if (c.cfd.grain_weights != "sphere-slices" || c.cfd.cell_height >= lim) return {};
+              return broken(fmt::format("{} m splits the largest grain ({} m) into more than 20 slices: allowed from "
+                                        "{} m (cfd.grain_weights = \"sphere-slices\")",
+                                        fmt_si(c.cfd.cell_height), fmt_si(largest_diameter(c)), fmt_si(lim)));
             }},
            {"cell_size <= min(slot.length, slot.height) / 3", "cell_size", false,
             [](const Scope& s) -> std::optional<Broken> {

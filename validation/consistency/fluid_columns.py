@@ -5,7 +5,10 @@ surface from the grains (the top of the highest layer one diameter deep whose so
 the column's width and the aperture is at least 0.3, as the slot run's bed profile takes it), and
 per fluid cell its interstitial velocity u, solid fraction 1 - eps and k-epsilon eddy viscosity
 nu_t = 0.09 k^2 / epsilon (0 in a laminar run), averaged by its distance
-from that surface in whole cells. Reads the frames' raw appended VTK arrays only.
+from that surface in whole cells; then the pressure gradient -dp'/dx over those columns (the
+least-squares slope of p' along x in each row that is open fluid, eps > 0.99, in all of them;
+the mean over such rows and the frames), the figure a bedload cell at the plateau's gap and fluid
+flux reports as its pressure_gradient_pa_per_m. Reads the frames' raw appended VTK arrays only.
 
 usage: fluid_columns.py RUN_DIR FRAMES X0 X1 [--aperture W] [--layer D] [--height H]
   FRAMES: comma-separated frame numbers (vtk/slot_NNNNN_*.vt?)"""
@@ -41,6 +44,7 @@ def main():
     ap.add_argument("--height", type=float, default=0.05, help="slot height H, m")
     a = ap.parse_args()
     acc = {}
+    gradients = []  # per frame: -dp'/dx over the open rows, Pa/m
     for fr in (int(v) for v in a.frames.split(",")):
         stem = os.path.join(a.run_dir, "vtk", f"slot_{fr:05d}")
         head, fluid = appended_arrays(stem + "_fluid.vti")
@@ -50,6 +54,17 @@ def main():
         _, grains = appended_arrays(stem + "_grains.vtu")
         P, R = grains["Points"], grains["radius"]
         u, eps, tke, dis = fluid["fluid_velocity"], fluid["fluid_fraction"], fluid["k"], fluid["epsilon"]
+        cols = [i for i in range(nx) if a.x0 <= (i + 0.5) * dx < a.x1]
+        slopes = []
+        for j in range(nz):
+            if len(cols) < 2 or min(eps[j * nx + i] for i in cols) <= 0.99:
+                continue
+            xs = [(i + 0.5) * dx for i in cols]
+            ps = [fluid["pressure_dynamic"][j * nx + i] for i in cols]
+            xm, pm = sum(xs) / len(xs), sum(ps) / len(ps)
+            slopes.append(-sum((x - xm) * (q - pm) for x, q in zip(xs, ps)) / sum((x - xm) ** 2 for x in xs))
+        if slopes:
+            gradients.append(sum(slopes) / len(slopes))
         nl = int(a.height / a.layer) + 1
         for i in range(nx):
             if not a.x0 <= (i + 0.5) * dx < a.x1:
@@ -75,6 +90,9 @@ def main():
         n, su, sf, sn = acc[key]
         print(f"  {key:+3d} cells ({key * cell * 1e3:+6.2f} mm): u {su / n:.3f} m/s, solid fraction {sf / n:.3f}, "
               f"nu_t {sn / n:.2e} m^2/s ({n} cells)")
+    if gradients:
+        print(f"-dp'/dx over the open rows: {sum(gradients) / len(gradients):.0f} Pa/m (frames: "
+              + ", ".join(f"{g:.0f}" for g in gradients) + ")")
 
 
 if __name__ == "__main__":

@@ -2,8 +2,11 @@
 """The slot CFD-DEM run's plateau, read for the two levels' consistency check (docs/design.md
 section 6): over the profile times in [t0, t1], the bins whose bed height is within `tol` of that
 time's crest (the plateau), and their mean gap H - h, fluid flux per unit aperture and grain
-fluxes (all, bed layer, suspension) from the run's bed_profiles.csv and grain_flux.csv. A
-periodic bedload cell run at that gap and fluid flux should carry the bed layer's flux.
+fluxes (all, bed layer, suspension) from the run's bed_profiles.csv and grain_flux.csv, and the
+pressure gradient -dp'/dx that drives the channel there (per interval the least-squares slope of
+the top row's time-mean pressure over that time's plateau bins; the mean over the intervals). A
+periodic bedload cell run at that gap and fluid flux should carry the bed layer's flux, at the
+pressure gradient it reports.
 
 usage: plateau_flux.py RUN_DIR --height H [--t0 S] [--t1 S] [--tol F] [--x-min M]
 Only reads the two CSV files; prints the figures and the [bedload] keys of the matching cell."""
@@ -63,6 +66,15 @@ def main():
     per_t = [sum(p[3]["bed_layer_flux_m2_s"] for p in picked if p[0] == t) /
              sum(1 for p in picked if p[0] == t) for t in times]
     m_t, sd_t = stats(per_t)
+    slopes = []
+    for t in times:
+        pts = [(p[1], p[3]["top_pressure_pa"]) for p in picked if p[0] == t and "top_pressure_pa" in p[3]]
+        if len(pts) >= 3:
+            xm = sum(x for x, _ in pts) / len(pts)
+            pm = sum(q for _, q in pts) / len(pts)
+            den = sum((x - xm) ** 2 for x, _ in pts)
+            if den > 0:
+                slopes.append(-sum((x - xm) * (q - pm) for x, q in pts) / den)
     print(f"plateau: {n} bin-times, {len(times)} profile times {times[0]:g}-{times[-1]:g} s, "
           f"x {xs[0]:.4g}-{xs[-1]:.4g} m (within {100 * a.tol:g} % of each crest)")
     print(f"  gap H - h              {gap[0] * 1e3:.3f} mm (sd {gap[1] * 1e3:.3f})")
@@ -71,6 +83,12 @@ def main():
     print(f"  grain flux, bed layer  {qb[0]:.4e} m^2/s (sd {qb[1]:.2e}; "
           f"standard error over the {len(times)} intervals {sd_t / math.sqrt(len(times)):.2e})")
     print(f"  grain flux, suspension {qs[0]:.4e} m^2/s (sd {qs[1]:.2e})")
+    if slopes:
+        g = stats(slopes)
+        print(f"  -dp'/dx                {g[0]:.0f} Pa/m (sd {g[1]:.0f} over {len(slopes)} intervals; "
+              f"standard error {g[1] / math.sqrt(len(slopes)):.0f})")
+    else:
+        print("  -dp'/dx                not in this run's grain_flux.csv (no top_pressure_pa column)")
     print("the matching cell's [bedload] keys:")
     print(f'  gap = "{gap[0] * 1e3:.2f} mm"\n  drive = "flow-rate"\n  flow_rate = "{qf[0]:.4e} m2/s"')
 

@@ -7,6 +7,16 @@
 // eps_s += (1/8) (sum of the 4 neighbours - 4 eps_s) (reflecting at the boundaries), and capped
 // at max_solid_fraction (cloud-in-cell can overshoot the packing locally).
 //
+// Sphere slices (GrainWeights::sphere_slices, for rows finer than a grain: the near-bed
+// resolution of the bedload cell, column_flow.hpp). In z the grain's volume goes to the rows it
+// cuts in proportion to the exact slab volumes of the sphere, pi [r^2 t - t^3/3] between heights,
+// the part outside [0, H] to the row it leaves by; in x the weights stay linear between the two
+// nearest columns. The same weights, on the rows of the x faces and on the dual rows of the z
+// faces (the slabs between the w faces' midpoints), give the grain's fluid velocity as the
+// volume-weighted mean over its slices and carry the reaction back, so the exchange stays
+// conservative to round-off. Point (bilinear) weights on rows finer than a grain would put a
+// packed bed's volume into two rows per grain layer and leave the rows between nearly empty.
+//
 // Force on a grain of volume V and diameter d (seed Eq. 9 with Eqs 24-26):
 //   F = V (beta / eps_s) (v_f - v_p)   drag, toward the fluid velocity (Eq. 24 as printed has the
 //                                      opposite sign: it would accelerate the slip)
@@ -38,6 +48,8 @@
 namespace propdune::cfd {
 
 enum class DragForm { gidaspow, gidaspow_blended };
+/// How a grain is spread over the rows (file header): bilinear at its centre, or its sphere's slices.
+enum class GrainWeights { bilinear, sphere_slices };
 
 /// beta / eps_s (kg/(m^3 s)) of Gidaspow's law, so that F = V (beta / eps_s) (v_f - v_p).
 /// eps_f in (0, 1], slip = |v_f - v_p| >= 0 (m/s), d > 0 (m), rho_f, mu > 0.
@@ -45,10 +57,26 @@ double drag_beta_over_solid(double eps_f, double slip, double d, double rho_f, d
 
 struct CouplingSettings {
   DragForm drag = DragForm::gidaspow;
+  GrainWeights weights = GrainWeights::bilinear;
   int smoothing_passes = 1;
   double max_solid_fraction = 0.7;
   bool two_way = true; // false: the fluid does not feel the grains (tests)
 };
+
+/// A grain's weights on one staggered grid (cells, x faces or z faces): at most 2 columns times
+/// max_rows rows, the weights summing to 1.
+struct GrainStencil {
+  static constexpr int max_rows = 24;
+  int n = 0;
+  int i[2 * max_rows], j[2 * max_rows];
+  double weight[2 * max_rows];
+};
+enum class Grid { cells, x_faces, z_faces };
+/// The weights of the grain at (x, z) of radius r on `grid` (file header); throws
+/// std::invalid_argument when the sphere spans more than max_rows rows.
+GrainStencil grain_stencil(const SlotFlow& flow, Grid grid, double x, double z, double r, GrainWeights weights);
+/// Volume of a sphere of radius r, centre zc, between heights z0 < z1 (m^3; exact).
+double sphere_slab_volume(double zc, double r, double z0, double z1);
 
 /// Fluid fraction per cell of `flow`'s grid from the grains (see the file header).
 std::vector<double> fluid_fraction_field(const dem::Particles& p, const SlotFlow& flow, const CouplingSettings& s);

@@ -42,7 +42,11 @@
 // section 6, the two levels' consistency check). The band is a fixed multiple of d, not the
 // measured transport-layer depth, so a thicker sheet flow counts partly as suspension. Downstream of the inlet box
 // the two add up to the slurry's Q / W (the mixture is incompressible); in the inlet box's bins
-// grains are placed, so their flux there is not a section's.
+// grains are placed, so their flux there is not a section's. Last, the time-mean fluid pressure p'
+// (hydrostatic part removed) in the top row of the column over the bin's centre: its slope along
+// a plateau is the pressure gradient that drives the channel over the bank, the figure a bedload
+// cell reports (a single frame's p' carries the projection's spikes from each insertion, up to
+// 4e4 Pa/m on the seed's slot; the mean over an interval does not).
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -75,6 +79,7 @@ struct FluxRow {
   double t_start = 0, t_end = 0;        // s
   std::vector<double> grains, bed_layer; // grain volume flux per unit aperture, m^2/s: all, and the bed layer's
   std::vector<double> fluid;             // fluid volume flux per unit aperture, m^2/s
+  std::vector<double> top_pressure;      // p' (Pa, hydrostatic part removed) in the top row over the bin
 };
 
 struct SlotTimings {

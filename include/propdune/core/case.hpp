@@ -91,7 +91,9 @@ struct DemSettings {
 /// The seed's calibration tests run as DEM experiments (tables [tilt], [roll], [bounce], [repose]).
 /// Coupled CFD-DEM slot run settings (case table [cfd]).
 struct CfdSettings {
-  double cell_size;          // m, fluid cells in x and z
+  double cell_size;          // m, fluid cells in x (and z unless cell_height is given)
+  double cell_height;        // m, fluid cells in z; derived: cell_size
+  std::string grain_weights; // bilinear, sphere-slices (cfd/coupling.hpp)
   double time_step;          // s, CFD step = coupling interval
   double dem_time_step;      // s; derived: dem.time_step_fraction x the Rayleigh time
   std::string turbulence;    // k-epsilon, laminar
