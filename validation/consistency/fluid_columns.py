@@ -8,7 +8,15 @@ nu_t = 0.09 k^2 / epsilon (0 in a laminar run), averaged by its distance
 from that surface in whole cells; then the pressure gradient -dp'/dx over those columns (the
 least-squares slope of p' along x in each row that is open fluid, eps > 0.99, in all of them;
 the mean over such rows and the frames), the figure a bedload cell at the plateau's gap and fluid
-flux reports as its pressure_gradient_pa_per_m. Reads the frames' raw appended VTK arrays only.
+flux reports as its pressure_gradient_pa_per_m (a frame's p' carries the projection's pulses:
+grain_flux.csv's time-mean top_pressure_pa, through plateau_flux.py, is the steadier figure);
+and two terms of the columns' x-momentum budget per unit plan area, means over the frames: the
+slot faces' friction on the fluid, the integral of rho eps lambda_w(u) u dz over the whole column
+(lambda_w = f |u| / (4 W), f the smooth faces' Churchill factor rescaled to 96/Re as
+closures::darcy_friction_slot), and the growth of the momentum flux along the columns,
+d/dx of the integral of rho eps u^2 dz between the first and the last column. What the pressure
+gradient puts into a column, G times the integral of eps dz (printed too), less these two, goes
+to the grains' drag and the top wall. Reads the frames' raw appended VTK arrays only.
 
 usage: fluid_columns.py RUN_DIR FRAMES X0 X1 [--aperture W] [--layer D] [--height H]
   FRAMES: comma-separated frame numbers (vtk/slot_NNNNN_*.vt?)"""
@@ -33,6 +41,14 @@ def appended_arrays(path):
     return head, arrays
 
 
+def darcy_smooth(re):
+    """Churchill's (1977) Darcy factor of smooth walls, laminar term rescaled to 96/Re."""
+    re = max(re, 1e-3)
+    a = (2.457 * math.log(1 / (7 / re) ** 0.9)) ** 16
+    b = (37530 / re) ** 16
+    return 8 * ((12 / re) ** 12 + (a + b) ** -1.5) ** (1 / 12)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run_dir")
@@ -42,9 +58,12 @@ def main():
     ap.add_argument("--aperture", type=float, default=0.006, help="slot aperture W, m")
     ap.add_argument("--layer", type=float, default=1.4e-3, help="layer depth for the surface (the grain), m")
     ap.add_argument("--height", type=float, default=0.05, help="slot height H, m")
+    ap.add_argument("--density", type=float, default=1000.0, help="fluid density, kg/m^3")
+    ap.add_argument("--viscosity", type=float, default=1e-3, help="fluid viscosity, Pa s")
     a = ap.parse_args()
     acc = {}
     gradients = []  # per frame: -dp'/dx over the open rows, Pa/m
+    budget = []  # per frame: (integral of eps dz, faces' friction, momentum-flux growth)
     for fr in (int(v) for v in a.frames.split(",")):
         stem = os.path.join(a.run_dir, "vtk", f"slot_{fr:05d}")
         head, fluid = appended_arrays(stem + "_fluid.vti")
@@ -65,6 +84,22 @@ def main():
             slopes.append(-sum((x - xm) * (q - pm) for x, q in zip(xs, ps)) / sum((x - xm) ** 2 for x in xs))
         if slopes:
             gradients.append(sum(slopes) / len(slopes))
+        if len(cols) >= 2:
+            rho, nu = a.density, a.viscosity / a.density
+            faces = eps_int = 0.0
+            for i in cols:
+                for j in range(nz):
+                    c = j * nx + i
+                    ux = u[3 * c]
+                    lam = darcy_smooth(abs(ux) * 2 * a.aperture / nu) * abs(ux) / (4 * a.aperture)
+                    faces += rho * eps[c] * lam * ux * dz
+                    eps_int += eps[c] * dz
+
+            def momentum_flux(i):
+                return sum(rho * eps[j * nx + i] * u[3 * (j * nx + i)] ** 2 * dz for j in range(nz))
+
+            growth = (momentum_flux(cols[-1]) - momentum_flux(cols[0])) / ((cols[-1] - cols[0]) * dx)
+            budget.append((eps_int / len(cols), faces / len(cols), growth))
         nl = int(a.height / a.layer) + 1
         for i in range(nx):
             if not a.x0 <= (i + 0.5) * dx < a.x1:
@@ -93,6 +128,10 @@ def main():
     if gradients:
         print(f"-dp'/dx over the open rows: {sum(gradients) / len(gradients):.0f} Pa/m (frames: "
               + ", ".join(f"{g:.0f}" for g in gradients) + ")")
+    if budget:
+        m = [sum(b[k] for b in budget) / len(budget) for k in range(3)]
+        print(f"per unit plan area, mean of {len(budget)} frames: integral of eps dz {m[0] * 1e3:.2f} mm; "
+              f"faces' friction {m[1]:.1f} Pa; growth of the momentum flux along x {m[2]:.1f} Pa")
 
 
 if __name__ == "__main__":
