@@ -14,7 +14,8 @@ and two terms of the columns' x-momentum budget per unit plan area, means over t
 slot faces' friction on the fluid, the integral of rho eps lambda_w(u) u dz over the whole column
 (lambda_w = f |u| / (4 W), f the smooth faces' Churchill factor rescaled to 96/Re as
 closures::darcy_friction_slot), and the growth of the momentum flux along the columns,
-d/dx of the integral of rho eps u^2 dz between the first and the last column. What the pressure
+d/dx of the integral of rho eps u^2 dz between the first and the last column (with the flux
+itself: their ratio is the length over which the flow is still developing). What the pressure
 gradient puts into a column, G times the integral of eps dz (printed too), less these two, goes
 to the grains' drag and the top wall. Reads the frames' raw appended VTK arrays only.
 
@@ -99,7 +100,8 @@ def main():
                 return sum(rho * eps[j * nx + i] * u[3 * (j * nx + i)] ** 2 * dz for j in range(nz))
 
             growth = (momentum_flux(cols[-1]) - momentum_flux(cols[0])) / ((cols[-1] - cols[0]) * dx)
-            budget.append((eps_int / len(cols), faces / len(cols), growth))
+            budget.append((eps_int / len(cols), faces / len(cols), growth,
+                           sum(momentum_flux(i) for i in cols) / len(cols)))
         nl = int(a.height / a.layer) + 1
         for i in range(nx):
             if not a.x0 <= (i + 0.5) * dx < a.x1:
@@ -129,9 +131,11 @@ def main():
         print(f"-dp'/dx over the open rows: {sum(gradients) / len(gradients):.0f} Pa/m (frames: "
               + ", ".join(f"{g:.0f}" for g in gradients) + ")")
     if budget:
-        m = [sum(b[k] for b in budget) / len(budget) for k in range(3)]
+        m = [sum(b[k] for b in budget) / len(budget) for k in range(4)]
         print(f"per unit plan area, mean of {len(budget)} frames: integral of eps dz {m[0] * 1e3:.2f} mm; "
-              f"faces' friction {m[1]:.1f} Pa; growth of the momentum flux along x {m[2]:.1f} Pa")
+              f"faces' friction {m[1]:.1f} Pa; growth of the momentum flux along x {m[2]:.1f} Pa "
+              f"(the momentum flux, integral of rho eps u^2 dz, {m[3]:.1f} Pa m: it changes by its own size "
+              f"over {m[3] / m[2] if m[2] else float('inf'):.2g} m)")
 
 
 if __name__ == "__main__":
