@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -392,6 +393,42 @@ TEST_CASE("cfd: sphere-slice weights give a lattice's solid fraction per row, wh
   CHECK(1 - eb[f.cell(3, 16)] == Approx(0.9)); // pi/2 of solid, capped
 }
 
+TEST_CASE("cfd: sphere-slice weights put each face row's exact share on interior faces only", "[cfd][slices]") {
+  // Rows of 0.5 mm, columns of 5 mm. x faces own the rows [j dz, (j+1) dz] (as the cells), z faces
+  // the dual rows [(j - 1/2) dz, (j + 1/2) dz]; the end rows reach past the grid, so a grain that
+  // pokes out of the floor leaves its lower part on the first row (x faces) or on the first
+  // interior z face (j = 1). The x weights are the bilinear stencil's.
+  const cfd::SlotFlow f(box(0.1, 0.03, 6e-3, 20, 60));
+  const double dz = f.dz(), dx = f.dx(), r = 0.7e-3, V = 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  for (const double z : {0.01012, 0.0003, 0.0298}) {
+    const double x = 0.0437;
+    for (const auto grid : {cfd::Grid::x_faces, cfd::Grid::z_faces, cfd::Grid::cells}) {
+      const bool dual = grid == cfd::Grid::z_faces;
+      const auto st = cfd::grain_stencil(f, grid, x, z, r, cfd::GrainWeights::sphere_slices);
+      const double fi = grid == cfd::Grid::x_faces ? x / dx : x / dx - 0.5;
+      const int i0 = static_cast<int>(fi);
+      const double tx = fi - i0;
+      const int j_first = dual ? 1 : 0, j_last = f.nz() - 1;
+      double sum = 0;
+      for (int a = 0; a < st.n; ++a) {
+        INFO("z " << z << " grid " << static_cast<int>(grid) << " entry " << a);
+        const int j = st.j[a];
+        REQUIRE(j >= j_first);
+        REQUIRE(j <= j_last);
+        REQUIRE((st.i[a] == i0 || st.i[a] == i0 + 1));
+        if (grid == cfd::Grid::x_faces) CHECK((st.i[a] >= 1 && st.i[a] <= f.nx() - 1)); // not the inlet or outlet face
+        const double lo = j == j_first ? -inf : (j - (dual ? 0.5 : 0.0)) * dz;
+        const double hi = j == j_last ? inf : (j + 1 - (dual ? 0.5 : 0.0)) * dz;
+        const double want = (st.i[a] == i0 ? 1 - tx : tx) * cfd::sphere_slab_volume(z, r, lo, hi) / V;
+        CHECK(st.weight[a] == Approx(want).margin(1e-15));
+        sum += st.weight[a];
+      }
+      CHECK(sum == Approx(1).epsilon(1e-13));
+    }
+  }
+}
+
 TEST_CASE("cfd: sphere-slice weights keep the grains' volume, and a stream's velocity, exactly", "[cfd][slices]") {
   auto st = box(0.1, 0.03, 6e-3, 20, 60);
   st.face_friction = false;
@@ -701,5 +738,11 @@ TEST_CASE("cfd: bad slot-run input names the key, the value and the allowed rang
   CHECK(thin.find("cell_height") != std::string::npos);
   CHECK(thin.find("sphere-slices") != std::string::npos);
   CHECK(message("[cfd]\ncell_height = \"0.05 mm\"\n").empty()); // bilinear: allowed (with a warning)
+  // With the rows given, a column may be taller than H / 3, not longer than L / 3.
+  CHECK(message("[cfd]\ncell_size = \"0.02 m\"\ncell_height = \"2.5 mm\"\n").empty());
+  const std::string long_cols = message("[cfd]\ncell_size = \"0.04 m\"\ncell_height = \"2.5 mm\"\n");
+  CHECK(long_cols.find("cell_size") != std::string::npos);
+  CHECK(long_cols.find("slot length") != std::string::npos);
+
   CHECK(message("[cfd]\ngrain_weights = \"slices\"\n").find("grain_weights") != std::string::npos);
 }

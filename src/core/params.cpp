@@ -485,20 +485,28 @@ const std::vector<TableSpec>& case_file_spec() {
               return broken(fmt::format("{} m leaves fewer than 3 rows over the slot height {} m: allowed up to {} m",
                                         fmt_si(c.cfd.cell_height), fmt_si(c.slot.height), fmt_si(c.slot.height / 3)));
             }},
-           {"cell_height >= the largest grain / 20 (sphere-slices)", "cell_height", false,
+           {"the rows (cell_height rounded to whole rows) >= the largest grain / 20 (sphere-slices)", "cell_height", false,
             [](const Scope& s) -> std::optional<Broken> {
+              // The slot run rounds the height to whole rows (slot_run.cpp); a grain's stencil holds
+              // 24 rows (cfd::GrainStencil::max_rows), 20 slices and the two partial end rows.
               const Case& c = s.target;
-              const double lim = largest_diameter(c) / 20;
-              if (c.cfd.grain_weights != "sphere-slices" || c.cfd.cell_height >= lim) return {};
-              return broken(fmt::format("{} m splits the largest grain ({} m) into more than 20 slices: allowed from "
-                                        "{} m (cfd.grain_weights = \"sphere-slices\")",
-                                        fmt_si(c.cfd.cell_height), fmt_si(largest_diameter(c)), fmt_si(lim)));
+              const double rows = std::max(3.0, std::round(c.slot.height / c.cfd.cell_height));
+              const double dz = c.slot.height / rows, d = largest_diameter(c);
+              if (c.cfd.grain_weights != "sphere-slices" || d <= 20 * dz) return {};
+              return broken(fmt::format("{} m (rounded to rows of {} m{}) splits the largest grain ({} m) into more than "
+                                        "20 slices: allowed from {} m (cfd.grain_weights = \"sphere-slices\")",
+                                        fmt_si(c.cfd.cell_height), fmt_si(dz),
+                                        s.given("cell_height") ? "" : "; cell_height not given: cfd.cell_size",
+                                        fmt_si(d), fmt_si(d / 20)));
             }},
-           {"cell_size <= min(slot.length, slot.height) / 3", "cell_size", false,
+           {"cell_size <= slot.length / 3, and <= slot.height / 3 unless cell_height is given", "cell_size", false,
             [](const Scope& s) -> std::optional<Broken> {
               const Case& c = s.target;
-              const double lim = std::min(c.slot.length, c.slot.height) / 3;
+              const double lim = s.given("cell_height") ? c.slot.length / 3 : std::min(c.slot.length, c.slot.height) / 3;
               if (c.cfd.cell_size <= lim) return {};
+              if (s.given("cell_height"))
+                return broken(fmt::format("{} m leaves fewer than 3 columns along the slot length {} m: allowed up to {} m",
+                                          fmt_si(c.cfd.cell_size), fmt_si(c.slot.length), fmt_si(lim)));
               return broken(fmt::format("{} m leaves fewer than 3 cells over the slot height {} m: allowed up to {} m",
                                         fmt_si(c.cfd.cell_size), fmt_si(c.slot.height), fmt_si(lim)));
             }},

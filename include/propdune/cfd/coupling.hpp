@@ -16,6 +16,8 @@
 // volume-weighted mean over its slices and carry the reaction back, so the exchange stays
 // conservative to round-off. Point (bilinear) weights on rows finer than a grain would put a
 // packed bed's volume into two rows per grain layer and leave the rows between nearly empty.
+// The cap max_solid_fraction applies after the slices, and a layered packing's rows can pass it
+// (a simple cubic lattice's middle third holds 0.756): the volume above the cap is not counted.
 //
 // Force on a grain of volume V and diameter d (seed Eq. 9 with Eqs 24-26):
 //   F = V (beta / eps_s) (v_f - v_p)   drag, toward the fluid velocity (Eq. 24 as printed has the
