@@ -8,7 +8,9 @@ the top row's time-mean pressure over that time's plateau bins; the mean over th
 periodic bedload cell run at that gap and fluid flux should carry the bed layer's flux, at the
 pressure gradient it reports.
 
-usage: plateau_flux.py RUN_DIR --height H [--t0 S] [--t1 S] [--tol F] [--x-min M]
+usage: plateau_flux.py RUN_DIR --height H [--t0 S] [--t1 S] [--tol F] [--x-min M] [--segments N]
+  --segments N: also the same figures in N equal lengths of x over the plateau (does the flow over
+  it still develop along x?)
 Only reads the two CSV files; prints the figures and the [bedload] keys of the matching cell."""
 import argparse
 import csv
@@ -30,6 +32,7 @@ def main():
     ap.add_argument("--t1", type=float, default=3.0, help="last profile time, s")
     ap.add_argument("--tol", type=float, default=0.05, help="plateau: h >= (1 - tol) x crest")
     ap.add_argument("--x-min", type=float, default=0.0, help="ignore bins upstream of this x, m (inlet box)")
+    ap.add_argument("--segments", type=int, default=0, help="also in N equal lengths of x over the plateau")
     a = ap.parse_args()
     prof = read(os.path.join(a.run_dir, "bed_profiles.csv"))
     flux = read(os.path.join(a.run_dir, "grain_flux.csv"))
@@ -89,6 +92,28 @@ def main():
               f"standard error {g[1] / math.sqrt(len(slopes)):.0f})")
     else:
         print("  -dp'/dx                not in this run's grain_flux.csv (no top_pressure_pa column)")
+    if a.segments > 0:
+        lo, hi = xs[0], xs[-1]
+        width = (hi - lo) / a.segments if hi > lo else 1.0
+        print(f"by x, {a.segments} equal lengths of the plateau:")
+        for k in range(a.segments):
+            seg = [p for p in picked if min(a.segments - 1, int((p[1] - lo) / width)) == k]
+            if not seg:
+                continue
+            slopes_k = []
+            for t in times:
+                pts = [(p[1], p[3]["top_pressure_pa"]) for p in seg if p[0] == t and "top_pressure_pa" in p[3]]
+                if len(pts) >= 3:
+                    xm = sum(x for x, _ in pts) / len(pts)
+                    pm = sum(q for _, q in pts) / len(pts)
+                    den = sum((x - xm) ** 2 for x, _ in pts)
+                    if den > 0:
+                        slopes_k.append(-sum((x - xm) * (q - pm) for x, q in pts) / den)
+            g_k = f"{sum(slopes_k) / len(slopes_k):.0f} Pa/m" if slopes_k else "-"
+            print(f"  x {lo + k * width:.4g}-{lo + (k + 1) * width:.4g} m: gap {stats([a.height - p[2] for p in seg])[0] * 1e3:.2f} mm, "
+                  f"fluid {stats([p[3]['fluid_flux_m2_s'] for p in seg])[0]:.4e}, "
+                  f"bed layer {stats([p[3]['bed_layer_flux_m2_s'] for p in seg])[0]:.4e} m^2/s, -dp'/dx {g_k} "
+                  f"({len(seg)} bin-times)")
     print("the matching cell's [bedload] keys:")
     print(f'  gap = "{gap[0] * 1e3:.2f} mm"\n  drive = "flow-rate"\n  flow_rate = "{qf[0]:.4e} m2/s"')
 
