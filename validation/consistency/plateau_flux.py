@@ -24,6 +24,22 @@ def read(path):
         return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
 
 
+def gradients(picked, times):
+    """Per profile time, -dp'/dx over the picked bins: the least-squares slope of the top row's
+    time-mean pressure along x (at least 3 bins); empty for a run without top_pressure_pa."""
+    out = []
+    for t in times:
+        pts = [(p[1], p[3]["top_pressure_pa"]) for p in picked if p[0] == t and "top_pressure_pa" in p[3]]
+        if len(pts) < 3:
+            continue
+        xm = sum(x for x, _ in pts) / len(pts)
+        pm = sum(q for _, q in pts) / len(pts)
+        den = sum((x - xm) ** 2 for x, _ in pts)
+        if den > 0:
+            out.append(-sum((x - xm) * (q - pm) for x, q in pts) / den)
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run_dir")
@@ -69,15 +85,7 @@ def main():
     per_t = [sum(p[3]["bed_layer_flux_m2_s"] for p in picked if p[0] == t) /
              sum(1 for p in picked if p[0] == t) for t in times]
     m_t, sd_t = stats(per_t)
-    slopes = []
-    for t in times:
-        pts = [(p[1], p[3]["top_pressure_pa"]) for p in picked if p[0] == t and "top_pressure_pa" in p[3]]
-        if len(pts) >= 3:
-            xm = sum(x for x, _ in pts) / len(pts)
-            pm = sum(q for _, q in pts) / len(pts)
-            den = sum((x - xm) ** 2 for x, _ in pts)
-            if den > 0:
-                slopes.append(-sum((x - xm) * (q - pm) for x, q in pts) / den)
+    slopes = gradients(picked, times)
     print(f"plateau: {n} bin-times, {len(times)} profile times {times[0]:g}-{times[-1]:g} s, "
           f"x {xs[0]:.4g}-{xs[-1]:.4g} m (within {100 * a.tol:g} % of each crest)")
     print(f"  gap H - h              {gap[0] * 1e3:.3f} mm (sd {gap[1] * 1e3:.3f})")
@@ -100,15 +108,7 @@ def main():
             seg = [p for p in picked if min(a.segments - 1, int((p[1] - lo) / width)) == k]
             if not seg:
                 continue
-            slopes_k = []
-            for t in times:
-                pts = [(p[1], p[3]["top_pressure_pa"]) for p in seg if p[0] == t and "top_pressure_pa" in p[3]]
-                if len(pts) >= 3:
-                    xm = sum(x for x, _ in pts) / len(pts)
-                    pm = sum(q for _, q in pts) / len(pts)
-                    den = sum((x - xm) ** 2 for x, _ in pts)
-                    if den > 0:
-                        slopes_k.append(-sum((x - xm) * (q - pm) for x, q in pts) / den)
+            slopes_k = gradients(seg, times)
             g_k = f"{sum(slopes_k) / len(slopes_k):.0f} Pa/m" if slopes_k else "-"
             print(f"  x {lo + k * width:.4g}-{lo + (k + 1) * width:.4g} m: gap {stats([a.height - p[2] for p in seg])[0] * 1e3:.2f} mm, "
                   f"fluid {stats([p[3]['fluid_flux_m2_s'] for p in seg])[0]:.4e}, "
