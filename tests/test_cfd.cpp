@@ -85,43 +85,55 @@ vtk = false
                               "slot-test.toml", io::CaseUse::dem);
 }
 
-/// Grain centres and radii from a grains VTU file of the slot run (the raw appended block: per
-/// array a UInt64 byte count, then the doubles), read here independently of the run's counters.
-struct GrainFrame {
-  std::vector<Vec3> x;
-  std::vector<double> radius;
-};
-GrainFrame read_grains_vtu(const std::filesystem::path& path) {
+/// A Float64 array of a VTK XML file of the slot run with a raw appended block (per array a
+/// UInt64 byte count, then the doubles), read here independently of the writer.
+std::vector<double> read_vtk_array(const std::filesystem::path& path, const std::string& name) {
   std::ifstream in(path, std::ios::binary);
   REQUIRE(in);
   const std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const auto data = all.find("<AppendedData encoding=\"raw\">");
   REQUIRE(data != std::string::npos);
   const std::size_t block = all.find('_', data) + 1;
-  auto array = [&](const std::string& name) {
-    const auto at = all.find("Name=\"" + name + "\"");
-    REQUIRE(at < data);
-    const auto o = all.find("offset=\"", at) + 8;
-    const std::size_t offset = std::stoull(all.substr(o, all.find('"', o) - o));
-    std::uint64_t bytes = 0;
-    std::memcpy(&bytes, all.data() + block + offset, sizeof bytes);
-    std::vector<double> v(bytes / sizeof(double));
-    std::memcpy(v.data(), all.data() + block + offset + sizeof bytes, bytes);
-    return v;
-  };
+  const auto at = all.find("Name=\"" + name + "\"");
+  REQUIRE(at < data);
+  const auto o = all.find("offset=\"", at) + 8;
+  const std::size_t offset = std::stoull(all.substr(o, all.find('"', o) - o));
+  std::uint64_t bytes = 0;
+  std::memcpy(&bytes, all.data() + block + offset, sizeof bytes);
+  std::vector<double> v(bytes / sizeof(double));
+  std::memcpy(v.data(), all.data() + block + offset + sizeof bytes, bytes);
+  return v;
+}
+
+/// Grain centres and radii from a grains VTU file of the slot run.
+struct GrainFrame {
+  std::vector<Vec3> x;
+  std::vector<double> radius;
+};
+GrainFrame read_grains_vtu(const std::filesystem::path& path) {
   GrainFrame g;
-  g.radius = array("radius");
-  const auto xyz = array("Points");
+  g.radius = read_vtk_array(path, "radius");
+  const auto xyz = read_vtk_array(path, "Points");
   REQUIRE(xyz.size() == 3 * g.radius.size());
   for (std::size_t i = 0; i < g.radius.size(); ++i) g.x.emplace_back(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
   return g;
 }
 
+/// The fluid frame's interval means (slot_run.cpp, write_vtk): cell fields in SlotFlow::cell order.
+struct MeanFields {
+  std::vector<double> velocity, pressure, fraction, drag; // vectors with 3 components per cell
+};
+MeanFields read_mean_fields(const std::filesystem::path& vti) {
+  return {read_vtk_array(vti, "mean_fluid_velocity"), read_vtk_array(vti, "mean_pressure_dynamic"),
+          read_vtk_array(vti, "mean_fluid_fraction"), read_vtk_array(vti, "mean_drag_on_grains")};
+}
+
 /// The slot run with its files in a fresh folder; the grains of its last frame (written with the
-/// last sample) counted from their positions.
+/// last sample) counted from their positions, and that frame's interval means of the fluid.
 struct CountedRun {
   cfd::SlotRunResult r;
   GrainFrame last;
+  MeanFields means;
 };
 CountedRun run_and_count(Case c, const std::string& tag) {
   c.dem.vtk = true;
@@ -129,11 +141,12 @@ CountedRun run_and_count(Case c, const std::string& tag) {
   const auto& dir = scratch.path;
   cfd::SlotRunOptions o;
   o.out_dir = dir;
-  CountedRun out{cfd::run_slot(c, o), {}};
+  CountedRun out{cfd::run_slot(c, o), {}, {}};
   const auto frame = dir / "vtk" / fmt::format("slot_{:05d}_grains.vtu", out.r.samples.size() - 1);
   REQUIRE(std::filesystem::exists(frame));
   REQUIRE_FALSE(std::filesystem::exists(dir / "vtk" / fmt::format("slot_{:05d}_grains.vtu", out.r.samples.size())));
   out.last = read_grains_vtu(frame);
+  out.means = read_mean_fields(dir / "vtk" / fmt::format("slot_{:05d}_fluid.vti", out.r.samples.size() - 1));
   return out;
 }
 
@@ -320,6 +333,78 @@ TEST_CASE("cfd: the pressure drop through a fixed packed bed matches Ergun withi
   INFO("bed fluid fraction " << ef << " (lattice " << 1 - std::numbers::pi / 6 << "), Ergun " << ergun << " Pa/m");
   CHECK(ef == Approx(1 - std::numbers::pi / 6).epsilon(0.02));
   CHECK(-pressure_gradient(f, 16, 24) == Approx(ergun).epsilon(0.05));
+}
+
+TEST_CASE("cfd: a step's x-momentum terms add up to its change on every face, and a fixed bed's pore fluid "
+          "trades its pressure for drag", "[cfd][budget]") {
+  // A packed bed in the lower half of a slot with face friction and no-slip walls: every term of
+  // the x-momentum equation is at work somewhere.
+  const double L = 0.1, H = 0.02, W = 6e-3, d = 1e-3, U = 0.1;
+  cfd::SlotFlow f(box(L, H, W, 40, 8));
+  dem::System g = grains(1e-5);
+  for (double x = 0.03 + d / 2; x < 0.07; x += d)
+    for (double y = d / 2; y < W; y += d)
+      for (double z = d / 2; z < H / 2; z += d) g.add_particle(Vec3(x, y, z), Vec3::Zero(), d / 2, 0);
+  cfd::CouplingSettings cs;
+  f.set_inlet(std::vector<double>(8, U));
+  const auto bed = cfd::fluid_fraction_field(g.particles(), f, cs);
+  const int nx = f.nx(), nz = f.nz();
+  auto face = [nx](int i, int j) { return static_cast<std::size_t>(j * (nx + 1) + i); };
+  // One step of dt, checked on every face when `check`; returns its number of sub-steps.
+  auto step_and_check = [&](double dt, bool check, bool eps_fixed) {
+    std::vector<double> u0(static_cast<std::size_t>((nx + 1) * nz));
+    for (int j = 0; j < nz; ++j)
+      for (int i = 0; i <= nx; ++i) u0[face(i, j)] = f.u(i, j);
+    const int sub = f.step(dt);
+    if (!check) return sub;
+    const auto& t = f.last_x_momentum();
+    double worst = 0, scale = 0;
+    for (int j = 0; j < nz; ++j)
+      for (int i = 0; i <= nx; ++i) {
+        const auto k = face(i, j);
+        const double sum = t.advection[k] + t.diffusion[k] + t.drag[k] + t.friction[k] + t.pressure[k];
+        if (i == 0 || i == nx) { // no momentum equation on the inlet and outlet faces
+          CHECK(sum == 0.0);
+          CHECK(t.change[k] == 0.0);
+          continue;
+        }
+        for (double v : {t.advection[k], t.diffusion[k], t.drag[k], t.friction[k], t.pressure[k]})
+          scale = std::max(scale, std::abs(v));
+        worst = std::max(worst, std::abs(t.change[k] - sum));
+        // the change itself, from the velocities before and after (with eps fixed over the step)
+        const double eps_face = 0.5 * (f.fluid_fraction(i - 1, j) + f.fluid_fraction(i, j));
+        if (eps_fixed) worst = std::max(worst, std::abs(t.change[k] - eps_face * (f.u(i, j) - u0[k])));
+        // and the pressure's share is -dt eps grad p' / rho with the step's p' (its sub-steps' mean)
+        const double grad = (f.pressure(i, j) - f.pressure(i - 1, j)) / f.dx();
+        worst = std::max(worst, std::abs(t.pressure[k] + dt * eps_face * grad / 1000.0));
+      }
+    INFO("step of " << dt << " s in " << sub << " sub-steps: largest |change - sum of the terms| " << worst
+                    << " against terms up to " << scale);
+    CHECK(worst <= 1e-12 * scale);
+    return sub;
+  };
+  for (int n = 0; n < 600; ++n) {
+    if (n <= 100) { // the bed faded in over 0.05 s: at once it would displace its volume in one step
+      std::vector<double> eps(bed.size());
+      for (std::size_t c = 0; c < eps.size(); ++c) eps[c] = 1 - n / 100.0 * (1 - bed[c]);
+      f.set_fluid_fraction(eps);
+    }
+    cfd::exchange(g.mutable_particles(), f, cs, Vec3::Zero());
+    step_and_check(5e-4, n % 100 == 0 || n == 599, n > 100);
+  }
+  // Steady: inside the bed (columns 16-24, rows 1-2, away from its ends and its top) the pressure
+  // the pore fluid takes goes to the grains' drag (the faces' laminar friction on the slow pore
+  // flow takes a fraction of a per cent), as in Ergun's balance eps grad p = beta u.
+  const auto& t = f.last_x_momentum();
+  double pressure = 0, drag = 0;
+  for (int i = 16; i <= 24; ++i)
+    for (int j = 1; j <= 2; ++j) pressure += t.pressure[face(i, j)], drag += t.drag[face(i, j)];
+  INFO("pressure " << pressure << ", drag " << drag << " (m/s of eps u in the last step)");
+  CHECK(pressure > 0);
+  CHECK(-drag == Approx(pressure).epsilon(0.05));
+  // A step ten times as long is sub-cycled: the same closure, with the sub-steps' mean pressure.
+  cfd::exchange(g.mutable_particles(), f, cs, Vec3::Zero());
+  CHECK(step_and_check(5e-3, true, true) >= 2);
 }
 
 TEST_CASE("cfd: the drag on the grains is minus the drag on the fluid", "[cfd][exchange]") {
@@ -671,10 +756,74 @@ TEST_CASE("cfd: a short slot run builds a growing bank, closes the mass balance 
   INFO("-dp'/dx " << -slope << " Pa/m over " << n << " bins, faces' friction at U = " << U << " m/s: " << faces);
   CHECK(-slope == Approx(faces).epsilon(0.15));
   CHECK(std::abs(last_row.top_pressure.back()) < 0.2 * std::abs(last_row.top_pressure.front())); // p' = 0 at the outlet
+  // The last frame's interval means of the fluid's cells (the interval of fluxes[5]), on the
+  // fluid's grid: 40 x 12 cells of 2.5 mm here (the default cell size, H / 12).
+  const auto& m = run.means;
+  const int nx = 40, nz = 12;
+  const double dz = c.slot.height / nz;
+  REQUIRE(m.fraction.size() == static_cast<std::size_t>(nx * nz));
+  REQUIRE(m.velocity.size() == 3 * m.fraction.size());
+  REQUIRE(m.pressure.size() == m.fraction.size());
+  REQUIRE(m.drag.size() == 3 * m.fraction.size());
+  const auto& row5 = r.fluxes[5];
+  for (std::size_t b = 0; b < r.x.size(); ++b) {
+    const int i = static_cast<int>(r.x[b] / (c.slot.length / nx));
+    // the top row's mean p' at the bin's centre, as grain_flux.csv's mean of the same interval
+    // (the two columns about the centre, linear in x)
+    const double xi = r.x[b] / (c.slot.length / nx) - 0.5;
+    const int i0 = std::clamp(static_cast<int>(std::floor(xi)), 0, nx - 2);
+    const double s = std::clamp(xi - i0, 0.0, 1.0);
+    const auto top = static_cast<std::size_t>((nz - 1) * nx);
+    CHECK(row5.top_pressure[b] == Approx((1 - s) * m.pressure[top + i0] + s * m.pressure[top + i0 + 1]).epsilon(1e-9));
+    // past the bank the column's mean interstitial velocity carries the bin's mean fluid flux
+    // (the face nearest the centre against the column's centres: 2 %)
+    if (r.x[b] < 0.06 || r.x[b] > 0.095 || r.profiles.back()[b] > 0.1 * c.slot.height) continue;
+    double q = 0;
+    for (int j = 0; j < nz; ++j) {
+      const auto k = static_cast<std::size_t>(j * nx + i);
+      q += m.fraction[k] * m.velocity[3 * k] * dz;
+    }
+    CHECK(q == Approx(row5.fluid[b]).epsilon(0.02));
+  }
+  // The drag of the fluid on the grains: none in a cell no grain reached over the interval, and
+  // over the slot it pushes the grains downstream and holds the settling ones up.
+  double drag_x = 0, drag_z = 0;
+  for (std::size_t k = 0; k < m.fraction.size(); ++k) {
+    if (m.fraction[k] == 1.0) CHECK(m.drag[3 * k] == 0.0);
+    drag_x += m.drag[3 * k], drag_z += m.drag[3 * k + 2];
+  }
+  CHECK(drag_x > 0);
+  CHECK(drag_z > 0);
+}
+
+TEST_CASE("cfd: a balanced inlet keeps the grains placed at the inlet from jolting the slot's fluid",
+          "[cfd][slot][inlet]") {
+  // Placing a grain of volume V in the inlet box in one coupling step dt displaces V of fluid. With
+  // the mean inlet the fluid inflow stays (1 - c) Q, so in that step the whole slot's fluid leaves
+  // by V / dt more than the mean c Q (and by c Q less in a step that places none): at half the
+  // helper's concentration a step places a grain about every other step (c Q dt = 0.7 grain), each
+  // 5 % of Q here. With the balanced inlet the inflow is Q less V / dt: the slurry's volume rate is
+  // Q in every step, and the outlet's fluid flux with it (no grain leaves by 0.3 s).
+  auto outlet_deviation = [](const std::string& mode) {
+    Case c = slot_case("[cfd]\nend_time = \"0.3 s\"\ninlet_fluid = \"" + mode + "\"\n");
+    c.schedule.front().concentration *= 0.5;
+    c.numerics.output_interval = 0.01; // 30 samples: steps that place a grain and steps that do not
+    const auto r = cfd::run_slot(c, {});
+    REQUIRE(r.samples.back().flowed_out == 0);
+    double dev = 0;
+    for (std::size_t f = 1; f < r.samples.size(); ++f)
+      dev = std::max(dev, std::abs(r.samples[f].outlet_flux / c.schedule.front().rate - 1));
+    return dev;
+  };
+  const double mean = outlet_deviation("mean"), balanced = outlet_deviation("balanced");
+  INFO("outlet fluid flux off Q by up to " << mean << " (mean inlet) and " << balanced << " (balanced)");
+  CHECK(mean > 0.03);
+  CHECK(balanced < 1e-9);
 }
 
 TEST_CASE("cfd: a killed slot run resumes from its checkpoint and ends as the uninterrupted run", "[cfd][slot]") {
-  const Case c = slot_case("[cfd]\nend_time = \"0.3 s\"\n");
+  Case c = slot_case("[cfd]\nend_time = \"0.3 s\"\n");
+  c.dem.vtk = true; // the frames' interval means are carried too
   const propdune::testing::ScratchDir scratch("slot-resume");
   const auto& dir = scratch.path;
   cfd::SlotRunOptions a;
@@ -707,6 +856,14 @@ TEST_CASE("cfd: a killed slot run resumes from its checkpoint and ends as the un
     CHECK(rb.fluxes[q].bed_layer == ra.fluxes[q].bed_layer);
     CHECK(rb.fluxes[q].fluid == ra.fluxes[q].fluid);
     CHECK(rb.fluxes[q].top_pressure == ra.fluxes[q].top_pressure);
+  }
+  for (std::size_t f = 1; f < ra.samples.size(); ++f) { // bit for bit, the interval of the checkpoint (0.1-0.2 s) included
+    const auto frame = fmt::format("slot_{:05d}_fluid.vti", f);
+    const MeanFields ma = read_mean_fields(dir / "a" / "vtk" / frame), mb = read_mean_fields(dir / "b" / "vtk" / frame);
+    CHECK(mb.velocity == ma.velocity);
+    CHECK(mb.pressure == ma.pressure);
+    CHECK(mb.fraction == ma.fraction);
+    CHECK(mb.drag == ma.drag);
   }
   CHECK_FALSE(std::filesystem::exists(dir / "b" / "checkpoint.bin")); // finished: nothing to resume
 }

@@ -33,6 +33,8 @@ SlotFlow::SlotFlow(const FlowSettings& s) : s_(s), nx_(s.nx), nz_(s.nz) {
   w_.assign(static_cast<std::size_t>(nx_ * (nz_ + 1)), 0.0);
   su_.assign(u_.size(), 0.0);
   sw_.assign(w_.size(), 0.0);
+  for (auto* v : {&xm_.change, &xm_.advection, &xm_.diffusion, &xm_.drag, &xm_.friction, &xm_.pressure})
+    v->assign(u_.size(), 0.0);
   p_.assign(nc, 0.0);
   eps_.assign(nc, 1.0);
   eps_prev_ = eps_;
@@ -122,7 +124,9 @@ int SlotFlow::step(double dt) {
                                   "the fluid blew up",
                                   n, dt, umax));
   const std::vector<double> eps_old = eps_prev_, eps_new = eps_;
-  std::vector<double> a(eps_.size()), b(eps_.size());
+  for (auto* v : {&xm_.change, &xm_.advection, &xm_.diffusion, &xm_.drag, &xm_.friction, &xm_.pressure})
+    v->assign(u_.size(), 0.0);
+  std::vector<double> a(eps_.size()), b(eps_.size()), p_mean(p_.size(), 0.0);
   for (int s = 0; s < n; ++s) {
     const double fa = static_cast<double>(s) / n, fb = static_cast<double>(s + 1) / n;
     for (std::size_t c = 0; c < a.size(); ++c) {
@@ -130,7 +134,13 @@ int SlotFlow::step(double dt) {
       b[c] = eps_old[c] + fb * (eps_new[c] - eps_old[c]);
     }
     substep(dt / n, a, b);
+    for (std::size_t c = 0; c < p_.size(); ++c) p_mean[c] += p_[c] / n;
   }
+  // The step's pressure is the mean of its sub-steps': the pressure force the fluid took over the
+  // step, and the one the grains take over the next. The last sub-step's alone would miss the
+  // others' pulses: the first sub-step after an insertion's kick undoes it at -6e4 Pa/m on the
+  // seed's slot, which the last one's +4e3 does not show (docs/results.md section 5.6).
+  if (n > 1) p_ = std::move(p_mean);
   eps_prev_ = eps_; // a step without a new fraction keeps it fixed
   last_dt_ = dt / n;
   return n;
@@ -181,8 +191,14 @@ void SlotFlow::substep(double dt, const std::vector<double>& eps_old, const std:
       const double wbar = 0.25 * (w(i - 1, j) + w(i, j) + w(i - 1, j + 1) + w(i, j + 1));
       const double lam = face_friction_rate(std::hypot(uc, wbar));
       const double q0 = eps_u_face(i, j) * uc;
-      qu[static_cast<std::size_t>(j * (nx + 1) + i)] =
-          (q0 + dt * (-adv + diff + su_[static_cast<std::size_t>(j * (nx + 1) + i)] / rho)) / (1 + dt * lam);
+      const auto f = static_cast<std::size_t>(j * (nx + 1) + i);
+      const double explicit_q = q0 + dt * (-adv + diff + su_[f] / rho);
+      qu[f] = explicit_q / (1 + dt * lam);
+      xm_.change[f] -= q0;
+      xm_.advection[f] -= dt * adv;
+      xm_.diffusion[f] += dt * diff;
+      xm_.drag[f] += dt * su_[f] / rho;
+      xm_.friction[f] += qu[f] - explicit_q;
     }
   // ---- z momentum on the interior z faces
   for (int j = 1; j < nz; ++j)
@@ -236,6 +252,13 @@ void SlotFlow::substep(double dt, const std::vector<double>& eps_old, const std:
   for (int j = 0; j <= nz; ++j)
     for (int i = 0; i < nx; ++i) w(i, j) = qw[static_cast<std::size_t>(j * nx + i)] / eps_w_face(i, j);
   project(dt, eps_old);
+  for (int j = 0; j < nz; ++j)
+    for (int i = 1; i < nx; ++i) { // (eps u)^{n+1}, the projection's share being its difference from q*
+      const auto f = static_cast<std::size_t>(j * (nx + 1) + i);
+      const double q1 = eps_u_face(i, j) * u_[f];
+      xm_.pressure[f] += q1 - qu[f];
+      xm_.change[f] += q1;
+    }
   eps_step_old_ = eps_old;
   if (s_.turbulence == Turbulence::k_epsilon) turbulence_step(dt, eps_old);
 }

@@ -105,6 +105,26 @@ const Stage& stage_at(const Case& c, double t) {
 }
 
 /// Superficial fluid velocity per row at the inlet for a slurry rate Q of solid fraction conc.
+/// Superficial velocity per row (m/s) of a unit volume rate (1 m^3/s) through inlet k: the full
+/// height of a vertical well (k = 0), or perforation k's rows in proportion to its overlap.
+std::vector<double> inlet_rows(const Case& c, const SlotFlow& flow, std::size_t k) {
+  const Slot& sl = c.slot;
+  const int nz = flow.nz();
+  const double dz = flow.dz(), W = sl.aperture;
+  std::vector<double> v(static_cast<std::size_t>(nz), 0.0);
+  if (sl.well == WellType::vertical) {
+    for (auto& x : v) x = 1 / (sl.height * W);
+    return v;
+  }
+  const Perforation& p = sl.perforations[k];
+  const double a = p.size, lo = p.height - 0.5 * a, hi = p.height + 0.5 * a;
+  for (int j = 0; j < nz; ++j) {
+    const double overlap = std::max(0.0, std::min(hi, (j + 1) * dz) - std::max(lo, j * dz));
+    v[static_cast<std::size_t>(j)] = (overlap / a) / (dz * W);
+  }
+  return v;
+}
+
 std::vector<double> inlet_profile(const Case& c, const SlotFlow& flow, double Q, double conc) {
   const Slot& sl = c.slot;
   const int nz = flow.nz();
@@ -199,6 +219,8 @@ constexpr double profile_bin_diameters = 2;
 // The grain flux's bed layer reaches this many mass-mean diameters above the bed surface: the
 // saltation hop height of grains in water, 1.5-3 d (Abbott & Francis 1977; slot_run.hpp).
 constexpr double bed_layer_band_diameters = 3;
+// Values per fluid cell in an output interval's sums and means (SlotRun::add_cell_fields).
+constexpr std::size_t cell_fields = 12;
 
 double seconds_since(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
 
@@ -232,6 +254,12 @@ private:
   void rough_faces();
   dem::System dem_system();
   FlowSettings fluid_settings() const;
+  /// Adds the fluid's cell fields now to `sums` (cell_fields values per cell, in SlotFlow::cell
+  /// order): interstitial u and w at the centre (the faces' means), p', eps, the drag of the
+  /// fluid on the grains per unit cell volume in x and z (N/m^3; minus the faces' reaction,
+  /// averaged), and the last step's x-momentum terms (SlotFlow::XMomentumTerms) as forces per unit
+  /// volume (N/m^3), the two x faces' mean.
+  void add_cell_fields(std::vector<double>& sums) const;
   CouplingSettings coupling_settings() const;
   /// The inlet boxes: one over the full height (vertical well) or one per perforation, with the
   /// share of the grains each receives and its exit velocity per unit rate.
@@ -277,6 +305,8 @@ private:
   std::mt19937_64 rng_;
   double box_len_ = 0;
   std::vector<InletBox> inlet_boxes_;
+  double placed_volume_ = 0;    // m^3 of grains the step's insert placed, all in inlet box placed_inlet_
+  std::size_t placed_inlet_ = 0;
   // outputs and the run's state
   double t_end_ = 0, dt_out_ = 0, dt_ck_ = 0, bin_ = 0, layer_ = 0;
   bool files_ = false;
@@ -288,6 +318,9 @@ private:
   // flux_t0_; the fluid's x face nearest each bin's centre
   double bed_layer_band_ = 0, flux_t0_ = 0;
   std::vector<double> sum_grains_, sum_bed_layer_, sum_fluid_, sum_pressure_;
+  // the interval's sums of the fluid's cell fields (cell_fields, summed over coupling steps) and
+  // their means at the last sample, written into that sample's VTK frame
+  std::vector<double> sum_cells_, interval_means_;
   std::vector<int> flux_face_;         // the x face nearest each bin's centre
   std::vector<SlotFlow::Stencil> pressure_at_; // the top row's cell centres about each bin's centre
   long flux_steps_ = 0;
@@ -449,6 +482,7 @@ void SlotRun::set_up_outputs() {
   bed_layer_band_ = bed_layer_band_diameters * sz_.mass_mean();
   res_.bed_layer_band = bed_layer_band_;
   for (auto* v : {&sum_grains_, &sum_bed_layer_, &sum_fluid_, &sum_pressure_}) v->assign(res_.x.size(), 0.0);
+  sum_cells_.assign(cell_fields * static_cast<std::size_t>(flow_.nx() * flow_.nz()), 0.0);
   for (double x : res_.x) {
     flux_face_.push_back(std::clamp(static_cast<int>(std::lround(x / flow_.dx())), 0, flow_.nx()));
     pressure_at_.push_back(flow_.cell_stencil(x, H_)); // clamped to the top row's centres: linear in x
@@ -463,7 +497,7 @@ void SlotRun::set_up_outputs() {
   record_ = dem::checkpoint_record(c_, "slot");
   // The slot run's own part of the checkpoint changes with the code: a checkpoint of another layout
   // is refused by name (flux rows per interval, the fluxes taken after the fluid step).
-  record_.emplace_back("slot_run.checkpoint_layout", "3"); // 3: the top row's pressure per bin
+  record_.emplace_back("slot_run.checkpoint_layout", "4"); // 3: the top row's pressure per bin; 4: the cells' interval sums
   next_out_ = dt_out_;
   next_ck_ = dt_ck_;
   n_steps_ = std::lround(t_end_ / dt_c_);
@@ -506,6 +540,7 @@ bool SlotRun::resume() {
     in.vec(sum_bed_layer_);
     in.vec(sum_fluid_);
     in.vec(sum_pressure_);
+    in.vec(sum_cells_);
     flux_t0_ = in.pod<double>();
     flux_steps_ = in.pod<long>();
     const auto n_rows = in.pod<std::uint64_t>();
@@ -537,6 +572,8 @@ bool SlotRun::resume() {
       sum_pressure_.size() != nbins || flux_steps_ < 0 || !finite(sum_grains_) || !finite(sum_bed_layer_) ||
       !finite(sum_fluid_) || !finite(sum_pressure_))
     throw bad("flux sums that are not finite or do not match the profile bins");
+  if (sum_cells_.size() != cell_fields * static_cast<std::size_t>(flow_.nx() * flow_.nz()) || !finite(sum_cells_))
+    throw bad("cell sums that are not finite or do not match the fluid's cells");
   if (res_.fluxes.size() + 1 != res_.samples.size())
     throw bad(fmt::format("{} flux rows for {} samples", res_.fluxes.size(), res_.samples.size()));
   for (std::size_t q = 0; q < res_.fluxes.size(); ++q) {
@@ -580,6 +617,7 @@ void SlotRun::checkpoint() const {
   w.vec(sum_bed_layer_);
   w.vec(sum_fluid_);
   w.vec(sum_pressure_);
+  w.vec(sum_cells_);
   w.pod(flux_t0_);
   w.pod(flux_steps_);
   w.pod(static_cast<std::uint64_t>(res_.fluxes.size()));
@@ -653,8 +691,31 @@ void SlotRun::accumulate_flux() {
     const SlotFlow::Stencil& st = pressure_at_[b];
     for (int a = 0; a < 4; ++a) sum_pressure_[b] += st.weight[a] * flow_.pressure(st.i[a], st.j[a]);
   }
+  add_cell_fields(sum_cells_);
   ++flux_steps_;
   tm_.other += seconds_since(to);
+}
+
+void SlotRun::add_cell_fields(std::vector<double>& sums) const {
+  const int nx = flow_.nx(), nz = flow_.nz();
+  const std::vector<double>& su = flow_.source_u();
+  const std::vector<double>& sw = flow_.source_w();
+  const SlotFlow::XMomentumTerms& xm = flow_.last_x_momentum();
+  const double rho = c_.fluid.density;
+  for (int j = 0; j < nz; ++j)
+    for (int i = 0; i < nx; ++i) {
+      double* m = &sums[cell_fields * flow_.cell(i, j)];
+      const auto fu = static_cast<std::size_t>(j * (nx + 1) + i), fw = static_cast<std::size_t>(j * nx + i);
+      m[0] += 0.5 * (flow_.u(i, j) + flow_.u(i + 1, j));
+      m[1] += 0.5 * (flow_.w(i, j) + flow_.w(i, j + 1));
+      m[2] += flow_.pressure(i, j);
+      m[3] += flow_.fluid_fraction(i, j);
+      m[4] -= 0.5 * (su[fu] + su[fu + 1]); // the source is the grains' reaction on the fluid
+      m[5] -= 0.5 * (sw[fw] + sw[fw + static_cast<std::size_t>(nx)]);
+      std::size_t t = 6;
+      for (const auto* v : {&xm.change, &xm.advection, &xm.diffusion, &xm.drag, &xm.friction, &xm.pressure})
+        m[t++] += rho / dt_c_ * 0.5 * ((*v)[fu] + (*v)[fu + 1]);
+    }
 }
 
 void SlotRun::insert() {
@@ -663,6 +724,7 @@ void SlotRun::insert() {
   const double rho_s = c_.proppant.density;
   const Stage& st = stage_at(c_, t0());
   k_.debt += st.concentration * st.rate * dt_c_;
+  placed_volume_ = 0;
   const double v_next = dem::sphere_volume(sampler_.peek().diameter);
   if (k_.debt >= 0.5 * v_next) { // paid to the nearest grain
     std::vector<dem::Sphere> present;
@@ -693,7 +755,9 @@ void SlotRun::insert() {
       ++k_.inserted;
       k_.inserted_mass += m;
       k_.debt -= m / rho_s;
+      placed_volume_ += m / rho_s;
     }
+    placed_inlet_ = k;
     if (!fill.report.target_met()) ++k_.deferred;
   }
   if (static_cast<long>(p.size()) > cf_.max_particles)
@@ -711,7 +775,18 @@ void SlotRun::exchange_fraction() {
 void SlotRun::fluid_step() {
   const auto tf = Clock::now();
   const Stage& st1 = stage_at(c_, t1() - 0.5 * dt_c_);
-  flow_.set_inlet(inlet_profile(c_, flow_, st1.rate, st1.concentration));
+  if (cf_.inlet_fluid == "balanced") { // the slurry's volume rate Q in this step: fluid + placed grains
+    std::vector<double> v(static_cast<std::size_t>(flow_.nz()), 0.0);
+    for (std::size_t k = 0; k < inlet_boxes_.size(); ++k) {
+      double q = inlet_boxes_[k].share * st1.rate;
+      if (k == placed_inlet_) q = std::max(0.0, q - placed_volume_ / dt_c_);
+      const auto rows = inlet_rows(c_, flow_, k);
+      for (std::size_t j = 0; j < v.size(); ++j) v[j] += q * rows[j];
+    }
+    flow_.set_inlet(v);
+  } else {
+    flow_.set_inlet(inlet_profile(c_, flow_, st1.rate, st1.concentration));
+  }
   k_.fluid_substeps += flow_.step(dt_c_);
   ++k_.cfd_steps;
   res_.max_continuity_residual = std::max(res_.max_continuity_residual, flow_.continuity_residual());
@@ -767,7 +842,13 @@ void SlotRun::sample(double t) {
       for (double& x : *v) x /= static_cast<double>(flux_steps_);
     res_.fluxes.push_back(std::move(r));
     for (auto* v : {&sum_grains_, &sum_bed_layer_, &sum_fluid_, &sum_pressure_}) std::fill(v->begin(), v->end(), 0.0);
+    interval_means_ = sum_cells_;
+    for (double& x : interval_means_) x /= static_cast<double>(flux_steps_);
+    std::fill(sum_cells_.begin(), sum_cells_.end(), 0.0);
     flux_steps_ = 0;
+  } else { // t = 0: no interval yet, the frame's means are the fields now
+    interval_means_.assign(sum_cells_.size(), 0.0);
+    add_cell_fields(interval_means_);
   }
   flux_t0_ = t;
 }
@@ -800,8 +881,26 @@ void SlotRun::write_vtk(double t) {
       tk.values.push_back(flow_.tke(i, j));
       te.values.push_back(flow_.dissipation(i, j));
     }
+  // The interval's means (cell_fields), as vectors and scalars like the fields above.
+  io::VtkField mv{"mean_fluid_velocity", 3, {}}, mp{"mean_pressure_dynamic", 1, {}}, me{"mean_fluid_fraction", 1, {}},
+      md{"mean_drag_on_grains", 3, {}};
+  for (std::size_t c = 0; c < interval_means_.size(); c += cell_fields) {
+    const double* m = &interval_means_[c];
+    mv.values.insert(mv.values.end(), {m[0], 0.0, m[1]});
+    mp.values.push_back(m[2]);
+    me.values.push_back(m[3]);
+    md.values.insert(md.values.end(), {m[4], 0.0, m[5]});
+  }
+  std::vector<io::VtkField> fields{fv, pr, ef, tk, te, mv, mp, me, md};
+  std::size_t at = 6;
+  for (const char* term : {"change", "advection", "diffusion", "drag", "friction", "pressure"}) {
+    io::VtkField f{fmt::format("mean_x_momentum_{}", term), 1, {}};
+    for (std::size_t c = at; c < interval_means_.size(); c += cell_fields) f.values.push_back(interval_means_[c]);
+    fields.push_back(std::move(f));
+    ++at;
+  }
   io::write_vti_cells(dir / (stem + "_fluid.vti"), Vec3(0, 0, 0), Vec3(flow_.dx(), W_, flow_.dz()), {nx, 1, nz},
-                      {fv, pr, ef, tk, te});
+                      fields);
   frame_times_.push_back(t);
   ++k_.frames;
   io::PvdCollection grains(opt_.out_dir / "slot_grains.pvd"), fluid(opt_.out_dir / "slot_fluid.pvd");

@@ -42,6 +42,16 @@ def appended_arrays(path):
     return head, arrays
 
 
+def read_frame(run_dir, frame):
+    """A slot run's VTK frame: its fluid arrays, its grain arrays and the grid (nx, nz, dx, dz)."""
+    stem = os.path.join(run_dir, "vtk", f"slot_{frame:05d}")
+    head, fluid = appended_arrays(stem + "_fluid.vti")
+    ext = [int(v) for v in re.search(rb'WholeExtent="([^"]+)"', head).group(1).split()]
+    sp = [float(v) for v in re.search(rb'Spacing="([^"]+)"', head).group(1).split()]
+    _, grains = appended_arrays(stem + "_grains.vtu")
+    return fluid, grains, (ext[1], ext[5], sp[0], sp[2])
+
+
 def darcy_smooth(re):
     """Churchill's (1977) Darcy factor of smooth walls, laminar term rescaled to 96/Re."""
     re = max(re, 1e-3)
@@ -50,8 +60,9 @@ def darcy_smooth(re):
     return 8 * ((12 / re) ** 12 + (a + b) ** -1.5) ** (1 / 12)
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def frame_arguments(doc):
+    """The command line of the frame readers: the run, its frames, the columns and the slot's data."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("run_dir")
     ap.add_argument("frames")
     ap.add_argument("x0", type=float)
@@ -61,17 +72,16 @@ def main():
     ap.add_argument("--height", type=float, default=0.05, help="slot height H, m")
     ap.add_argument("--density", type=float, default=1000.0, help="fluid density, kg/m^3")
     ap.add_argument("--viscosity", type=float, default=1e-3, help="fluid viscosity, Pa s")
-    a = ap.parse_args()
+    return ap
+
+
+def main():
+    a = frame_arguments(__doc__).parse_args()
     acc = {}
     gradients = []  # per frame: -dp'/dx over the open rows, Pa/m
     budget = []  # per frame: (integral of eps dz, faces' friction, momentum-flux growth)
     for fr in (int(v) for v in a.frames.split(",")):
-        stem = os.path.join(a.run_dir, "vtk", f"slot_{fr:05d}")
-        head, fluid = appended_arrays(stem + "_fluid.vti")
-        ext = [int(v) for v in re.search(rb'WholeExtent="([^"]+)"', head).group(1).split()]
-        sp = [float(v) for v in re.search(rb'Spacing="([^"]+)"', head).group(1).split()]
-        nx, nz, dx, dz = ext[1], ext[5], sp[0], sp[2]
-        _, grains = appended_arrays(stem + "_grains.vtu")
+        fluid, grains, (nx, nz, dx, dz) = read_frame(a.run_dir, fr)
         P, R = grains["Points"], grains["radius"]
         u, eps, tke, dis = fluid["fluid_velocity"], fluid["fluid_fraction"], fluid["k"], fluid["epsilon"]
         cols = [i for i in range(nx) if a.x0 <= (i + 0.5) * dx < a.x1]

@@ -89,7 +89,7 @@ public:
   double u(int i, int j) const { return u_[static_cast<std::size_t>(j * (nx_ + 1) + i)]; }
   double& w(int i, int j) { return w_[static_cast<std::size_t>(j * nx_ + i)]; }
   double w(int i, int j) const { return w_[static_cast<std::size_t>(j * nx_ + i)]; }
-  double pressure(int i, int j) const { return p_[cell(i, j)]; }
+  double pressure(int i, int j) const { return p_[cell(i, j)]; } // p' (Pa): the last step's, its sub-steps' mean
   double fluid_fraction(int i, int j) const { return eps_[cell(i, j)]; }
   double tke(int i, int j) const { return k_[cell(i, j)]; }
   double dissipation(int i, int j) const { return e_[cell(i, j)]; }
@@ -105,10 +105,24 @@ public:
   /// (size nx*(nz+1)), held during the coming step.
   std::vector<double>& source_u() { return su_; }
   std::vector<double>& source_w() { return sw_; }
+  const std::vector<double>& source_u() const { return su_; }
+  const std::vector<double>& source_w() const { return sw_; }
 
   /// Advances by dt (sub-cycled for CFL <= 0.5 and diffusion number <= 0.4); returns the number
 /// of sub-steps.
   int step(double dt);
+
+  /// The x-momentum equation's terms on each x face (size (nx+1)*nz; the inlet and outlet faces,
+  /// which take no momentum equation, hold 0), integrated over the last step and its sub-steps,
+  /// per unit density (m/s of eps u): change = advection + diffusion + drag + friction + pressure
+  /// to round-off, where change = (eps u)^{n+1} - (eps u)^n, advection = -dt div(eps u v),
+  /// diffusion = dt div(eps nu_eff grad u) (with the walls' shear), drag = dt S / rho (the grains'
+  /// reaction), friction = the faces' semi-implicit -dt lambda_w (eps u)* and pressure =
+  /// -dt eps grad(phi). Divided by dt and times rho, the force per unit volume each term exerts.
+  struct XMomentumTerms {
+    std::vector<double> change, advection, diffusion, drag, friction, pressure;
+  };
+  const XMomentumTerms& last_x_momentum() const { return xm_; }
 
   /// Bilinear interpolation on the staggered grid, stencil kept on faces that the solver updates
   /// (so interpolation and the distribution of the reaction use the same weights).
@@ -153,6 +167,7 @@ private:
   double dx_, dz_, nu_;
   std::vector<double> u_, w_, p_, eps_, eps_prev_, k_, e_, nut_, su_, sw_, inlet_;
   std::vector<double> eps_step_old_; // eps at the start of the last (sub)step, for the residual
+  XMomentumTerms xm_;                 // the last step's, summed over its sub-steps
   double last_dt_ = 0;
   Eigen::SparseMatrix<double> A_;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;

@@ -94,6 +94,7 @@ struct CfdSettings {
   double cell_size;          // m, fluid cells in x (and z unless cell_height is given)
   double cell_height;        // m, fluid cells in z; derived: cell_size
   std::string grain_weights; // bilinear, sphere-slices (cfd/coupling.hpp)
+  std::string inlet_fluid;   // mean, balanced (cfd/slot_run.hpp)
   double time_step;          // s, CFD step = coupling interval
   double dem_time_step;      // s; derived: dem.time_step_fraction x the Rayleigh time
   std::string turbulence;    // k-epsilon, laminar
