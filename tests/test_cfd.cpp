@@ -601,7 +601,9 @@ TEST_CASE("cfd: k-epsilon stays finite in still fluid, and the inlet seeds it on
 }
 
 TEST_CASE("cfd: a horizontal-well slot takes its flow through the perforation rows only", "[cfd][slot]") {
-  const Case c = slot_case("", "well = \"horizontal\"\nperforation_size = \"6 mm\"\nperforation_height = \"15 mm\"\n",
+  // the mean inlet: its fluid is (1 - c) Q in every step (the balanced one: a test below)
+  const Case c = slot_case("[cfd]\ninlet_fluid = \"mean\"\n",
+                           "well = \"horizontal\"\nperforation_size = \"6 mm\"\nperforation_height = \"15 mm\"\n",
                            "0.2 s");
   const auto run = run_and_count(c, "horizontal");
   const auto& r = run.r;
@@ -615,9 +617,9 @@ TEST_CASE("cfd: a horizontal-well slot takes its flow through the perforation ro
 }
 
 TEST_CASE("cfd: a two-perforation slot takes each share of the flow through its own rows", "[cfd][slot][perforations]") {
-  // Holes of 6 mm at 7 and 22 mm, a quarter and three quarters of the rate: the inlet's fluid flux
-  // is the whole (1 - c) Q, Q = 0.3 m/s x their 72 mm^2, and the grains enter in proportion.
-  const Case c = slot_case("[[perforation]]\nheight = \"7 mm\"\nshare = 0.25\n"
+  // Holes of 6 mm at 7 and 22 mm, a quarter and three quarters of the rate: the mean inlet's fluid
+  // flux is the whole (1 - c) Q, Q = 0.3 m/s x their 72 mm^2, and the grains enter in proportion.
+  const Case c = slot_case("[cfd]\ninlet_fluid = \"mean\"\n[[perforation]]\nheight = \"7 mm\"\nshare = 0.25\n"
                            "[[perforation]]\nheight = \"22 mm\"\nshare = 0.75\n",
                            "well = \"horizontal\"\nperforation_size = \"6 mm\"\n", "0.2 s");
   REQUIRE(c.slot.perforations.size() == 2);
@@ -804,8 +806,9 @@ TEST_CASE("cfd: a balanced inlet keeps the grains placed at the inlet from jolti
   // helper's concentration a step places a grain about every other step (c Q dt = 0.7 grain), each
   // 5 % of Q here. With the balanced inlet the inflow is Q less V / dt: the slurry's volume rate is
   // Q in every step, and the outlet's fluid flux with it (no grain leaves by 0.3 s).
-  auto outlet_deviation = [](const std::string& mode) {
-    Case c = slot_case("[cfd]\nend_time = \"0.3 s\"\ninlet_fluid = \"" + mode + "\"\n");
+  auto outlet_deviation = [](const std::string& mode, const std::string& well = "well = \"vertical\"\n",
+                             const std::string& holes = "") {
+    Case c = slot_case("[cfd]\nend_time = \"0.3 s\"\ninlet_fluid = \"" + mode + "\"\n" + holes, well);
     c.schedule.front().concentration *= 0.5;
     c.numerics.output_interval = 0.01; // 30 samples: steps that place a grain and steps that do not
     const auto r = cfd::run_slot(c, {});
@@ -819,6 +822,11 @@ TEST_CASE("cfd: a balanced inlet keeps the grains placed at the inlet from jolti
   INFO("outlet fluid flux off Q by up to " << mean << " (mean inlet) and " << balanced << " (balanced)");
   CHECK(mean > 0.03);
   CHECK(balanced < 1e-9);
+  // Two perforations: each step's grains go into one hole's box, whose fluid gives way to them.
+  const std::string well = "well = \"horizontal\"\nperforation_size = \"6 mm\"\n",
+                    holes = "[[perforation]]\nheight = \"7 mm\"\nshare = 0.25\n"
+                            "[[perforation]]\nheight = \"22 mm\"\nshare = 0.75\n";
+  CHECK(outlet_deviation("balanced", well, holes) < 1e-9);
 }
 
 TEST_CASE("cfd: a killed slot run resumes from its checkpoint and ends as the uninterrupted run", "[cfd][slot]") {

@@ -438,10 +438,11 @@ const std::vector<TableSpec>& case_file_spec() {
             "at its centre (cells larger than the grains) or the exact slices of its sphere (rows finer than a "
             "grain; cfd/coupling.hpp).", {"bilinear", "sphere-slices"}, {}, TO(cfd.grain_weights)},
            {"inlet_fluid", K::choice, Dim::dimensionless, {}, 0, 0,
-            "The fluid through the inlet face each step: the slurry's fluid part (1 - c) Q (mean), or Q less the "
-            "volume of the grains the step placed in the inlet box (balanced: the slurry's volume rate is Q in "
-            "every step, so placing a grain does not jolt the whole slot's fluid; cfd/slot_run.hpp).",
-            {"mean", "balanced"}, {}, TO(cfd.inlet_fluid)},
+            "The fluid through the inlet face each step: Q less the volume of the grains the step placed in the "
+            "inlet box (balanced: the slurry's volume rate is Q in every step), or the slurry's fluid part "
+            "(1 - c) Q (mean: each step's placement jolts the whole slot's fluid, a pressure gradient of "
+            "+-2e4 Pa/m from step to step on the seed's slot; cfd/slot_run.hpp).",
+            {"balanced", "mean"}, {}, TO(cfd.inlet_fluid)},
            {"time_step", K::quantity, Dim::time, 5e-4, 1e-6, 0.1,
             "CFD time step, which is also the coupling interval (seed: 5e-4 s).", {}, {}, TO(cfd.time_step)},
            {"dem_time_step", K::quantity, Dim::time, {}, 1e-8, 1e-3,
