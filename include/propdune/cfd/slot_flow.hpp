@@ -26,7 +26,8 @@
 // a symmetric positive definite system (the outlet pressure fixes the constant) solved with
 // Eigen's sparse Cholesky (SimplicialLDLT), pattern analysed once and refactorised each step
 // because eps changes. The step is sub-cycled when the advective CFL number would exceed 0.5 or
-// the diffusion number 0.4.
+// the diffusion number 0.4; the step's pressure p' is then its sub-steps' mean (the force the
+// fluid took over the step, and the one the grains take over the next).
 //
 // Boundaries. x = 0: a velocity inlet on the rows the caller opens (superficial velocity given
 // per row), a no-slip wall elsewhere; x = L: constant pressure (p' = 0) with zero-gradient

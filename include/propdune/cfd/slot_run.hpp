@@ -17,7 +17,12 @@
 // diameters long; the full height, or the perforation's height band) until the debt is paid to
 // the nearest grain (dem::random_fill, sizes by mass from the distribution). A crowded box defers
 // the rest to the next interval (counted; a lasting debt is reported as a screen-out warning).
-// The fluid inlet carries the fluid part, (1 - c) Q, so the slurry's volume rate is Q.
+// The fluid inlet carries Q less the volume of the grains placed in that coupling step (divided by
+// the step), so the slurry's volume rate is Q in every step and on average the fluid is (1 - c) Q
+// (cfd.inlet_fluid = "balanced"). With "mean" the inlet carries (1 - c) Q in every step: then the
+// step that places a grain pushes the whole slot's fluid out by its volume, and the next pulls it
+// back, a pressure gradient of +-2e4 Pa/m from step to step on the seed's slot (docs/results.md
+// section 5.6).
 //
 // Coupling sequence per CFD step dt_c (the seed's three steps, 3.1.3): fluid fraction from the
 // grains -> forces on the grains from the fluid (held for the dt_c / dt_DEM DEM steps) -> DEM ->
@@ -45,8 +50,16 @@
 // grains are placed, so their flux there is not a section's. Last, the time-mean fluid pressure p'
 // (hydrostatic part removed) in the top row of the column over the bin's centre: its slope along
 // a plateau is the pressure gradient that drives the channel over the bank, the figure a bedload
-// cell reports (a single frame's p' carries the projection's spikes from each insertion, up to
-// 4e4 Pa/m on the seed's slot; the mean over an interval does not).
+// cell reports (with the mean inlet a single frame's p' carries the projection's spikes from each
+// insertion, up to 4e4 Pa/m on the seed's slot; the mean over an interval does not). p' varies
+// over the column: the top row's slope is not the column's mean (docs/results.md section 5.6).
+//
+// VTK frames (dem.vtk): the grains (radius, velocity, the fluid's force, id) and the fluid cells
+// (velocity, p', eps, k, epsilon as at the frame's time), and the means over the output interval
+// that ends at the frame: mean_fluid_velocity, mean_pressure_dynamic, mean_fluid_fraction,
+// mean_drag_on_grains (N/m^3) and mean_x_momentum_{change, advection, diffusion, drag, friction,
+// pressure} (N/m^3, SlotFlow::last_x_momentum on the cell's two x faces; they add up to the
+// change), from which validation/consistency/plateau_budget.py takes a column's budget.
 #include <filesystem>
 #include <functional>
 #include <string>
