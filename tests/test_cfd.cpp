@@ -377,6 +377,10 @@ TEST_CASE("cfd: a step's x-momentum terms add up to its change on every face, an
         // and the pressure's share is -dt eps grad p' / rho with the step's p' (its sub-steps' mean)
         const double grad = (f.pressure(i, j) - f.pressure(i - 1, j)) / f.dx();
         worst = std::max(worst, std::abs(t.pressure[k] + dt * eps_face * grad / 1000.0));
+        // the faces' friction, Hele-Shaw's 12 nu / W^2 here, on the predictor's (eps u)*, which is
+        // the new eps u less the pressure's share (one sub-step)
+        if (sub == 1)
+          worst = std::max(worst, std::abs(t.friction[k] + dt * 12e-6 / (W * W) * (eps_face * f.u(i, j) - t.pressure[k])));
       }
     INFO("step of " << dt << " s in " << sub << " sub-steps: largest |change - sum of the terms| " << worst
                     << " against terms up to " << scale);
@@ -872,6 +876,10 @@ TEST_CASE("cfd: a killed slot run resumes from its checkpoint and ends as the un
     CHECK(mb.pressure == ma.pressure);
     CHECK(mb.fraction == ma.fraction);
     CHECK(mb.drag == ma.drag);
+    for (const char* term : {"change", "advection", "diffusion", "drag", "friction", "pressure"}) {
+      const std::string name = std::string("mean_x_momentum_") + term;
+      CHECK(read_vtk_array(dir / "b" / "vtk" / frame, name) == read_vtk_array(dir / "a" / "vtk" / frame, name));
+    }
   }
   CHECK_FALSE(std::filesystem::exists(dir / "b" / "checkpoint.bin")); // finished: nothing to resume
 }

@@ -104,7 +104,6 @@ const Stage& stage_at(const Case& c, double t) {
   return c.schedule.back();
 }
 
-/// Superficial fluid velocity per row at the inlet for a slurry rate Q of solid fraction conc.
 /// Superficial velocity per row (m/s) of a unit volume rate (1 m^3/s) through inlet k: the full
 /// height of a vertical well (k = 0), or perforation k's rows in proportion to its overlap.
 std::vector<double> inlet_rows(const Case& c, const SlotFlow& flow, std::size_t k) {
@@ -125,6 +124,7 @@ std::vector<double> inlet_rows(const Case& c, const SlotFlow& flow, std::size_t 
   return v;
 }
 
+/// Superficial fluid velocity per row at the inlet for a slurry rate Q of solid fraction conc.
 std::vector<double> inlet_profile(const Case& c, const SlotFlow& flow, double Q, double conc) {
   const Slot& sl = c.slot;
   const int nz = flow.nz();
@@ -147,6 +147,7 @@ std::vector<double> inlet_profile(const Case& c, const SlotFlow& flow, double Q,
 struct Counters {
   long inserted = 0, flowed_out = 0, leaked = 0, deferred = 0;
   double inserted_mass = 0, out_mass = 0, leaked_mass = 0, debt = 0; // kg; debt in m^3 of grains
+  double inlet_owed = 0; // m^3: placed grains the balanced inlet's fluid has not yet given way to
   double particle_steps = 0;
   long dem_steps = 0, cfd_steps = 0, fluid_substeps = 0;
   int frames = 0;
@@ -157,13 +158,14 @@ struct Counters {
 // saved profile). The tables are a count and that many arrays.
 void put(dem::CheckpointWriter& w, const Counters& k) {
   for (long v : {k.inserted, k.flowed_out, k.leaked, k.deferred}) w.pod(v);
-  for (double v : {k.inserted_mass, k.out_mass, k.leaked_mass, k.debt, k.particle_steps}) w.pod(v);
+  for (double v : {k.inserted_mass, k.out_mass, k.leaked_mass, k.debt, k.inlet_owed, k.particle_steps}) w.pod(v);
   for (long v : {k.dem_steps, k.cfd_steps, k.fluid_substeps}) w.pod(v);
   w.pod(k.frames);
 }
 void get(dem::CheckpointReader& in, Counters& k) {
   for (long* v : {&k.inserted, &k.flowed_out, &k.leaked, &k.deferred}) *v = in.pod<long>();
-  for (double* v : {&k.inserted_mass, &k.out_mass, &k.leaked_mass, &k.debt, &k.particle_steps}) *v = in.pod<double>();
+  for (double* v : {&k.inserted_mass, &k.out_mass, &k.leaked_mass, &k.debt, &k.inlet_owed, &k.particle_steps})
+    *v = in.pod<double>();
   for (long* v : {&k.dem_steps, &k.cfd_steps, &k.fluid_substeps}) *v = in.pod<long>();
   k.frames = in.pod<int>();
 }
@@ -254,6 +256,8 @@ private:
   void rough_faces();
   dem::System dem_system();
   FlowSettings fluid_settings() const;
+  /// The fluid's inlet velocity per row for stage st (cfd.inlet_fluid; slot_run.hpp).
+  std::vector<double> fluid_inlet(const Stage& st);
   /// Adds the fluid's cell fields now to `sums` (cell_fields values per cell, in SlotFlow::cell
   /// order): interstitial u and w at the centre (the faces' means), p', eps, the drag of the
   /// fluid on the grains per unit cell volume in x and z (N/m^3; minus the faces' reaction,
@@ -305,7 +309,9 @@ private:
   std::mt19937_64 rng_;
   double box_len_ = 0;
   std::vector<InletBox> inlet_boxes_;
-  double placed_volume_ = 0;    // m^3 of grains the step's insert placed, all in inlet box placed_inlet_
+  // m^3 of grains this step's insert placed, all in inlet box placed_inlet_: set by insert() and
+  // read by the same step's fluid_step() (run_slot's order), so not part of the checkpoint
+  double placed_volume_ = 0;
   std::size_t placed_inlet_ = 0;
   // outputs and the run's state
   double t_end_ = 0, dt_out_ = 0, dt_ck_ = 0, bin_ = 0, layer_ = 0;
@@ -590,8 +596,8 @@ bool SlotRun::resume() {
       k_.cfd_steps < 0 || k_.fluid_substeps < 0)
     throw bad("a negative counter");
   if (!(std::isfinite(next_out_) && std::isfinite(next_ck_) && std::isfinite(k_.debt) &&
-        std::isfinite(res_.max_continuity_residual)))
-    throw bad("a non-finite output time, debt or residual");
+        std::isfinite(res_.max_continuity_residual) && std::isfinite(k_.inlet_owed) && k_.inlet_owed >= 0))
+    throw bad("a non-finite output time, debt or residual, or an owed inlet volume that is not a finite number >= 0");
   for (std::size_t q = 0; q < res_.samples.size(); ++q)
     res_.samples[q].metrics =
         dune_metrics(res_.x, res_.profiles[q], H_, c_.proppant.packing_fraction, W_, c_.proppant.density);
@@ -630,8 +636,7 @@ void SlotRun::checkpoint() const {
 }
 
 void SlotRun::start() {
-  const Stage& st0 = stage_at(c_, 0);
-  flow_.set_inlet(inlet_profile(c_, flow_, st0.rate, st0.concentration));
+  flow_.set_inlet(fluid_inlet(stage_at(c_, 0)));
   sample(0.0);
   write_vtk(0.0);
   step_ = std::lround(s_.time() / dt_c_);
@@ -772,21 +777,32 @@ void SlotRun::exchange_fraction() {
   tm_.coupling += seconds_since(tc);
 }
 
+std::vector<double> SlotRun::fluid_inlet(const Stage& st) {
+  if (cf_.inlet_fluid == "mean") return inlet_profile(c_, flow_, st.rate, st.concentration);
+  // Balanced: the slurry's volume rate Q in this step, fluid and placed grains together. The box
+  // that took the step's grains gives way first, then the others; a step that places more than the
+  // step's Q dt (a deferred debt paid at once) owes the rest to the next steps (k_.inlet_owed).
+  double owed = (k_.inlet_owed + placed_volume_) / dt_c_; // m^3/s
+  std::vector<double> q(inlet_boxes_.size());                // m^3/s of fluid through each inlet
+  for (std::size_t k = 0; k < q.size(); ++k) q[k] = inlet_boxes_[k].share * st.rate;
+  for (std::size_t n = 0; n < q.size() && owed > 0; ++n) {
+    const std::size_t k = (placed_inlet_ + n) % q.size();
+    const double take = std::min(q[k], owed);
+    q[k] -= take;
+    owed -= take;
+  }
+  k_.inlet_owed = owed * dt_c_;
+  std::vector<double> v(static_cast<std::size_t>(flow_.nz()), 0.0);
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    const auto rows = inlet_rows(c_, flow_, k);
+    for (std::size_t j = 0; j < v.size(); ++j) v[j] += q[k] * rows[j];
+  }
+  return v;
+}
+
 void SlotRun::fluid_step() {
   const auto tf = Clock::now();
-  const Stage& st1 = stage_at(c_, t1() - 0.5 * dt_c_);
-  if (cf_.inlet_fluid == "balanced") { // the slurry's volume rate Q in this step: fluid + placed grains
-    std::vector<double> v(static_cast<std::size_t>(flow_.nz()), 0.0);
-    for (std::size_t k = 0; k < inlet_boxes_.size(); ++k) {
-      double q = inlet_boxes_[k].share * st1.rate;
-      if (k == placed_inlet_) q = std::max(0.0, q - placed_volume_ / dt_c_);
-      const auto rows = inlet_rows(c_, flow_, k);
-      for (std::size_t j = 0; j < v.size(); ++j) v[j] += q * rows[j];
-    }
-    flow_.set_inlet(v);
-  } else {
-    flow_.set_inlet(inlet_profile(c_, flow_, st1.rate, st1.concentration));
-  }
+  flow_.set_inlet(fluid_inlet(stage_at(c_, t1() - 0.5 * dt_c_)));
   k_.fluid_substeps += flow_.step(dt_c_);
   ++k_.cfd_steps;
   res_.max_continuity_residual = std::max(res_.max_continuity_residual, flow_.continuity_residual());

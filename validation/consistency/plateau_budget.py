@@ -15,8 +15,10 @@ and the residual, pressure - faces - top wall - growth - drag: the part the mean
 change). The drag and the grains' own pressure force -sum_j (1 - eps) dp'/dx dz (coupling.hpp:
 each grain takes -V grad p') are split by distance below the bed surface (the top of the highest
 layer one grain deep whose solid fraction over the column and the aperture is at least 0.3, from
-the frame's grains, as fluid_columns.py takes it): over the surface, the top 3 grains (the bed
-layer band of grain_flux.csv), 3-10 grains and deeper. Reads the frames' raw appended VTK arrays.
+the frame's grains, as fluid_columns.py takes it; higher than the packed-equivalent bed height of
+bed_profiles.csv), counted in whole fluid rows: over the surface, the top 3 grains, 3-10 grains and
+deeper. Frame k's means are those of the output interval ending at it. Reads the frames' raw
+appended VTK arrays.
 
 usage: plateau_budget.py RUN_DIR FRAMES X0 X1 [--aperture W] [--layer D] [--height H]"""
 import math
