@@ -51,6 +51,7 @@ def main():
     rows = {}  # by distance from the surface in cells: count, mean solid fraction, the terms' sums
     drag_band = [0.0] * len(BANDS)
     pres_band = [0.0] * len(BANDS)
+    fluid_band = {t: [0.0] * len(BANDS) for t in SOLVER_TERMS}  # the solver's terms by band
     n = 0
     for fr in (int(v) for v in a.frames.split(",")):
         fluid, grains, (nx, nz, dx, dz) = read_frame(a.run_dir, fr)
@@ -89,6 +90,8 @@ def main():
                     if lo <= depth < hi:
                         drag_band[b] += drag[3 * c] * dz
                         pres_band[b] -= (1 - eps[c]) * dpdx * dz
+                        for name in SOLVER_TERMS:
+                            fluid_band[name][b] += solver[name][c] * dz
             terms["top"] += mu * u[3 * ((nz - 1) * nx + i)] / (0.5 * dz)
             terms["growth"] += (mflux(i + 1) - mflux(i - 1)) / (2 * dx)
     if n == 0:
@@ -111,9 +114,11 @@ def main():
         for key in sorted(rows):
             r = rows[key]
             print(f"    {key:+3d} ({r[0]:3d}): {r[1] / r[0]:.3f}; " + ", ".join(f"{v / r[0]:7.2f}" for v in r[2:]))
-    print("  on the grains, by distance below the bed surface (grain diameters): drag / pressure force, Pa")
+    print("  on the grains, by distance below the bed surface (grain diameters): drag / pressure force, Pa;"
+          " the fluid's own terms there: " + ", ".join(SOLVER_TERMS))
     for b, (_, _, name) in enumerate(BANDS):
-        print(f"    {name:24s} {drag_band[b] / n:8.1f} / {pres_band[b] / n:8.1f}")
+        print(f"    {name:24s} {drag_band[b] / n:8.1f} / {pres_band[b] / n:8.1f};  "
+              + ", ".join(f"{fluid_band[t][b] / n:6.1f}" for t in SOLVER_TERMS))
     print(f"    {'all':24s} {sum(drag_band) / n:8.1f} / {sum(pres_band) / n:8.1f}")
 
 
