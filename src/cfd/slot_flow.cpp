@@ -33,8 +33,7 @@ SlotFlow::SlotFlow(const FlowSettings& s) : s_(s), nx_(s.nx), nz_(s.nz) {
   w_.assign(static_cast<std::size_t>(nx_ * (nz_ + 1)), 0.0);
   su_.assign(u_.size(), 0.0);
   sw_.assign(w_.size(), 0.0);
-  for (auto* v : {&xm_.change, &xm_.advection, &xm_.diffusion, &xm_.drag, &xm_.friction, &xm_.pressure})
-    v->assign(u_.size(), 0.0);
+  for (auto* v : xm_.all()) v->assign(u_.size(), 0.0);
   p_.assign(nc, 0.0);
   eps_.assign(nc, 1.0);
   eps_prev_ = eps_;
@@ -124,9 +123,8 @@ int SlotFlow::step(double dt) {
                                   "the fluid blew up",
                                   n, dt, umax));
   const std::vector<double> eps_old = eps_prev_, eps_new = eps_;
-  for (auto* v : {&xm_.change, &xm_.advection, &xm_.diffusion, &xm_.drag, &xm_.friction, &xm_.pressure})
-    v->assign(u_.size(), 0.0);
-  std::vector<double> a(eps_.size()), b(eps_.size()), p_mean(p_.size(), 0.0);
+  for (auto* v : xm_.all()) v->assign(u_.size(), 0.0);
+  std::vector<double> a(eps_.size()), b(eps_.size()), p_mean(n > 1 ? p_.size() : 0, 0.0);
   for (int s = 0; s < n; ++s) {
     const double fa = static_cast<double>(s) / n, fb = static_cast<double>(s + 1) / n;
     for (std::size_t c = 0; c < a.size(); ++c) {
@@ -134,7 +132,7 @@ int SlotFlow::step(double dt) {
       b[c] = eps_old[c] + fb * (eps_new[c] - eps_old[c]);
     }
     substep(dt / n, a, b);
-    for (std::size_t c = 0; c < p_.size(); ++c) p_mean[c] += p_[c] / n;
+    for (std::size_t c = 0; c < p_mean.size(); ++c) p_mean[c] += p_[c] / n;
   }
   // The step's pressure is the mean of its sub-steps': the pressure force the fluid took over the
   // step, and the one the grains take over the next. The last sub-step's alone would miss the

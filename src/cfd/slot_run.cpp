@@ -125,21 +125,12 @@ std::vector<double> inlet_rows(const Case& c, const SlotFlow& flow, std::size_t 
 }
 
 /// Superficial fluid velocity per row at the inlet for a slurry rate Q of solid fraction conc.
-std::vector<double> inlet_profile(const Case& c, const SlotFlow& flow, double Q, double conc) {
-  const Slot& sl = c.slot;
-  const int nz = flow.nz();
-  const double dz = flow.dz(), W = sl.aperture, Qf = (1 - conc) * Q;
-  std::vector<double> v(static_cast<std::size_t>(nz), 0.0);
-  if (sl.well == WellType::vertical) {
-    for (auto& x : v) x = Qf / (sl.height * W);
-    return v;
-  }
-  for (const Perforation& p : sl.perforations) { // each its share, spread over its height
-    const double a = p.size, lo = p.height - 0.5 * a, hi = p.height + 0.5 * a;
-    for (int j = 0; j < nz; ++j) {
-      const double overlap = std::max(0.0, std::min(hi, (j + 1) * dz) - std::max(lo, j * dz));
-      v[static_cast<std::size_t>(j)] += p.share * Qf * (overlap / a) / (dz * W);
-    }
+/// Superficial fluid velocity per row for the fluid rates q[k] (m^3/s) through the inlets k.
+std::vector<double> inlet_velocity(const Case& c, const SlotFlow& flow, const std::vector<double>& q) {
+  std::vector<double> v(static_cast<std::size_t>(flow.nz()), 0.0);
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    const auto rows = inlet_rows(c, flow, k);
+    for (std::size_t j = 0; j < v.size(); ++j) v[j] += q[k] * rows[j];
   }
   return v;
 }
@@ -718,8 +709,7 @@ void SlotRun::add_cell_fields(std::vector<double>& sums) const {
       m[4] -= 0.5 * (su[fu] + su[fu + 1]); // the source is the grains' reaction on the fluid
       m[5] -= 0.5 * (sw[fw] + sw[fw + static_cast<std::size_t>(nx)]);
       std::size_t t = 6;
-      for (const auto* v : {&xm.change, &xm.advection, &xm.diffusion, &xm.drag, &xm.friction, &xm.pressure})
-        m[t++] += rho / dt_c_ * 0.5 * ((*v)[fu] + (*v)[fu + 1]);
+      for (const auto* v : xm.all()) m[t++] += rho / dt_c_ * 0.5 * ((*v)[fu] + (*v)[fu + 1]);
     }
 }
 
@@ -778,12 +768,15 @@ void SlotRun::exchange_fraction() {
 }
 
 std::vector<double> SlotRun::fluid_inlet(const Stage& st) {
-  if (cf_.inlet_fluid == "mean") return inlet_profile(c_, flow_, st.rate, st.concentration);
+  std::vector<double> q(inlet_boxes_.size()); // m^3/s of fluid through each inlet
+  if (cf_.inlet_fluid == "mean") { // each inlet its share of the slurry's fluid part
+    for (std::size_t k = 0; k < q.size(); ++k) q[k] = inlet_boxes_[k].share * (1 - st.concentration) * st.rate;
+    return inlet_velocity(c_, flow_, q);
+  }
   // Balanced: the slurry's volume rate Q in this step, fluid and placed grains together. The box
   // that took the step's grains gives way first, then the others; a step that places more than the
   // step's Q dt (a deferred debt paid at once) owes the rest to the next steps (k_.inlet_owed).
   double owed = (k_.inlet_owed + placed_volume_) / dt_c_; // m^3/s
-  std::vector<double> q(inlet_boxes_.size());                // m^3/s of fluid through each inlet
   for (std::size_t k = 0; k < q.size(); ++k) q[k] = inlet_boxes_[k].share * st.rate;
   for (std::size_t n = 0; n < q.size() && owed > 0; ++n) {
     const std::size_t k = (placed_inlet_ + n) % q.size();
@@ -792,12 +785,7 @@ std::vector<double> SlotRun::fluid_inlet(const Stage& st) {
     owed -= take;
   }
   k_.inlet_owed = owed * dt_c_;
-  std::vector<double> v(static_cast<std::size_t>(flow_.nz()), 0.0);
-  for (std::size_t k = 0; k < q.size(); ++k) {
-    const auto rows = inlet_rows(c_, flow_, k);
-    for (std::size_t j = 0; j < v.size(); ++j) v[j] += q[k] * rows[j];
-  }
-  return v;
+  return inlet_velocity(c_, flow_, q);
 }
 
 void SlotRun::fluid_step() {
@@ -909,7 +897,7 @@ void SlotRun::write_vtk(double t) {
   }
   std::vector<io::VtkField> fields{fv, pr, ef, tk, te, mv, mp, me, md};
   std::size_t at = 6;
-  for (const char* term : {"change", "advection", "diffusion", "drag", "friction", "pressure"}) {
+  for (const char* term : SlotFlow::XMomentumTerms::names) {
     io::VtkField f{fmt::format("mean_x_momentum_{}", term), 1, {}};
     for (std::size_t c = at; c < interval_means_.size(); c += cell_fields) f.values.push_back(interval_means_[c]);
     fields.push_back(std::move(f));

@@ -48,6 +48,7 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -122,6 +123,11 @@ public:
   /// -dt eps grad(phi). Divided by dt and times rho, the force per unit volume each term exerts.
   struct XMomentumTerms {
     std::vector<double> change, advection, diffusion, drag, friction, pressure;
+    static constexpr std::array<const char*, 6> names{"change", "advection", "diffusion", "drag", "friction", "pressure"};
+    std::array<std::vector<double>*, 6> all() { return {&change, &advection, &diffusion, &drag, &friction, &pressure}; }
+    std::array<const std::vector<double>*, 6> all() const {
+      return {&change, &advection, &diffusion, &drag, &friction, &pressure};
+    }
   };
   const XMomentumTerms& last_x_momentum() const { return xm_; }
 
