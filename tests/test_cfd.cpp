@@ -833,6 +833,59 @@ TEST_CASE("cfd: a balanced inlet keeps the grains placed at the inlet from jolti
   CHECK(outlet_deviation("balanced", well, holes) < 1e-9);
 }
 
+TEST_CASE("cfd: the balanced inlet gives way where the grains went, then in turn, and carries what it owes",
+          "[cfd][inlet]") {
+  const double Q = 9e-5, dt = 5e-4, Qdt = Q * dt; // the seed slot's rate and coupling step
+  const std::vector<double> shares{0.25, 0.75};
+  SECTION("the inlet that took the grains gives way alone while its share covers them") {
+    const auto b = cfd::balanced_inlet(shares, Q, 1, 0.1 * Qdt, 0, dt);
+    CHECK(b.fluid_rate[0] == Approx(0.25 * Q).epsilon(1e-14));
+    CHECK(b.fluid_rate[1] == Approx(0.65 * Q).epsilon(1e-14));
+    CHECK(b.owed == 0);
+  }
+  SECTION("beyond its share the next inlet gives the rest, wrapping past the last") {
+    const auto b = cfd::balanced_inlet(shares, Q, 0, 0.4 * Qdt, 0, dt); // box 0 holds 0.25 Q dt
+    CHECK(b.fluid_rate[0] == 0);
+    CHECK(b.fluid_rate[1] == Approx(0.6 * Q).epsilon(1e-14));
+    const auto w = cfd::balanced_inlet(shares, Q, 1, 0.9 * Qdt, 0, dt); // box 1 first, then box 0
+    CHECK(w.fluid_rate[1] == 0);
+    CHECK(w.fluid_rate[0] == Approx(0.1 * Q).epsilon(1e-12));
+  }
+  SECTION("a step that places more than Q dt owes the rest, and the next steps pay it") {
+    const auto a = cfd::balanced_inlet(shares, Q, 1, 1.5 * Qdt, 0, dt);
+    CHECK(a.fluid_rate[0] == 0);
+    CHECK(a.fluid_rate[1] == 0);
+    CHECK(a.owed == Approx(0.5 * Qdt).epsilon(1e-12));
+    const auto b = cfd::balanced_inlet(shares, Q, 1, 0, a.owed, dt); // nothing placed: the debt alone
+    CHECK(b.fluid_rate[0] == Approx(0.25 * Q).epsilon(1e-12));
+    CHECK(b.fluid_rate[1] == Approx(0.25 * Q).epsilon(1e-12));
+    CHECK(b.owed == 0);
+  }
+  SECTION("over many steps the fluid held back is the grains placed, less what is still owed") {
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (const auto& sh : {std::vector<double>{1.0}, shares, std::vector<double>{0.2, 0.3, 0.5}}) {
+      double owed = 0, placed = 0, held = 0;
+      for (int step = 0; step < 2000; ++step) {
+        // mostly steps placing a grain or none; now and then a deferred debt paid at once
+        const double v = u(rng) < 0.02 ? 3.0 * Qdt * u(rng) : (u(rng) < 0.5 ? 0.7 * Qdt : 0.0);
+        const auto k = static_cast<std::size_t>(u(rng) * static_cast<double>(sh.size()));
+        const auto b = cfd::balanced_inlet(sh, Q, k, v, owed, dt);
+        for (std::size_t j = 0; j < sh.size(); ++j) {
+          CHECK(b.fluid_rate[j] >= 0);
+          CHECK(b.fluid_rate[j] <= sh[j] * Q * (1 + 1e-15));
+          held += (sh[j] * Q - b.fluid_rate[j]) * dt;
+        }
+        CHECK(b.owed >= 0);
+        placed += v;
+        owed = b.owed;
+      }
+      CHECK(held + owed == Approx(placed).epsilon(1e-12));
+      CHECK(placed > 500 * Qdt); // the loop did place grains
+    }
+  }
+}
+
 TEST_CASE("cfd: a killed slot run resumes from its checkpoint and ends as the uninterrupted run", "[cfd][slot]") {
   Case c = slot_case("[cfd]\nend_time = \"0.3 s\"\n");
   c.dem.vtk = true; // the frames' interval means are carried too

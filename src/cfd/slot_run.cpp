@@ -773,19 +773,12 @@ std::vector<double> SlotRun::fluid_inlet(const Stage& st) {
     for (std::size_t k = 0; k < q.size(); ++k) q[k] = inlet_boxes_[k].share * (1 - st.concentration) * st.rate;
     return inlet_velocity(c_, flow_, q);
   }
-  // Balanced: the slurry's volume rate Q in this step, fluid and placed grains together. The box
-  // that took the step's grains gives way first, then the others; a step that places more than the
-  // step's Q dt (a deferred debt paid at once) owes the rest to the next steps (k_.inlet_owed).
-  double owed = (k_.inlet_owed + placed_volume_) / dt_c_; // m^3/s
-  for (std::size_t k = 0; k < q.size(); ++k) q[k] = inlet_boxes_[k].share * st.rate;
-  for (std::size_t n = 0; n < q.size() && owed > 0; ++n) {
-    const std::size_t k = (placed_inlet_ + n) % q.size();
-    const double take = std::min(q[k], owed);
-    q[k] -= take;
-    owed -= take;
-  }
-  k_.inlet_owed = owed * dt_c_;
-  return inlet_velocity(c_, flow_, q);
+  // Balanced: the slurry's volume rate Q in this step, fluid and placed grains together.
+  std::vector<double> shares(inlet_boxes_.size());
+  for (std::size_t k = 0; k < shares.size(); ++k) shares[k] = inlet_boxes_[k].share;
+  const BalancedInlet b = balanced_inlet(shares, st.rate, placed_inlet_, placed_volume_, k_.inlet_owed, dt_c_);
+  k_.inlet_owed = b.owed;
+  return inlet_velocity(c_, flow_, b.fluid_rate);
 }
 
 void SlotRun::fluid_step() {
@@ -1021,6 +1014,22 @@ void SlotRun::write_summary() {
 }
 
 } // namespace
+
+BalancedInlet balanced_inlet(const std::vector<double>& shares, double rate, std::size_t placed_inlet,
+                             double placed_volume, double owed_volume, double dt) {
+  BalancedInlet b;
+  b.fluid_rate.resize(shares.size());
+  double owed = (owed_volume + placed_volume) / dt; // m^3/s
+  for (std::size_t k = 0; k < shares.size(); ++k) b.fluid_rate[k] = shares[k] * rate;
+  for (std::size_t n = 0; n < shares.size() && owed > 0; ++n) {
+    const std::size_t k = (placed_inlet + n) % shares.size();
+    const double take = std::min(b.fluid_rate[k], owed);
+    b.fluid_rate[k] -= take;
+    owed -= take;
+  }
+  b.owed = owed * dt;
+  return b;
+}
 
 SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt) {
   SlotRun run(c, opt); // set-up: DEM engine and walls, fluid, inlet box, outputs

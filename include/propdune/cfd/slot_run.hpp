@@ -141,4 +141,17 @@ struct GrainFlux {
 GrainFlux grain_flux_profile(const dem::Particles& p, double length, double aperture, double bin,
                              const std::vector<double>& surface, double band);
 
+/// The balanced inlet's fluid rates for one coupling step (cfd.inlet_fluid = "balanced", file
+/// header): inlet k carries shares[k] Q, less the grains the step placed. The inlet that took the
+/// step's grains (placed_inlet) gives way first, then the next ones in turn (wrapping); what no
+/// inlet's fluid can give way to in this step (a deferred debt paid at once) is owed to the next
+/// steps. Volumes in m^3, rates in m^3/s. Over any run of steps, Q dt minus the fluid let in sums
+/// to the grains placed, less what is still owed: the slurry's volume rate is Q.
+struct BalancedInlet {
+  std::vector<double> fluid_rate; // m^3/s per inlet, each in [0, shares[k] Q]
+  double owed = 0;                // m^3 of placed grains still owed to the next steps
+};
+BalancedInlet balanced_inlet(const std::vector<double>& shares, double rate, std::size_t placed_inlet,
+                             double placed_volume, double owed_volume, double dt);
+
 } // namespace propdune::cfd
