@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -11,6 +12,7 @@
 #include <string>
 #include <unistd.h>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "propdune/compare/comparison.hpp"
@@ -122,8 +124,9 @@ TEST_CASE("compare: the files hold one row per common time and metric", "[compar
     (void)compare::write_comparison(out, c, r); // "" or why there is no compare.svg
   }
   const std::string csv = read(dir / "compare.csv");
-  CHECK(csv.rfind("t_s,metric,rom,cfd_dem,abs_diff,rel_diff\n0.0502,crest_height_m,0.06,0.02,0.04,2\n"
-                  "0.0502,build_angle_deg,,20,,\n",
+  CHECK(csv.rfind("t_s,metric,rom,cfd_dem,abs_diff,rel_diff,cfd_dem_sd,cfd_dem_runs\n"
+                  "0.0502,crest_height_m,0.06,0.02,0.04,2,,1\n"
+                  "0.0502,build_angle_deg,,20,,,,1\n",
                   0) == 0);
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 1 + 2 * 6);
   const auto j = nlohmann::json::parse(read(dir / "compare.json"));
@@ -138,6 +141,94 @@ TEST_CASE("compare: the files hold one row per common time and metric", "[compar
   CHECK(dat.find("# t = 0.1 s: x_m h_cfd_dem_m (bins)\n0.1 0.1\n") != std::string::npos);
   CHECK(read(dir / "compare.gp").find("array T[2] = [0.0502,0.1]") != std::string::npos);
   fs::remove_all(dir);
+}
+
+TEST_CASE("compare: an ensemble's CFD-DEM side is the mean of the runs that define a metric", "[compare]") {
+  auto r = made_up(); // crest 0.02 m, build 20 deg, drawdown 30 deg at every sample
+  auto member = [&](double crest, std::optional<double> build, bool late_start) {
+    cfd::SlotRunResult m = r.cfd_dem;
+    for (auto& s : m.samples) {
+      s.metrics.crest_height = crest;
+      s.metrics.build_angle_deg = build;
+    }
+    if (late_start) m.samples.erase(m.samples.begin() + 1); // no sample at 0.0502 s
+    return m;
+  };
+  r.members = {member(0.03, 26.0, false), member(0.04, std::nullopt, false), member(0.10, 50.0, true)};
+  r.seeds = {1, 2, 3, 4};
+  r.common = compare::common_times(r.rom, r.cfd_dem, r.members);
+  REQUIRE(r.common.size() == 2);
+  const auto& m = r.common[1].metrics; // t = 0.1 s: ROM crest 0.11 m
+  // crest: 0.02, 0.03, 0.04, 0.10: mean 0.0475, sd by hand
+  const double mean = 0.0475;
+  const double sd = std::sqrt((std::pow(0.02 - mean, 2) + std::pow(0.03 - mean, 2) + std::pow(0.04 - mean, 2) +
+                               std::pow(0.10 - mean, 2)) / 3);
+  CHECK(m[0].cfd_dem_runs == 4);
+  CHECK(*m[0].cfd_dem == Approx(mean));
+  CHECK(*m[0].cfd_dem_sd == Approx(sd));
+  CHECK(*m[0].abs_diff == Approx(0.11 - mean)); // the ROM against the mean
+  CHECK(*m[0].rel_diff == Approx((0.11 - mean) / mean));
+  // build: three runs define it (20, 26, 50); the ROM does not: no difference
+  CHECK(m[1].cfd_dem_runs == 3);
+  CHECK(*m[1].cfd_dem == Approx(32.0));
+  CHECK(*m[1].cfd_dem_sd == Approx(std::sqrt((144.0 + 36.0 + 324.0) / 2)));
+  CHECK_FALSE(m[1].abs_diff);
+  // all four agree on the drawdown: sd 0
+  CHECK(*m[2].cfd_dem_sd == 0.0);
+  // at 0.0502 s the late member has no sample: three runs, and only two define the build angle
+  const auto& early = r.common[0].metrics;
+  CHECK(early[0].cfd_dem_runs == 3);
+  CHECK(*early[0].cfd_dem == Approx(0.03));
+  CHECK(early[1].cfd_dem_runs == 2);
+  CHECK(*early[1].cfd_dem == Approx(23.0));
+  // one run: no standard deviation
+  const auto single = compare::common_times(r.rom, r.cfd_dem);
+  CHECK(single[1].metrics[0].cfd_dem_runs == 1);
+  CHECK_FALSE(single[1].metrics[0].cfd_dem_sd);
+  // the files carry the mean, the sd and the count, and the seeds
+  const fs::path dir = fs::temp_directory_path() / ("propdune-test-compare-ensemble-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  Case c{};
+  c.name = "made-up";
+  c.slot.length = 0.25;
+  c.slot.height = 0.05;
+  {
+    io::OutputDir out(dir);
+    out.begin_set(compare::commit_marker);
+    (void)compare::write_comparison(out, c, r);
+  }
+  const std::string csv = read(dir / "compare.csv");
+  CHECK(csv.find(fmt::format("\n0.1,crest_height_m,0.11,0.0475,0.0625,{:.6g},{:.6g},4\n", (0.11 - mean) / mean, sd)) !=
+        std::string::npos);
+  const auto j = nlohmann::json::parse(read(dir / "compare.json"));
+  CHECK(j.at("cfd_dem_seeds") == nlohmann::json({1, 2, 3, 4}));
+  CHECK(j.at("metrics")[6].at("cfd_dem_runs") == 4);
+  CHECK(j.at("metrics")[6].at("cfd_dem_sd").get<double>() == Approx(sd));
+  CHECK(j.at("cfd_dem_ensemble_wall_seconds").get<double>() == Approx(40.0));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("compare: the ensemble's seeds follow the case's, and a bad --seeds names the option", "[compare][errors]") {
+  Case c{};
+  c.dem.seed = 7;
+  CHECK(compare::ensemble_seeds(c, 1) == std::vector<long>{7});
+  CHECK(compare::ensemble_seeds(c, 3) == std::vector<long>{7, 8, 9});
+  auto message = [&](int n) {
+    try {
+      (void)compare::ensemble_seeds(c, n);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  CHECK(message(0).find("--seeds = 0") != std::string::npos);
+  CHECK(message(0).find("1 .. 50") != std::string::npos);
+  CHECK(message(51).find("--seeds = 51") != std::string::npos);
+  c.dem.seed = 1999999999;
+  CHECK(compare::ensemble_seeds(c, 2).back() == 2000000000); // the key's largest value, still allowed
+  c.dem.seed = 2000000000;
+  CHECK(message(2).find("2000000001") != std::string::npos); // the last seed, past the key's 2e9
+  CHECK(message(2).find("--seeds = 2") != std::string::npos);
 }
 
 TEST_CASE("compare: two runs with no output time in common write nothing", "[compare][errors]") {

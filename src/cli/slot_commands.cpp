@@ -23,6 +23,7 @@ struct SlotOptions {
   std::string case_file, out_dir;
   bool resume = false, quiet = false;
   std::vector<std::string> also_closures; // compare only
+  int seeds = 1;                          // compare only: CFD-DEM runs of the ensemble
 };
 
 std::string angle(const std::optional<double>& a) { return a ? fmt::format("{:.1f} deg", *a) : "n/a"; }
@@ -65,12 +66,16 @@ int cmd_slot(const SlotOptions& o) {
   return 0;
 }
 
-/// The rows of one common time as a table (the CLI prints the last sample's).
-void print_metrics(const compare::CommonTime& ct) {
+/// The rows of one common time as a table (the CLI prints the last sample's); with an ensemble
+/// the CFD-DEM column is the mean, followed by the runs' standard deviation and their number.
+void print_metrics(const compare::CommonTime& ct, bool ensemble) {
   auto s = [](const std::optional<double>& z) { return z ? fmt::format("{:.6g}", *z) : std::string(); };
-  for (const auto& m : ct.metrics)
-    fmt::print("{:>7.4g} {:<22} {:>12} {:>12} {:>12} {:>9}\n", ct.t, m.name, s(m.rom), s(m.cfd_dem), s(m.abs_diff),
+  for (const auto& m : ct.metrics) {
+    fmt::print("{:>7.4g} {:<22} {:>12} {:>12} {:>12} {:>9}", ct.t, m.name, s(m.rom), s(m.cfd_dem), s(m.abs_diff),
                m.rel_diff ? fmt::format("{:+.1f} %", 100 * *m.rel_diff) : "");
+    if (ensemble) fmt::print(" {:>11} {:>4}", s(m.cfd_dem_sd), m.cfd_dem_runs);
+    fmt::print("\n");
+  }
 }
 
 int cmd_compare(const SlotOptions& o) {
@@ -79,8 +84,14 @@ int cmd_compare(const SlotOptions& o) {
   opt.also_closures = compare::load_other_sets(c, o.also_closures); // before any folder is touched
   io::OutputDir out_dir(o.out_dir.empty() ? std::filesystem::path("propdune-out") / "compare"
                                           : std::filesystem::path(o.out_dir));
-  compare::ComparisonFolders folders(out_dir); // rom/ and cfd-dem/, each locked; compare.json removed
+  opt.seeds = o.seeds;
+  const std::vector<long> seeds = compare::ensemble_seeds(c, o.seeds); // InputError before any folder is touched
+  // rom/ and cfd-dem/ (and cfd-dem-seed-<s>/ of an ensemble), each locked; compare.json removed
+  compare::ComparisonFolders folders(out_dir, std::vector<long>(seeds.begin() + 1, seeds.end()));
   fmt::print("propdune {} compare: case '{}' through the ROM and through CFD-DEM\n", PROPDUNE_VERSION, printable(c.name));
+  if (seeds.size() > 1)
+    fmt::print("CFD-DEM: an ensemble of {} runs, [dem] seed {} .. {}; its metrics below are their means\n", seeds.size(),
+               seeds.front(), seeds.back());
   opt.resume = o.resume;
   opt.progress = progress_printer(o.quiet, 5.0);
   opt.rom_done = [](const rom::SimulationResult& rr) {
@@ -89,25 +100,32 @@ int cmd_compare(const SlotOptions& o) {
   const auto r = compare::run_comparison(c, folders, opt);
   for (const auto& w : r.cfd_dem.warnings) fmt::print(stderr, "warning: {}\n", printable(w));
   print_slot_result(r.cfd_dem);
+  for (std::size_t k = 0; k < r.members.size(); ++k) {
+    for (const auto& w : r.members[k].warnings) fmt::print(stderr, "warning: seed {}: {}\n", r.seeds[k + 1], printable(w));
+    fmt::print("seed {}: ", r.seeds[k + 1]);
+    print_slot_result(r.members[k]);
+  }
   // The metrics side by side at the run's last sample (all of them in compare.csv and compare.json).
-  fmt::print("\n{:>7} {:<22} {:>12} {:>12} {:>12} {:>9}\n", "t (s)", "metric", "ROM", "CFD-DEM", "ROM - DEM",
-             "rel");
+  const bool ensemble = !r.members.empty();
+  fmt::print("\n{:>7} {:<22} {:>12} {:>12} {:>12} {:>9}{}\n", "t (s)", "metric", "ROM", "CFD-DEM", "ROM - DEM", "rel",
+             ensemble ? fmt::format(" {:>11} {:>4}", "CFD-DEM sd", "runs") : "");
   auto last_sample = [&](const std::vector<compare::CommonTime>& common) {
     return !common.empty() && common.back().cfd_dem_sample + 1 == r.cfd_dem.samples.size();
   };
-  if (last_sample(r.common)) print_metrics(r.common.back());
+  if (last_sample(r.common)) print_metrics(r.common.back(), ensemble);
   for (const auto& b : r.beside) {
     for (const auto& w : b.warnings) fmt::print(stderr, "warning: closure set '{}': {}\n", printable(b.label), printable(w));
     if (!last_sample(b.common)) continue;
     fmt::print("ROM with closure set '{}' ({:.3g} s wall, {} CVODE steps):\n", printable(b.label), b.rom.wall_seconds,
                b.rom.stats.steps);
-    print_metrics(b.common.back());
+    print_metrics(b.common.back(), ensemble);
   }
   const std::string plot_msg = compare::write_comparison(out_dir, c, r);
-  fmt::print("\ntime: ROM {:.3g} s, CFD-DEM {:.4g} s: CFD-DEM / ROM = {:.3g}\n", r.rom.wall_seconds,
-             r.cfd_dem.wall_seconds, r.time_ratio());
-  fmt::print("wrote {}/compare.csv, compare.json, {}{}rom/, cfd-dem/\n", printable(out_dir.path().string()),
-             plot_msg.empty() ? "compare.svg, " : "", r.beside.empty() ? "" : "compare_closures.csv, ");
+  fmt::print("\ntime: ROM {:.3g} s, CFD-DEM {:.4g} s: CFD-DEM / ROM = {:.3g}{}\n", r.rom.wall_seconds,
+             r.cfd_dem.wall_seconds, r.time_ratio(), ensemble ? " (one run of the ensemble)" : "");
+  fmt::print("wrote {}/compare.csv, compare.json, {}{}rom/, cfd-dem/{}\n", printable(out_dir.path().string()),
+             plot_msg.empty() ? "compare.svg, " : "", r.beside.empty() ? "" : "compare_closures.csv, ",
+             ensemble ? ", cfd-dem-seed-*/" : "");
   if (!plot_msg.empty()) fmt::print(stderr, "note: {}\n", plot_msg);
   return 0;
 }
@@ -135,6 +153,10 @@ void register_slot_commands(CLI::App& app, Action& action) {
                   "to run with against the same CFD-DEM run, its rows in compare_closures.csv; one per flag, "
                   "repeatable")
       ->allow_extra_args(false);
+  cmp->add_option("--seeds", o.seeds,
+                  fmt::format("CFD-DEM runs of an ensemble, [dem] seed s, s + 1, ...: its metrics are their means, "
+                              "with their standard deviation (1 .. {}; default 1)",
+                              compare::max_seeds));
   slot->callback([&action] { action = [] { return cmd_slot(o); }; });
   cmp->callback([&action] { action = [] { return cmd_compare(o); }; });
 }

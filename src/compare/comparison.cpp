@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <memory>
+#include <optional>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -29,7 +32,7 @@ std::filesystem::path make_subfolders(const io::OutputDir& out) {
 
 /// One metric of both models and their differences (file header of comparison.hpp).
 MetricPair metric_pair(std::string name, std::optional<double> rom, std::optional<double> cfd_dem) {
-  MetricPair p{std::move(name), rom, cfd_dem, {}, {}};
+  MetricPair p{std::move(name), rom, cfd_dem, {}, {}, 0, {}};
   if (rom && cfd_dem) {
     p.abs_diff = *rom - *cfd_dem;
     if (std::abs(*cfd_dem) > 0) p.rel_diff = *p.abs_diff / std::abs(*cfd_dem);
@@ -37,20 +40,72 @@ MetricPair metric_pair(std::string name, std::optional<double> rom, std::optiona
   return p;
 }
 
-/// The six metrics of one common time, in the order of CommonTime::metrics.
-std::vector<MetricPair> metric_pairs(const DuneMetrics& a, const DuneMetrics& b) {
-  return {metric_pair("crest_height_m", a.crest_height, b.crest_height),
-          metric_pair("build_angle_deg", a.build_angle_deg, b.build_angle_deg),
-          metric_pair("drawdown_angle_deg", a.drawdown_angle_deg, b.drawdown_angle_deg),
-          metric_pair("unfilled_area_m2", a.unfilled_area, b.unfilled_area),
-          metric_pair("dune_length_m", a.dune_length, b.dune_length),
-          metric_pair("placed_mass_kg", a.placed_mass, b.placed_mass)};
+/// The six metrics of a dune, in the order of CommonTime::metrics (names with their units).
+std::vector<std::pair<const char*, std::optional<double>>> named_metrics(const DuneMetrics& m) {
+  return {{"crest_height_m", m.crest_height},         {"build_angle_deg", m.build_angle_deg},
+          {"drawdown_angle_deg", m.drawdown_angle_deg}, {"unfilled_area_m2", m.unfilled_area},
+          {"dune_length_m", m.dune_length},           {"placed_mass_kg", m.placed_mass}};
+}
+
+/// The six metric pairs of one common time: the ROM's against the mean of the CFD-DEM runs'
+/// (one run, or an ensemble's) that define it, with their count and standard deviation.
+std::vector<MetricPair> metric_pairs(const DuneMetrics& rom, const std::vector<const DuneMetrics*>& runs) {
+  const auto rom_metrics = named_metrics(rom);
+  std::vector<std::vector<std::pair<const char*, std::optional<double>>>> run_metrics;
+  for (const DuneMetrics* m : runs) run_metrics.push_back(named_metrics(*m));
+  std::vector<MetricPair> pairs;
+  for (std::size_t k = 0; k < rom_metrics.size(); ++k) {
+    std::vector<double> v;
+    for (const auto& rm : run_metrics)
+      if (rm[k].second) v.push_back(*rm[k].second);
+    std::optional<double> mean, sd;
+    if (!v.empty()) {
+      double sum = 0;
+      for (double x : v) sum += x;
+      mean = sum / static_cast<double>(v.size());
+    }
+    if (v.size() > 1) {
+      double ss = 0;
+      for (double x : v) ss += (x - *mean) * (x - *mean);
+      sd = std::sqrt(ss / static_cast<double>(v.size() - 1));
+    }
+    MetricPair p = metric_pair(rom_metrics[k].first, rom_metrics[k].second, mean);
+    p.cfd_dem_runs = v.size();
+    p.cfd_dem_sd = sd;
+    pairs.push_back(std::move(p));
+  }
+  return pairs;
+}
+
+/// The sample of a CFD-DEM run at time t (within half a millisecond), if it has one.
+const cfd::SlotSample* sample_at(const cfd::SlotRunResult& r, double t) {
+  for (const auto& s : r.samples)
+    if (std::abs(s.t - t) < 5e-4) return &s;
+  return nullptr;
 }
 
 } // namespace
 
-ComparisonFolders::ComparisonFolders(io::OutputDir& out)
+std::vector<long> ensemble_seeds(const Case& c, int seeds) {
+  constexpr double kLargestSeed = 2e9; // the [dem] seed key's range (core/params.cpp)
+  if (seeds < 1 || seeds > max_seeds)
+    throw InputError(fmt::format("--seeds = {}: the number of CFD-DEM runs must be within 1 .. {}", seeds, max_seeds));
+  if (static_cast<double>(c.dem.seed) + seeds - 1 > kLargestSeed)
+    throw InputError(fmt::format("--seeds = {}: the ensemble's last seed {} passes the largest [dem] seed, {:.0f} "
+                                 "(the case's seed is {})",
+                                 seeds, c.dem.seed + seeds - 1, kLargestSeed, c.dem.seed));
+  std::vector<long> v;
+  for (int k = 0; k < seeds; ++k) v.push_back(c.dem.seed + k);
+  return v;
+}
+
+ComparisonFolders::ComparisonFolders(io::OutputDir& out, const std::vector<long>& member_seeds)
     : rom(make_subfolders(out)), cfd_dem(out / "cfd-dem") { // each subfolder locked too
+  for (long s : member_seeds) {
+    const auto dir = out / fmt::format("cfd-dem-seed-{}", s);
+    io::make_subfolder(dir);
+    members.push_back(std::make_unique<io::OutputDir>(dir));
+  }
   out.begin_set(commit_marker);
 }
 
@@ -62,13 +117,17 @@ std::optional<std::size_t> rom_snapshot_at(const rom::SimulationResult& r, doubl
   return std::nullopt;
 }
 
-std::vector<CommonTime> common_times(const rom::SimulationResult& rom, const cfd::SlotRunResult& cfd_dem) {
+std::vector<CommonTime> common_times(const rom::SimulationResult& rom, const cfd::SlotRunResult& cfd_dem,
+                                     const std::vector<cfd::SlotRunResult>& members) {
   std::vector<CommonTime> common;
   for (std::size_t q = 0; q < cfd_dem.samples.size(); ++q) {
     const auto& ds = cfd_dem.samples[q];
     const auto k = rom_snapshot_at(rom, ds.t);
     if (!k || ds.t <= 0) continue;
-    common.push_back({ds.t, *k, q, metric_pairs(rom.snapshots[*k].metrics, ds.metrics)});
+    std::vector<const DuneMetrics*> runs{&ds.metrics};
+    for (const auto& m : members)
+      if (const cfd::SlotSample* s = sample_at(m, ds.t)) runs.push_back(&s->metrics);
+    common.push_back({ds.t, *k, q, metric_pairs(rom.snapshots[*k].metrics, runs)});
   }
   return common;
 }
@@ -124,14 +183,27 @@ ComparisonResult run_comparison(const Case& c, ComparisonFolders& folders, const
     b.warnings = rom::range_warnings(other.set, c, rom::estimate_equilibrium(other_model, c));
     res.beside.push_back(std::move(b));
   }
-  // The CFD-DEM run.
+  // The CFD-DEM run, then the ensemble's further runs (file header), each with its own seed.
+  res.seeds = ensemble_seeds(c, opt.seeds);
+  if (folders.members.size() + 1 != res.seeds.size())
+    throw std::logic_error("compare: the folders were made for another ensemble than ComparisonOptions::seeds");
   cfd::SlotRunOptions so;
   so.out_dir = folders.cfd_dem.path();
   so.resume = opt.resume;
   so.progress = opt.progress;
   res.cfd_dem = cfd::run_slot(c, so);
-  res.common = common_times(res.rom, res.cfd_dem);
-  for (auto& b : res.beside) b.common = common_times(b.rom, res.cfd_dem);
+  for (std::size_t k = 1; k < res.seeds.size(); ++k) {
+    Case member = c;
+    member.dem.seed = res.seeds[k];
+    so.out_dir = folders.members[k - 1]->path();
+    if (opt.progress)
+      so.progress = [&opt, s = res.seeds[k]](double t, double t_stop, const std::string& what) {
+        opt.progress(t, t_stop, fmt::format("seed {}: {}", s, what));
+      };
+    res.members.push_back(cfd::run_slot(member, so));
+  }
+  res.common = common_times(res.rom, res.cfd_dem, res.members);
+  for (auto& b : res.beside) b.common = common_times(b.rom, res.cfd_dem, res.members);
   return res;
 }
 

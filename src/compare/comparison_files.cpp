@@ -20,10 +20,13 @@ using nlohmann::json;
 std::string csv_value(const std::optional<double>& z) { return z ? fmt::format("{:.6g}", *z) : std::string(); }
 json json_value(const std::optional<double>& z) { return z ? json(*z) : json(nullptr); }
 
-/// One metric row's values: t_s,metric,rom,cfd_dem,abs_diff,rel_diff (6 significant digits).
+/// The columns of a metric row (csv_row).
+constexpr const char* kRowColumns = "t_s,metric,rom,cfd_dem,abs_diff,rel_diff,cfd_dem_sd,cfd_dem_runs\n";
+
+/// One metric row's values (kRowColumns; 6 significant digits).
 std::string csv_row(const CommonTime& ct, const MetricPair& m) {
-  return fmt::format("{:.6g},{},{},{},{},{}\n", ct.t, m.name, csv_value(m.rom), csv_value(m.cfd_dem),
-                     csv_value(m.abs_diff), csv_value(m.rel_diff));
+  return fmt::format("{:.6g},{},{},{},{},{},{},{}\n", ct.t, m.name, csv_value(m.rom), csv_value(m.cfd_dem),
+                     csv_value(m.abs_diff), csv_value(m.rel_diff), csv_value(m.cfd_dem_sd), m.cfd_dem_runs);
 }
 
 /// A text field of a CSV row, quoted (RFC 4180): a label may hold a comma or a quote.
@@ -35,7 +38,7 @@ std::string csv_text(const std::string& v) {
 
 /// compare.csv: one row per common time and metric.
 std::string metrics_csv(const ComparisonResult& r) {
-  std::string csv = "t_s,metric,rom,cfd_dem,abs_diff,rel_diff\n";
+  std::string csv = kRowColumns;
   for (const auto& ct : r.common)
     for (const auto& m : ct.metrics) csv += csv_row(ct, m);
   return csv;
@@ -44,7 +47,7 @@ std::string metrics_csv(const ComparisonResult& r) {
 /// compare_closures.csv: the rows of compare.csv for the case's own set and for each other set
 /// the ROM ran with, a first column naming the set (the case's by its name, the others as given).
 std::string closures_csv(const ComparisonResult& r) {
-  std::string csv = "closure_set,t_s,metric,rom,cfd_dem,abs_diff,rel_diff\n";
+  std::string csv = std::string("closure_set,") + kRowColumns;
   auto rows = [&](const std::string& label, const std::vector<CommonTime>& common) {
     for (const auto& ct : common)
       for (const auto& m : ct.metrics) csv += csv_text(label) + "," + csv_row(ct, m);
@@ -61,7 +64,8 @@ json metrics_json(const std::vector<CommonTime>& common) {
     for (const auto& m : ct.metrics)
       rows.push_back({{"t_s", ct.t}, {"metric", m.name}, {"rom", json_value(m.rom)},
                       {"cfd_dem", json_value(m.cfd_dem)}, {"abs_diff", json_value(m.abs_diff)},
-                      {"rel_diff", json_value(m.rel_diff)}});
+                      {"rel_diff", json_value(m.rel_diff)}, {"cfd_dem_sd", json_value(m.cfd_dem_sd)},
+                      {"cfd_dem_runs", m.cfd_dem_runs}});
   return rows;
 }
 
@@ -77,6 +81,13 @@ json beside_json(const ComparisonResult& r) {
                     {"rom_steps", b.rom.stats.steps},
                     {"metrics", metrics_json(b.common)}});
   return sets;
+}
+
+/// Wall time of all the CFD-DEM runs, the first and the ensemble's further ones.
+double ensemble_wall_seconds(const ComparisonResult& r) {
+  double t = r.cfd_dem.wall_seconds;
+  for (const auto& m : r.members) t += m.wall_seconds;
+  return t;
 }
 
 /// The plotted times: at most five common times, evenly spaced, ending with the last.
@@ -144,6 +155,8 @@ std::string write_comparison(io::OutputDir& out, const Case& c, const Comparison
                   {"closure_set", r.closure_set},
                   {"rom_wall_seconds", r.rom.wall_seconds},
                   {"cfd_dem_wall_seconds", r.cfd_dem.wall_seconds},
+                  {"cfd_dem_seeds", r.seeds},
+                  {"cfd_dem_ensemble_wall_seconds", ensemble_wall_seconds(r)},
                   {"time_ratio_cfd_dem_over_rom", r.time_ratio()},
                   {"metrics", metrics_json(r.common)},
                   {"beside", beside_json(r)},

@@ -176,6 +176,53 @@ sys.exit(0 if any('pp_static_friction' in w for w in b['warnings']) else 1)" "$t
 [[ -e "$tmp/cmp/compare_closures.csv" ]] && fail "a rerun without --also-closures kept compare_closures.csv"
 grep -q '"beside": \[\]' "$tmp/cmp/compare.json" || fail "a rerun without --also-closures: compare.json's beside is not empty"
 
+# compare --seeds 2: a second CFD-DEM run with [dem] seed 2 in cfd-dem-seed-2/. Each row's
+# CFD-DEM value is the mean of the two runs' own samples (their slot_summary.json), cfd_dem_sd
+# |a - b| / sqrt 2 where both define it, cfd_dem_runs their count; the first run is the single
+# run's (same seed) bit for bit.
+out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp-seeds" --quiet --seeds 2 2>&1) || fail "compare --seeds 2 exited $?: $out"
+grep -q "an ensemble of 2 runs, \[dem\] seed 1 .. 2" <<<"$out" || fail "compare --seeds does not name the ensemble: $out"
+[[ -s "$tmp/cmp-seeds/cfd-dem-seed-2/slot_summary.json" ]] || fail "compare --seeds 2 did not write cfd-dem-seed-2/"
+seeds_check=$(python3 - "$tmp/cmp-seeds" "$tmp/cmp" <<'PY'
+import json, math, sys
+d, single = sys.argv[1], sys.argv[2]
+j = json.load(open(f"{d}/compare.json"))
+bad = []
+if j.get("cfd_dem_seeds") != [1, 2]:
+    bad.append(f"cfd_dem_seeds {j.get('cfd_dem_seeds')}")
+runs = [{round(o["t_s"], 9): o for o in json.load(open(f"{d}/{sub}/slot_summary.json"))["samples"]}
+        for sub in ("cfd-dem", "cfd-dem-seed-2")]
+one = {(round(r["t_s"], 9), r["metric"]): r["cfd_dem"] for r in json.load(open(f"{single}/compare.json"))["metrics"]}
+differ = 0
+for r in j["metrics"]:
+    k = round(r["t_s"], 9)
+    v = [run[k][r["metric"]] for run in runs if run[k][r["metric"]] is not None]
+    if r["cfd_dem_runs"] != len(v):
+        bad.append(f"{k} {r['metric']}: cfd_dem_runs {r['cfd_dem_runs']}, {len(v)} runs define it")
+        continue
+    if v and abs(r["cfd_dem"] - sum(v) / len(v)) > 1e-12 * max(abs(r["cfd_dem"]), 1e-300):
+        bad.append(f"{k} {r['metric']}: cfd_dem {r['cfd_dem']} is not the mean of {v}")
+    if len(v) == 2:
+        sd = abs(v[0] - v[1]) / math.sqrt(2)
+        if abs(r["cfd_dem_sd"] - sd) > 1e-9 * max(sd, 1e-300):
+            bad.append(f"{k} {r['metric']}: cfd_dem_sd {r['cfd_dem_sd']}, expected {sd}")
+        differ += v[0] != v[1]
+    if runs[0][k][r["metric"]] != one.get((k, r["metric"])):
+        bad.append(f"{k} {r['metric']}: the first run {runs[0][k][r['metric']]} != the single run's {one.get((k, r['metric']))}")
+if differ == 0:
+    bad.append("the two seeds gave the same metrics everywhere: the seed did not reach the second run")
+print("\n".join(bad[:10]) if bad else f"ok: {len(j['metrics'])} rows, {differ} differ between the seeds")
+sys.exit(1 if bad else 0)
+PY
+) || fail "compare --seeds: $seeds_check"
+for n in 0 51; do
+  err=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp-seeds" --quiet --seeds $n 2>&1 >/dev/null)
+  rc=$?
+  [[ $rc -eq 2 ]] || fail "--seeds $n: exit $rc, expected 2: $err"
+  grep -q -- "--seeds = $n" <<<"$err" || fail "--seeds $n: the message does not name it: $err"
+done
+[[ -s "$tmp/cmp-seeds/compare.json" ]] || fail "a bad --seeds removed the finished comparison's marker"
+
 # Bad input: exit 2, key and allowed values named.
 sed 's/^time_step = .*/time_step = "5e-4 s"\nturbulence = "rans"/' "$tmp/short.toml" > "$tmp/bad.toml"
 err=$("$bin" dem slot "$tmp/bad.toml" --out "$tmp/bad" 2>&1 >/dev/null)

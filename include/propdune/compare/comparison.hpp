@@ -18,6 +18,15 @@
 // compare.json, with each set's range warnings. The overlay plot and rom/ hold the case's own set
 // only.
 //
+// An ensemble (ComparisonOptions::seeds = N > 1): the CFD-DEM run is repeated with [dem] seed
+// s, s + 1, ..., s + N - 1 (s the case's), the grains' random positions and sizes the only
+// difference; one granular run's bank is one outcome of a chaotic flow, and its angles scatter by
+// several degrees from seed to seed (docs/results.md section 5.7). Then a metric's cfd_dem is the
+// mean over the runs that define it, cfd_dem_sd their sample standard deviation and cfd_dem_runs
+// their number, and the differences are the ROM's from that mean. The first run (the case's own
+// seed) is in cfd-dem/, the others in cfd-dem-seed-<s>/; the overlay plot shows the first run's
+// profiles. --resume continues the run that was killed from its checkpoint; a finished run is rerun.
+//
 // Files (write_comparison), in the --out folder: compare.csv (the metric rows),
 // compare_profiles.dat and compare.gp (both models' bank profiles at up to five common times,
 // gnuplot script), compare.svg (rendered when gnuplot is there), compare_closures.csv (only with
@@ -26,6 +35,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -45,16 +55,29 @@ inline constexpr std::string_view commit_marker = "compare.json";
 /// The subfolders of a comparison's --out folder, rom/ and cfd-dem/: made inside it (a link
 /// planted in the place of one is removed, not followed) and each locked like the --out folder
 /// (io::OutputDir); then the set of `out` is begun (commit_marker removed).
+/// With an ensemble also cfd-dem-seed-<s>/ for each seed of member_seeds, the seeds after the
+/// first (ensemble_seeds; file header).
 struct ComparisonFolders {
-  explicit ComparisonFolders(io::OutputDir& out);
+  explicit ComparisonFolders(io::OutputDir& out, const std::vector<long>& member_seeds = {});
   io::OutputDir rom, cfd_dem;
+  std::vector<std::unique_ptr<io::OutputDir>> members; // the ensemble's further runs, in seed order
 };
+
+/// The largest ensemble `compare --seeds` runs.
+inline constexpr int max_seeds = 50;
+/// The [dem] seeds of an ensemble of `seeds` CFD-DEM runs of case c: the case's own, then the
+/// next ones. InputError naming --seeds, the value and the range, for a size outside 1 ..
+/// max_seeds or one whose last seed passes the [dem] seed key's largest value.
+std::vector<long> ensemble_seeds(const Case& c, int seeds);
 
 /// One dune metric of the two models at one time. The name carries the unit ("crest_height_m").
 struct MetricPair {
   std::string name;
-  std::optional<double> rom, cfd_dem;    // empty: undefined for that model's profile
+  std::optional<double> rom, cfd_dem;    // empty: undefined for that model's profile; cfd_dem the
+                                         // ensemble's mean (file header)
   std::optional<double> abs_diff, rel_diff; // see the file header
+  std::size_t cfd_dem_runs = 0;          // CFD-DEM runs that define the metric (0 or 1 for one run)
+  std::optional<double> cfd_dem_sd;      // their sample standard deviation, where two or more do
 };
 
 /// An output time both models have: where each holds it, and the six metrics side by side.
@@ -93,6 +116,8 @@ struct ComparisonResult {
   cfd::SlotRunResult cfd_dem;
   std::vector<CommonTime> common;   // in time order; empty when the runs share no output time
   std::vector<RomBeside> beside;    // one per ComparisonOptions::also_closures, in that order
+  std::vector<cfd::SlotRunResult> members; // the ensemble's further runs (seeds[1], ...), file header
+  std::vector<long> seeds;          // [dem] seed of cfd_dem, then of each member
 
   /// Wall time of the CFD-DEM run over the ROM's (the ROM's floored at 1 ns).
   double time_ratio() const;
@@ -106,13 +131,20 @@ struct ComparisonOptions {
   std::function<void(const rom::SimulationResult&)> rom_done{};
   /// Other closure sets the ROM also runs with (load_other_sets), before the CFD-DEM run.
   std::vector<OtherSet> also_closures{};
+  /// CFD-DEM runs of the ensemble (file header; ensemble_seeds); the folders must have been made
+  /// for the same seeds.
+  int seeds = 1;
 };
 
 /// The ROM pair of a CFD-DEM sample time: the first snapshot within half a millisecond of t.
 std::optional<std::size_t> rom_snapshot_at(const rom::SimulationResult& r, double t);
 
-/// The common output times of the two runs and their metrics (file header).
-std::vector<CommonTime> common_times(const rom::SimulationResult& rom, const cfd::SlotRunResult& cfd_dem);
+/// The common output times of the two runs and their metrics (file header); with `members`, the
+/// ensemble's further runs, each metric's CFD-DEM side is the mean over cfd_dem and the members
+/// that define it at that time (a member without a sample within half a millisecond of it counts
+/// as not defining it).
+std::vector<CommonTime> common_times(const rom::SimulationResult& rom, const cfd::SlotRunResult& cfd_dem,
+                                     const std::vector<cfd::SlotRunResult>& members = {});
 
 /// Runs the ROM (output at every numerics.output_interval up to the CFD-DEM's end time, files in
 /// folders.rom), then the CFD-DEM run (files in folders.cfd_dem), and pairs them. Throws what

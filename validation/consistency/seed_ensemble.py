@@ -1,0 +1,132 @@
+#!/usr/bin/env python3
+"""The scatter of one slot CFD-DEM run: the same case run with several random seeds.
+
+A slot run's grains enter at random positions and sizes (`[dem] seed`). Its bank is the outcome
+of a granular flow, so a change of seed, or of rounding, moves its metrics: the build angle of
+the horizontal well went from 38.1 to 30.2 deg for a change in the last bits of the contact
+arithmetic (docs/results.md section 5.7). This script runs each case once per seed and reports
+the final dune metrics' mean, standard deviation and standard error over the seeds, and, for
+two or more cases, each case's difference from the first with its standard error (independent
+ensembles: se = sqrt(se_1^2 + se_k^2)).
+
+    python3 validation/consistency/seed_ensemble.py build/bin/propdune OUT CASE [CASE ...] \
+        --seeds N [--first S] [--threads T]
+
+Each member runs `propdune dem slot` on a copy of its case with `seed = S + k` (and `threads`)
+written into its [dem] table (OUT/<case>/cases/seed-<s>.toml), its output in OUT/<case>/seed-<s>/.
+A member whose folder holds a finished run (slot_summary.json, the run's commit marker) is read,
+not rerun, so a killed ensemble resumes; the member that was running is rerun from its start.
+The binary is called with an argument list, never through a shell. Limits: a case that sets
+[dem] seed is refused (its seed would be overwritten); a case that names other files by relative
+path would not find them from the copy. Standard library only (Python 3.11: tomllib).
+"""
+import argparse
+import json
+import math
+import re
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+METRICS = ["crest_height_m", "build_angle_deg", "drawdown_angle_deg", "unfilled_area_m2",
+           "dune_length_m", "placed_mass_kg"]
+
+
+def member_case(text, seed, threads):
+    """The case text with seed (and threads) in its [dem] table."""
+    keys = f"seed = {seed}\n" + (f"threads = {threads}\n" if threads else "")
+    header = re.compile(r"^[ \t]*\[dem\][ \t]*(#.*)?$", re.MULTILINE)
+    m = header.search(text)
+    if m:
+        out = text[:m.end()] + "\n" + keys + text[m.end() + 1:]
+    else:
+        out = text.rstrip("\n") + "\n\n[dem]\n" + keys
+    parsed = tomllib.loads(out)  # the copy must still be one valid case
+    assert parsed["dem"]["seed"] == seed
+    return out
+
+
+def run_member(propdune, case_path, seed, threads, root):
+    text = case_path.read_text()
+    dem = tomllib.loads(text).get("dem", {})
+    if "seed" in dem:
+        sys.exit(f"seed_ensemble: {case_path} sets [dem] seed = {dem['seed']}; remove it to run an ensemble")
+    if threads and "threads" in dem:
+        sys.exit(f"seed_ensemble: {case_path} sets [dem] threads; drop --threads or the key")
+    out = root / f"seed-{seed}"
+    summary = out / "slot_summary.json"
+    if not summary.exists():
+        cases = root / "cases"
+        cases.mkdir(parents=True, exist_ok=True)
+        copy = cases / f"seed-{seed}.toml"
+        copy.write_text(member_case(text, seed, threads))
+        print(f"  seed {seed}: running", flush=True)
+        subprocess.run([propdune, "dem", "slot", str(copy), "--out", str(out), "--quiet"], check=True)
+    final = json.loads(summary.read_text())["final"]
+    return {k: final.get(k) for k in METRICS}
+
+
+def stats(values):
+    v = [x for x in values if x is not None]
+    n = len(v)
+    if n == 0:
+        return None
+    mean = sum(v) / n
+    sd = math.sqrt(sum((x - mean) ** 2 for x in v) / (n - 1)) if n > 1 else float("nan")
+    return {"n": n, "mean": mean, "sd": sd, "se": sd / math.sqrt(n), "min": min(v), "max": max(v)}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("propdune", help="the propdune binary")
+    ap.add_argument("out", type=Path, help="output folder")
+    ap.add_argument("cases", nargs="+", type=Path, help="slot case files (the first is the reference)")
+    ap.add_argument("--seeds", type=int, required=True, help="members per case (at least 2)")
+    ap.add_argument("--first", type=int, default=1, help="the first seed (default 1, the key's default)")
+    ap.add_argument("--threads", type=int, default=0, help="[dem] threads of each member (default: the case's)")
+    a = ap.parse_args()
+    if a.seeds < 2 or a.first < 0 or a.first + a.seeds - 1 > 2_000_000_000 or a.threads < 0:
+        sys.exit("seed_ensemble: --seeds must be at least 2, the seeds within 0 .. 2e9, --threads >= 0")
+    results = {}
+    for case in a.cases:
+        name = case.stem
+        if name in results:
+            sys.exit(f"seed_ensemble: two cases named {name}")
+        print(f"{name}: seeds {a.first} .. {a.first + a.seeds - 1}", flush=True)
+        rows = [run_member(a.propdune, case, s, a.threads, a.out / name) for s in range(a.first, a.first + a.seeds)]
+        results[name] = {"members": rows, "stats": {k: stats([r[k] for r in rows]) for k in METRICS}}
+    nan = float("nan")
+    print()
+    for name, r in results.items():
+        print(f"{name} ({a.seeds} seeds from {a.first}): final metrics")
+        print(f"  {'metric':22s} {'mean':>12s} {'sd':>11s} {'se':>11s} {'min':>12s} {'max':>12s}  runs")
+        for k in METRICS:
+            s = r["stats"][k]
+            if s is None:
+                print(f"  {k:22s} {'(undefined in every run)':>40s}")
+                continue
+            print(f"  {k:22s} {s['mean']:12.6g} {s['sd']:11.4g} {s['se']:11.4g} {s['min']:12.6g} {s['max']:12.6g}  {s['n']}")
+        print("  per seed: " + "; ".join(
+            f"{a.first + i}: crest {m['crest_height_m']:.5g} m, build "
+            f"{nan if m['build_angle_deg'] is None else m['build_angle_deg']:.1f}, drawdown "
+            f"{nan if m['drawdown_angle_deg'] is None else m['drawdown_angle_deg']:.1f} deg" for i, m in enumerate(r["members"])))
+    names = list(results)
+    for other in names[1:]:
+        print(f"\n{other} - {names[0]}:")
+        for k in METRICS:
+            s0, s1 = results[names[0]]["stats"][k], results[other]["stats"][k]
+            if s0 is None or s1 is None or s0["n"] < 2 or s1["n"] < 2:
+                print(f"  {k:22s} (not defined in two runs of each)")
+                continue
+            d, se = s1["mean"] - s0["mean"], math.sqrt(s0["se"] ** 2 + s1["se"] ** 2)
+            rel = f"{100 * d / abs(s0['mean']):+.2f} %" if s0["mean"] else ""
+            print(f"  {k:22s} {d:+12.5g} +- {se:.3g} (se)  {rel}  ({d / se:+.1f} se)" if se > 0 else f"  {k:22s} {d:+12.5g}")
+    (a.out / "ensemble.json").write_text(json.dumps(
+        {"first_seed": a.first, "seeds": a.seeds, "cases": {n: {"file": str(c), **results[n]}
+                                                            for n, c in zip(names, a.cases)}}, indent=1) + "\n")
+    print(f"\nwrote {a.out / 'ensemble.json'}")
+
+
+if __name__ == "__main__":
+    main()
