@@ -7,7 +7,8 @@ the horizontal well went from 38.1 to 30.2 deg for a change in the last bits of 
 arithmetic (docs/results.md section 5.7). This script runs each case once per seed and reports
 the final dune metrics' mean, standard deviation and standard error over the seeds, and, for
 two or more cases, each case's difference from the first with its standard error (independent
-ensembles: se = sqrt(se_1^2 + se_k^2)).
+ensembles: se = sqrt(se_1^2 + se_k^2)). (`propdune compare CASE --seeds N` runs one case's ensemble
+beside the ROM and differences the ROM from its mean; this script compares cases with each other.)
 
     python3 validation/consistency/seed_ensemble.py build/bin/propdune OUT CASE [CASE ...] \
         --seeds N [--first S] [--threads T]
