@@ -55,6 +55,21 @@ compare::ComparisonResult made_up() {
   return r;
 }
 
+/// Writes r's files with compare::write_comparison into a fresh scratch folder named for `tag`
+/// (the made-up case: 0.25 m x 0.05 m); returns the folder.
+fs::path write_made_up(const std::string& tag, const compare::ComparisonResult& r) {
+  const fs::path dir = fs::temp_directory_path() / ("propdune-test-compare-" + tag + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  Case c{};
+  c.name = "made-up";
+  c.slot.length = 0.25;
+  c.slot.height = 0.05;
+  io::OutputDir out(dir);
+  out.begin_set(compare::commit_marker);
+  (void)compare::write_comparison(out, c, r); // "" or why there is no compare.svg
+  return dir;
+}
+
 std::string read(const fs::path& file) {
   std::ifstream in(file);
   std::stringstream s;
@@ -112,17 +127,7 @@ TEST_CASE("compare: the files hold one row per common time and metric", "[compar
   auto r = made_up();
   r.common = compare::common_times(r.rom, r.cfd_dem);
   CHECK(r.time_ratio() == Approx(20.0));
-  const fs::path dir = fs::temp_directory_path() / ("propdune-test-compare-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  Case c{};
-  c.name = "made-up";
-  c.slot.length = 0.25;
-  c.slot.height = 0.05;
-  {
-    io::OutputDir out(dir);
-    out.begin_set(compare::commit_marker);
-    (void)compare::write_comparison(out, c, r); // "" or why there is no compare.svg
-  }
+  const fs::path dir = write_made_up("", r);
   const std::string csv = read(dir / "compare.csv");
   CHECK(csv.rfind("t_s,metric,rom,cfd_dem,abs_diff,rel_diff,cfd_dem_sd,cfd_dem_runs\n"
                   "0.0502,crest_height_m,0.06,0.02,0.04,2,,1\n"
@@ -186,17 +191,7 @@ TEST_CASE("compare: an ensemble's CFD-DEM side is the mean of the runs that defi
   CHECK(single[1].metrics[0].cfd_dem_runs == 1);
   CHECK_FALSE(single[1].metrics[0].cfd_dem_sd);
   // the files carry the mean, the sd and the count, and the seeds
-  const fs::path dir = fs::temp_directory_path() / ("propdune-test-compare-ensemble-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  Case c{};
-  c.name = "made-up";
-  c.slot.length = 0.25;
-  c.slot.height = 0.05;
-  {
-    io::OutputDir out(dir);
-    out.begin_set(compare::commit_marker);
-    (void)compare::write_comparison(out, c, r);
-  }
+  const fs::path dir = write_made_up("ensemble-", r);
   const std::string csv = read(dir / "compare.csv");
   CHECK(csv.find(fmt::format("\n0.1,crest_height_m,0.11,0.0475,0.0625,{:.6g},{:.6g},4\n", (0.11 - mean) / mean, sd)) !=
         std::string::npos);
