@@ -5,7 +5,8 @@ A slot run's grains enter at random positions and sizes (`[dem] seed`). Its bank
 of a granular flow, so a change of seed, or of rounding, moves its metrics: the build angle of
 the horizontal well went from 38.1 to 30.2 deg for a change in the last bits of the contact
 arithmetic (docs/results.md section 5.7). This script runs each case once per seed and reports
-the final dune metrics' mean, standard deviation and standard error over the seeds, and, for
+the final dune metrics' (and the late crest's: its mean over the last 20 % of the run, as
+`propdune validate` takes it) mean, standard deviation and standard error over the seeds, and, for
 two or more cases, each case's difference from the first with its standard error (independent
 ensembles: se = sqrt(se_1^2 + se_k^2)). (`propdune compare CASE --seeds N` runs one case's ensemble
 beside the ROM and differences the ROM from its mean; this script compares cases with each other.)
@@ -31,7 +32,10 @@ import tomllib
 from pathlib import Path
 
 METRICS = ["crest_height_m", "build_angle_deg", "drawdown_angle_deg", "unfilled_area_m2",
-           "dune_length_m", "placed_mass_kg"]
+           "dune_length_m", "placed_mass_kg", "flowed_out_mass_kg"]
+# Also per run: the crest's mean over the samples of the last 20 % of the run, the quantity of
+# `propdune validate`'s seed-slot-cfd-dem trends (src/validate/suites_cfd_dem.cpp).
+LATE = "crest_late_m"
 
 
 def member_case(text, seed, threads):
@@ -64,8 +68,12 @@ def run_member(propdune, case_path, seed, threads, root):
         copy.write_text(member_case(text, seed, threads))
         print(f"  seed {seed}: running", flush=True)
         subprocess.run([propdune, "dem", "slot", str(copy), "--out", str(out), "--quiet"], check=True)
-    final = json.loads(summary.read_text())["final"]
-    return {k: final.get(k) for k in METRICS}
+    summary_json = json.loads(summary.read_text())
+    final, samples = summary_json["final"], summary_json["samples"]
+    row = {k: final.get(k) for k in METRICS}
+    late = [q["crest_height_m"] for q in samples if q["t_s"] >= 0.8 * final["t_s"] - 1e-9]
+    row[LATE] = sum(late) / len(late)
+    return row
 
 
 def stats(values):
@@ -96,13 +104,13 @@ def main():
             sys.exit(f"seed_ensemble: two cases named {name}")
         print(f"{name}: seeds {a.first} .. {a.first + a.seeds - 1}", flush=True)
         rows = [run_member(a.propdune, case, s, a.threads, a.out / name) for s in range(a.first, a.first + a.seeds)]
-        results[name] = {"members": rows, "stats": {k: stats([r[k] for r in rows]) for k in METRICS}}
+        results[name] = {"members": rows, "stats": {k: stats([r[k] for r in rows]) for k in METRICS + [LATE]}}
     nan = float("nan")
     print()
     for name, r in results.items():
-        print(f"{name} ({a.seeds} seeds from {a.first}): final metrics")
+        print(f"{name} ({a.seeds} seeds from {a.first}): final metrics, and the late crest ({LATE})")
         print(f"  {'metric':22s} {'mean':>12s} {'sd':>11s} {'se':>11s} {'min':>12s} {'max':>12s}  runs")
-        for k in METRICS:
+        for k in METRICS + [LATE]:
             s = r["stats"][k]
             if s is None:
                 print(f"  {k:22s} {'(undefined in every run)':>40s}")
@@ -115,7 +123,7 @@ def main():
     names = list(results)
     for other in names[1:]:
         print(f"\n{other} - {names[0]}:")
-        for k in METRICS:
+        for k in METRICS + [LATE]:
             s0, s1 = results[names[0]]["stats"][k], results[other]["stats"][k]
             if s0 is None or s1 is None or s0["n"] < 2 or s1["n"] < 2:
                 print(f"  {k:22s} (not defined in two runs of each)")
