@@ -869,7 +869,7 @@ TEST_CASE("cfd: the balanced inlet gives way where the grains went, then in turn
       for (int step = 0; step < 2000; ++step) {
         // mostly steps placing a grain or none; now and then a deferred debt paid at once
         const double v = u(rng) < 0.02 ? 3.0 * Qdt * u(rng) : (u(rng) < 0.5 ? 0.7 * Qdt : 0.0);
-        const auto k = static_cast<std::size_t>(u(rng) * static_cast<double>(sh.size()));
+        const auto k = std::min(sh.size() - 1, static_cast<std::size_t>(u(rng) * static_cast<double>(sh.size())));
         const auto b = cfd::balanced_inlet(sh, Q, k, v, owed, dt);
         for (std::size_t j = 0; j < sh.size(); ++j) {
           CHECK(b.fluid_rate[j] >= 0);

@@ -82,10 +82,10 @@ int cmd_compare(const SlotOptions& o) {
   const Case c = io::read_case(o.case_file, io::CaseUse::dem);
   compare::ComparisonOptions opt;
   opt.also_closures = compare::load_other_sets(c, o.also_closures); // before any folder is touched
+  opt.seeds = o.seeds;
+  const std::vector<long> seeds = compare::ensemble_seeds(c, o.seeds); // likewise
   io::OutputDir out_dir(o.out_dir.empty() ? std::filesystem::path("propdune-out") / "compare"
                                           : std::filesystem::path(o.out_dir));
-  opt.seeds = o.seeds;
-  const std::vector<long> seeds = compare::ensemble_seeds(c, o.seeds); // InputError before any folder is touched
   // rom/ and cfd-dem/ (and cfd-dem-seed-<s>/ of an ensemble), each locked; compare.json removed
   compare::ComparisonFolders folders(out_dir, std::vector<long>(seeds.begin() + 1, seeds.end()));
   fmt::print("propdune {} compare: case '{}' through the ROM and through CFD-DEM\n", PROPDUNE_VERSION, printable(c.name));
@@ -99,9 +99,14 @@ int cmd_compare(const SlotOptions& o) {
   };
   const auto r = compare::run_comparison(c, folders, opt);
   for (const auto& w : r.cfd_dem.warnings) fmt::print(stderr, "warning: {}\n", printable(w));
+  if (!r.members.empty()) fmt::print("seed {}: ", r.seeds.front());
   print_slot_result(r.cfd_dem);
   for (std::size_t k = 0; k < r.members.size(); ++k) {
     for (const auto& w : r.members[k].warnings) fmt::print(stderr, "warning: seed {}: {}\n", r.seeds[k + 1], printable(w));
+    if (r.member_reused[k]) {
+      fmt::print("seed {}: the finished run in cfd-dem-seed-{}/ (read back, not rerun)\n", r.seeds[k + 1], r.seeds[k + 1]);
+      continue;
+    }
     fmt::print("seed {}: ", r.seeds[k + 1]);
     print_slot_result(r.members[k]);
   }

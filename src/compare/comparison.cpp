@@ -13,9 +13,12 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "propdune/closures/closure_set.hpp"
 #include "propdune/core/error.hpp"
+#include "propdune/core/params.hpp"
+#include "propdune/io/results.hpp"
 #include "propdune/rom/equilibrium.hpp"
 #include "propdune/rom/model.hpp"
 #include "propdune/rom/results.hpp"
@@ -77,11 +80,66 @@ std::vector<MetricPair> metric_pairs(const DuneMetrics& rom, const std::vector<c
   return pairs;
 }
 
-/// The sample of a CFD-DEM run at time t (within half a millisecond), if it has one.
-const cfd::SlotSample* sample_at(const cfd::SlotRunResult& r, double t) {
+/// The sample of an ensemble member at the first run's sample q, time t: its own sample q when that
+/// is at t (the members share the schedule), else the one at t; none if it has no sample there.
+const cfd::SlotSample* sample_at(const cfd::SlotRunResult& r, std::size_t q, double t) {
+  auto at_t = [t](const cfd::SlotSample& s) { return std::abs(s.t - t) <= 1e-9 * (1 + std::abs(t)); };
+  if (q < r.samples.size() && at_t(r.samples[q])) return &r.samples[q];
   for (const auto& s : r.samples)
-    if (std::abs(s.t - t) < 5e-4) return &s;
+    if (at_t(s)) return &s;
   return nullptr;
+}
+
+/// Case c with [dem] seed = seed, its resolved-inputs echo saying so (the run's summary names it).
+Case ensemble_member(const Case& c, long seed) {
+  Case m = c;
+  m.dem.seed = seed;
+  const std::string how = fmt::format("compare --seeds: the ensemble's member after the case's seed {}", c.dem.seed);
+  auto it = std::find_if(m.resolved.begin(), m.resolved.end(), [](const ResolvedParam& p) { return p.key == "dem.seed"; });
+  if (it == m.resolved.end()) it = m.resolved.insert(m.resolved.end(), ResolvedParam{"dem.seed", "", "", Source::derived, ""});
+  it->value = std::to_string(seed);
+  it->source = Source::derived;
+  it->as_given = how;
+  return m;
+}
+
+/// The largest slot_summary.json a finished member may have (a long run's samples: a few MB).
+constexpr std::size_t kMaxSummaryBytes = 256u << 20;
+
+/// A finished run of `member` in `dir` (its slot_summary.json, the run's commit marker, written for
+/// the same resolved inputs), read back as far as the comparison needs it: the samples' times and
+/// dune metrics, the wall time. None when there is none, or it is unreadable or of other inputs.
+std::optional<cfd::SlotRunResult> finished_run(const std::filesystem::path& dir, const Case& member) {
+  const auto file = dir / "slot_summary.json";
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(std::filesystem::symlink_status(file, ec))) return std::nullopt;
+  try {
+    const auto j = nlohmann::json::parse(io::read_regular_file(file, kMaxSummaryBytes, "slot summary"));
+    if (j.at("resolved_inputs") != io::resolved_json(member)) return std::nullopt;
+    auto opt_angle = [](const nlohmann::json& v) { return v.is_null() ? std::nullopt : std::optional<double>(v.get<double>()); };
+    cfd::SlotRunResult r;
+    for (const auto& q : j.at("samples")) {
+      cfd::SlotSample s;
+      s.t = q.at("t_s").get<double>();
+      DuneMetrics& m = s.metrics;
+      m.crest_height = q.at("crest_height_m").get<double>();
+      m.crest_fraction = q.at("crest_fraction_of_H").get<double>();
+      m.crest_x_up = q.at("crest_x_up_m").get<double>();
+      m.crest_x_down = q.at("crest_x_down_m").get<double>();
+      m.build_angle_deg = opt_angle(q.at("build_angle_deg"));
+      m.drawdown_angle_deg = opt_angle(q.at("drawdown_angle_deg"));
+      m.unfilled_area = q.at("unfilled_area_m2").get<double>();
+      m.unfilled_fraction = q.at("unfilled_fraction").get<double>();
+      m.dune_length = q.at("dune_length_m").get<double>();
+      m.placed_volume = q.at("placed_volume_m3").get<double>();
+      m.placed_mass = q.at("placed_mass_kg").get<double>();
+      r.samples.push_back(s);
+    }
+    if (r.samples.empty()) return std::nullopt;
+    return r;
+  } catch (const std::exception&) { // unreadable, malformed or of another layout: run it again
+    return std::nullopt;
+  }
 }
 
 } // namespace
@@ -101,10 +159,21 @@ std::vector<long> ensemble_seeds(const Case& c, int seeds) {
 
 ComparisonFolders::ComparisonFolders(io::OutputDir& out, const std::vector<long>& member_seeds)
     : rom(make_subfolders(out)), cfd_dem(out / "cfd-dem") { // each subfolder locked too
-  for (long s : member_seeds) {
-    const auto dir = out / fmt::format("cfd-dem-seed-{}", s);
-    io::make_subfolder(dir);
-    members.push_back(std::make_unique<io::OutputDir>(dir));
+  // A former ensemble's members beyond this one's are not of this set: removed (remove_all takes
+  // a link away, it does not follow it).
+  std::vector<std::string> names;
+  for (long s : member_seeds) names.push_back(fmt::format("cfd-dem-seed-{}", s));
+  std::vector<std::filesystem::path> stale;
+  for (const auto& e : std::filesystem::directory_iterator(out.path())) {
+    const std::string n = e.path().filename().string();
+    const bool member_name = n.rfind("cfd-dem-seed-", 0) == 0 && n.size() > 13 &&
+                             std::all_of(n.begin() + 13, n.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
+    if (member_name && std::find(names.begin(), names.end(), n) == names.end()) stale.push_back(e.path());
+  }
+  for (const auto& p : stale) std::filesystem::remove_all(p);
+  for (const auto& n : names) {
+    io::make_subfolder(out / n);
+    members.push_back(std::make_unique<io::OutputDir>(out / n));
   }
   out.begin_set(commit_marker);
 }
@@ -126,7 +195,7 @@ std::vector<CommonTime> common_times(const rom::SimulationResult& rom, const cfd
     if (!k || ds.t <= 0) continue;
     std::vector<const DuneMetrics*> runs{&ds.metrics};
     for (const auto& m : members)
-      if (const cfd::SlotSample* s = sample_at(m, ds.t)) runs.push_back(&s->metrics);
+      if (const cfd::SlotSample* s = sample_at(m, q, ds.t)) runs.push_back(&s->metrics);
     common.push_back({ds.t, *k, q, metric_pairs(rom.snapshots[*k].metrics, runs)});
   }
   return common;
@@ -193,14 +262,20 @@ ComparisonResult run_comparison(const Case& c, ComparisonFolders& folders, const
   so.progress = opt.progress;
   res.cfd_dem = cfd::run_slot(c, so);
   for (std::size_t k = 1; k < res.seeds.size(); ++k) {
-    Case member = c;
-    member.dem.seed = res.seeds[k];
+    const Case member = ensemble_member(c, res.seeds[k]);
     so.out_dir = folders.members[k - 1]->path();
+    if (opt.resume) // a member that finished before the comparison was killed is read, not rerun
+      if (auto done = finished_run(so.out_dir, member)) {
+        res.members.push_back(std::move(*done));
+        res.member_reused.push_back(true);
+        continue;
+      }
     if (opt.progress)
       so.progress = [&opt, s = res.seeds[k]](double t, double t_stop, const std::string& what) {
         opt.progress(t, t_stop, fmt::format("seed {}: {}", s, what));
       };
     res.members.push_back(cfd::run_slot(member, so));
+    res.member_reused.push_back(false);
   }
   res.common = common_times(res.rom, res.cfd_dem, res.members);
   for (auto& b : res.beside) b.common = common_times(b.rom, res.cfd_dem, res.members);

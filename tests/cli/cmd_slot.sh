@@ -180,7 +180,8 @@ grep -q '"beside": \[\]' "$tmp/cmp/compare.json" || fail "a rerun without --also
 # CFD-DEM value is the mean of the two runs' own samples (their slot_summary.json), cfd_dem_sd
 # |a - b| / sqrt 2 where both define it, cfd_dem_runs their count; the first run is the single
 # run's (same seed) bit for bit.
-out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp-seeds" --quiet --seeds 2 2>&1) || fail "compare --seeds 2 exited $?: $out"
+out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp-seeds" --quiet --seeds 2 --also-closures dem 2>&1) ||
+  fail "compare --seeds 2 exited $?: $out"
 grep -q "an ensemble of 2 runs, \[dem\] seed 1 .. 2" <<<"$out" || fail "compare --seeds does not name the ensemble: $out"
 [[ -s "$tmp/cmp-seeds/cfd-dem-seed-2/slot_summary.json" ]] || fail "compare --seeds 2 did not write cfd-dem-seed-2/"
 seeds_check=$(python3 - "$tmp/cmp-seeds" "$tmp/cmp" <<'PY'
@@ -211,17 +212,40 @@ for r in j["metrics"]:
         bad.append(f"{k} {r['metric']}: the first run {runs[0][k][r['metric']]} != the single run's {one.get((k, r['metric']))}")
 if differ == 0:
     bad.append("the two seeds gave the same metrics everywhere: the seed did not reach the second run")
+# the second run's summary names its seed
+seed_rows = [p for p in json.load(open(f"{d}/cfd-dem-seed-2/slot_summary.json"))["resolved_inputs"] if p["key"] == "dem.seed"]
+if len(seed_rows) != 1 or seed_rows[0]["value"] != "2" or seed_rows[0]["source"] != "derived":
+    bad.append(f"cfd-dem-seed-2/slot_summary.json names its seed as {seed_rows}")
+# --also-closures beside an ensemble: the other set's rows against the same means and counts
+import csv
+own = {(r["t_s"], r["metric"]): r for r in csv.DictReader(open(f"{d}/compare.csv"))}
+for r in csv.DictReader(open(f"{d}/compare_closures.csv")):
+    o = own.get((r["t_s"], r["metric"]))
+    if o is None or (r["cfd_dem"], r["cfd_dem_sd"], r["cfd_dem_runs"]) != (o["cfd_dem"], o["cfd_dem_sd"], o["cfd_dem_runs"]):
+        bad.append(f"compare_closures.csv {r['closure_set']} {r['t_s']} {r['metric']} not against compare.csv's ensemble {o}")
 print("\n".join(bad[:10]) if bad else f"ok: {len(j['metrics'])} rows, {differ} differ between the seeds")
 sys.exit(1 if bad else 0)
 PY
 ) || fail "compare --seeds: $seeds_check"
+# --resume on the finished ensemble: the first run runs again (no checkpoint), the second is read
+# back from its summary; the rows come out the same.
+cp "$tmp/cmp-seeds/compare.csv" "$tmp/seeds-first.csv"
+out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp-seeds" --quiet --seeds 2 --resume 2>&1) ||
+  fail "compare --seeds 2 --resume exited $?: $out"
+grep -q "seed 2: the finished run in cfd-dem-seed-2/ (read back, not rerun)" <<<"$out" ||
+  fail "compare --seeds --resume reran the finished member: $out"
+cmp -s "$tmp/cmp-seeds/compare.csv" "$tmp/seeds-first.csv" || fail "compare --seeds --resume changed the rows"
+# A smaller ensemble in the same folder removes the former member's folder (not of this set).
+"$bin" compare "$tmp/short.toml" --out "$tmp/cmp-seeds" --quiet > /dev/null 2>&1 || fail "compare (one run) exited $?"
+[[ -e "$tmp/cmp-seeds/cfd-dem-seed-2" ]] && fail "a one-run comparison kept the former ensemble's cfd-dem-seed-2/"
+# A bad --seeds: exit 2, the option, the value and the range named, before any folder is made.
 for n in 0 51; do
-  err=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp-seeds" --quiet --seeds $n 2>&1 >/dev/null)
+  err=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp-bad-seeds" --quiet --seeds $n 2>&1 >/dev/null)
   rc=$?
   [[ $rc -eq 2 ]] || fail "--seeds $n: exit $rc, expected 2: $err"
-  grep -q -- "--seeds = $n" <<<"$err" || fail "--seeds $n: the message does not name it: $err"
+  grep -q -- "--seeds = $n" <<<"$err" && grep -q "1 \.\. 50" <<<"$err" || fail "--seeds $n: the message does not name it and the range: $err"
+  [[ -e "$tmp/cmp-bad-seeds" ]] && fail "--seeds $n: the output folder was made"
 done
-[[ -s "$tmp/cmp-seeds/compare.json" ]] || fail "a bad --seeds removed the finished comparison's marker"
 
 # Bad input: exit 2, key and allowed values named.
 sed 's/^time_step = .*/time_step = "5e-4 s"\nturbulence = "rans"/' "$tmp/short.toml" > "$tmp/bad.toml"

@@ -47,27 +47,38 @@ def member_case(text, seed, threads):
         out = text[:m.end()] + "\n" + keys + text[m.end() + 1:]
     else:
         out = text.rstrip("\n") + "\n\n[dem]\n" + keys
-    parsed = tomllib.loads(out)  # the copy must still be one valid case
-    assert parsed["dem"]["seed"] == seed
+    if tomllib.loads(out)["dem"].get("seed") != seed:  # the copy must still be one valid case
+        sys.exit(f"seed_ensemble: could not write seed {seed} into the case's [dem] table")
     return out
 
 
-def run_member(propdune, case_path, seed, threads, root):
-    text = case_path.read_text()
-    dem = tomllib.loads(text).get("dem", {})
+def check_case(case_path, threads):
+    """Refuses, before anything runs, a case the ensemble would misread."""
+    try:
+        dem = tomllib.loads(case_path.read_text()).get("dem", {})
+    except (OSError, tomllib.TOMLDecodeError) as e:
+        sys.exit(f"seed_ensemble: {case_path}: {e}")
     if "seed" in dem:
         sys.exit(f"seed_ensemble: {case_path} sets [dem] seed = {dem['seed']}; remove it to run an ensemble")
     if threads and "threads" in dem:
         sys.exit(f"seed_ensemble: {case_path} sets [dem] threads; drop --threads or the key")
+
+
+def run_member(propdune, case_path, seed, threads, root):
+    text = member_case(case_path.read_text(), seed, threads)
     out = root / f"seed-{seed}"
     summary = out / "slot_summary.json"
-    if not summary.exists():
-        cases = root / "cases"
-        cases.mkdir(parents=True, exist_ok=True)
-        copy = cases / f"seed-{seed}.toml"
-        copy.write_text(member_case(text, seed, threads))
+    copy = root / "cases" / f"seed-{seed}.toml"
+    # A finished member is kept only if it ran this very case text (the case or --threads may
+    # have changed since); a killed one continues from its checkpoint (dem slot --resume).
+    if not (summary.exists() and copy.exists() and copy.read_text() == text):
+        summary.unlink(missing_ok=True)
+        copy.parent.mkdir(parents=True, exist_ok=True)
+        copy.write_text(text)
         print(f"  seed {seed}: running", flush=True)
-        subprocess.run([propdune, "dem", "slot", str(copy), "--out", str(out), "--quiet"], check=True)
+        rc = subprocess.run([propdune, "dem", "slot", str(copy), "--out", str(out), "--quiet", "--resume"]).returncode
+        if rc != 0:
+            sys.exit(f"seed_ensemble: {case_path.name}, seed {seed}: propdune dem slot exited {rc} (its output is in {out})")
     summary_json = json.loads(summary.read_text())
     final, samples = summary_json["final"], summary_json["samples"]
     row = {k: final.get(k) for k in METRICS}
@@ -82,8 +93,8 @@ def stats(values):
     if n == 0:
         return None
     mean = sum(v) / n
-    sd = math.sqrt(sum((x - mean) ** 2 for x in v) / (n - 1)) if n > 1 else float("nan")
-    return {"n": n, "mean": mean, "sd": sd, "se": sd / math.sqrt(n), "min": min(v), "max": max(v)}
+    sd = math.sqrt(sum((x - mean) ** 2 for x in v) / (n - 1)) if n > 1 else None
+    return {"n": n, "mean": mean, "sd": sd, "se": None if sd is None else sd / math.sqrt(n), "min": min(v), "max": max(v)}
 
 
 def main():
@@ -97,11 +108,13 @@ def main():
     a = ap.parse_args()
     if a.seeds < 2 or a.first < 0 or a.first + a.seeds - 1 > 2_000_000_000 or a.threads < 0:
         sys.exit("seed_ensemble: --seeds must be at least 2, the seeds within 0 .. 2e9, --threads >= 0")
+    if len({c.stem for c in a.cases}) != len(a.cases):
+        sys.exit("seed_ensemble: two cases with the same file name (each gets OUT/<name>/)")
+    for case in a.cases:
+        check_case(case, a.threads)
     results = {}
     for case in a.cases:
         name = case.stem
-        if name in results:
-            sys.exit(f"seed_ensemble: two cases named {name}")
         print(f"{name}: seeds {a.first} .. {a.first + a.seeds - 1}", flush=True)
         rows = [run_member(a.propdune, case, s, a.threads, a.out / name) for s in range(a.first, a.first + a.seeds)]
         results[name] = {"members": rows, "stats": {k: stats([r[k] for r in rows]) for k in METRICS + [LATE]}}
@@ -115,9 +128,10 @@ def main():
             if s is None:
                 print(f"  {k:22s} {'(undefined in every run)':>40s}")
                 continue
-            print(f"  {k:22s} {s['mean']:12.6g} {s['sd']:11.4g} {s['se']:11.4g} {s['min']:12.6g} {s['max']:12.6g}  {s['n']}")
+            sd, se = ("", "") if s["sd"] is None else (f"{s['sd']:.4g}", f"{s['se']:.4g}")
+            print(f"  {k:22s} {s['mean']:12.6g} {sd:>11s} {se:>11s} {s['min']:12.6g} {s['max']:12.6g}  {s['n']}")
         print("  per seed: " + "; ".join(
-            f"{a.first + i}: crest {m['crest_height_m']:.5g} m, build "
+            f"{a.first + i}: crest {nan if m['crest_height_m'] is None else m['crest_height_m']:.5g} m, build "
             f"{nan if m['build_angle_deg'] is None else m['build_angle_deg']:.1f}, drawdown "
             f"{nan if m['drawdown_angle_deg'] is None else m['drawdown_angle_deg']:.1f} deg" for i, m in enumerate(r["members"])))
     names = list(results)

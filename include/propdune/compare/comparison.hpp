@@ -24,14 +24,18 @@
 // several degrees from seed to seed (docs/results.md section 5.7). Then a metric's cfd_dem is the
 // mean over the runs that define it, cfd_dem_sd their sample standard deviation and cfd_dem_runs
 // their number, and the differences are the ROM's from that mean. The first run (the case's own
-// seed) is in cfd-dem/, the others in cfd-dem-seed-<s>/; the overlay plot shows the first run's
-// profiles. --resume continues the run that was killed from its checkpoint; a finished run is rerun.
+// seed) is in cfd-dem/, the others in cfd-dem-seed-<s>/ (a former ensemble's folders beyond these
+// are removed); the overlay plot shows the first run's profiles. Each member's summary names its
+// seed (resolved inputs: dem.seed, derived). With --resume the first run continues from its
+// checkpoint (or runs again), a killed member from its own, and a member that had finished (its
+// slot_summary.json, for the same resolved inputs) is read back, not rerun (its samples' metrics
+// only: ComparisonResult::member_reused).
 //
 // Files (write_comparison), in the --out folder: compare.csv (the metric rows),
 // compare_profiles.dat and compare.gp (both models' bank profiles at up to five common times,
 // gnuplot script), compare.svg (rendered when gnuplot is there), compare_closures.csv (only with
-// other sets; a stale one is removed), and compare.json last, the set's commit marker; the two
-// runs' own files in rom/ and cfd-dem/.
+// other sets; a stale one is removed), and compare.json last, the set's commit marker; the
+// runs' own files in rom/, cfd-dem/ and an ensemble's cfd-dem-seed-<s>/.
 #include <cstddef>
 #include <filesystem>
 #include <functional>
@@ -117,6 +121,7 @@ struct ComparisonResult {
   std::vector<CommonTime> common;   // in time order; empty when the runs share no output time
   std::vector<RomBeside> beside;    // one per ComparisonOptions::also_closures, in that order
   std::vector<cfd::SlotRunResult> members; // the ensemble's further runs (seeds[1], ...), file header
+  std::vector<bool> member_reused;  // per member: read back from its finished folder (--resume)
   std::vector<long> seeds;          // [dem] seed of cfd_dem, then of each member
 
   /// Wall time of the CFD-DEM run over the ROM's (the ROM's floored at 1 ns).
@@ -147,7 +152,8 @@ std::vector<CommonTime> common_times(const rom::SimulationResult& rom, const cfd
                                      const std::vector<cfd::SlotRunResult>& members = {});
 
 /// Runs the ROM (output at every numerics.output_interval up to the CFD-DEM's end time, files in
-/// folders.rom), then the CFD-DEM run (files in folders.cfd_dem), and pairs them. Throws what
+/// folders.rom), then the CFD-DEM run (files in folders.cfd_dem) and the ensemble's further runs
+/// (folders.members; file header), and pairs them. Throws what
 /// the runs throw (InputError, SolverError, FileError); an empty `common` is not an error here.
 ComparisonResult run_comparison(const Case& c, ComparisonFolders& folders, const ComparisonOptions& opt = {});
 
