@@ -124,7 +124,6 @@ std::vector<double> inlet_rows(const Case& c, const SlotFlow& flow, std::size_t 
   return v;
 }
 
-/// Superficial fluid velocity per row at the inlet for a slurry rate Q of solid fraction conc.
 /// Superficial fluid velocity per row for the fluid rates q[k] (m^3/s) through the inlets k.
 std::vector<double> inlet_velocity(const Case& c, const SlotFlow& flow, const std::vector<double>& q) {
   std::vector<double> v(static_cast<std::size_t>(flow.nz()), 0.0);
@@ -768,14 +767,14 @@ void SlotRun::exchange_fraction() {
 }
 
 std::vector<double> SlotRun::fluid_inlet(const Stage& st) {
-  std::vector<double> q(inlet_boxes_.size()); // m^3/s of fluid through each inlet
-  if (cf_.inlet_fluid == "mean") { // each inlet its share of the slurry's fluid part
-    for (std::size_t k = 0; k < q.size(); ++k) q[k] = inlet_boxes_[k].share * (1 - st.concentration) * st.rate;
+  std::vector<double> shares(inlet_boxes_.size());
+  for (std::size_t k = 0; k < shares.size(); ++k) shares[k] = inlet_boxes_[k].share;
+  if (cf_.inlet_fluid == "mean") { // each inlet its share of the slurry's fluid part (m^3/s)
+    std::vector<double> q(shares.size());
+    for (std::size_t k = 0; k < q.size(); ++k) q[k] = shares[k] * (1 - st.concentration) * st.rate;
     return inlet_velocity(c_, flow_, q);
   }
   // Balanced: the slurry's volume rate Q in this step, fluid and placed grains together.
-  std::vector<double> shares(inlet_boxes_.size());
-  for (std::size_t k = 0; k < shares.size(); ++k) shares[k] = inlet_boxes_[k].share;
   const BalancedInlet b = balanced_inlet(shares, st.rate, placed_inlet_, placed_volume_, k_.inlet_owed, dt_c_);
   k_.inlet_owed = b.owed;
   return inlet_velocity(c_, flow_, b.fluid_rate);

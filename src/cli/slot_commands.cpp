@@ -82,7 +82,6 @@ int cmd_compare(const SlotOptions& o) {
   const Case c = io::read_case(o.case_file, io::CaseUse::dem);
   compare::ComparisonOptions opt;
   opt.also_closures = compare::load_other_sets(c, o.also_closures); // before any folder is touched
-  opt.seeds = o.seeds;
   const std::vector<long> seeds = compare::ensemble_seeds(c, o.seeds); // likewise
   io::OutputDir out_dir(o.out_dir.empty() ? std::filesystem::path("propdune-out") / "compare"
                                           : std::filesystem::path(o.out_dir));

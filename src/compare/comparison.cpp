@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
-#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -108,7 +107,8 @@ constexpr std::size_t kMaxSummaryBytes = 256u << 20;
 
 /// A finished run of `member` in `dir` (its slot_summary.json, the run's commit marker, written for
 /// the same resolved inputs), read back as far as the comparison needs it: the samples' times and
-/// dune metrics, the wall time. None when there is none, or it is unreadable or of other inputs.
+/// dune metrics (its wall time is not: 0, so cfd_dem_ensemble_wall_seconds counts only the runs of
+/// this call). None when there is none, or it is unreadable or of other inputs.
 std::optional<cfd::SlotRunResult> finished_run(const std::filesystem::path& dir, const Case& member) {
   const auto file = dir / "slot_summary.json";
   std::error_code ec;
@@ -116,23 +116,11 @@ std::optional<cfd::SlotRunResult> finished_run(const std::filesystem::path& dir,
   try {
     const auto j = nlohmann::json::parse(io::read_regular_file(file, kMaxSummaryBytes, "slot summary"));
     if (j.at("resolved_inputs") != io::resolved_json(member)) return std::nullopt;
-    auto opt_angle = [](const nlohmann::json& v) { return v.is_null() ? std::nullopt : std::optional<double>(v.get<double>()); };
     cfd::SlotRunResult r;
     for (const auto& q : j.at("samples")) {
       cfd::SlotSample s;
       s.t = q.at("t_s").get<double>();
-      DuneMetrics& m = s.metrics;
-      m.crest_height = q.at("crest_height_m").get<double>();
-      m.crest_fraction = q.at("crest_fraction_of_H").get<double>();
-      m.crest_x_up = q.at("crest_x_up_m").get<double>();
-      m.crest_x_down = q.at("crest_x_down_m").get<double>();
-      m.build_angle_deg = opt_angle(q.at("build_angle_deg"));
-      m.drawdown_angle_deg = opt_angle(q.at("drawdown_angle_deg"));
-      m.unfilled_area = q.at("unfilled_area_m2").get<double>();
-      m.unfilled_fraction = q.at("unfilled_fraction").get<double>();
-      m.dune_length = q.at("dune_length_m").get<double>();
-      m.placed_volume = q.at("placed_volume_m3").get<double>();
-      m.placed_mass = q.at("placed_mass_kg").get<double>();
+      s.metrics = io::metrics_from_json(q);
       r.samples.push_back(s);
     }
     if (r.samples.empty()) return std::nullopt;
@@ -157,8 +145,8 @@ std::vector<long> ensemble_seeds(const Case& c, int seeds) {
   return v;
 }
 
-ComparisonFolders::ComparisonFolders(io::OutputDir& out, const std::vector<long>& member_seeds)
-    : rom(make_subfolders(out)), cfd_dem(out / "cfd-dem") { // each subfolder locked too
+ComparisonFolders::ComparisonFolders(io::OutputDir& out, const std::vector<long>& seeds)
+    : rom(make_subfolders(out)), cfd_dem(out / "cfd-dem"), member_seeds(seeds) { // each subfolder locked too
   // A former ensemble's members beyond this one's are not of this set: removed (remove_all takes
   // a link away, it does not follow it).
   std::vector<std::string> names;
@@ -253,9 +241,8 @@ ComparisonResult run_comparison(const Case& c, ComparisonFolders& folders, const
     res.beside.push_back(std::move(b));
   }
   // The CFD-DEM run, then the ensemble's further runs (file header), each with its own seed.
-  res.seeds = ensemble_seeds(c, opt.seeds);
-  if (folders.members.size() + 1 != res.seeds.size())
-    throw std::logic_error("compare: the folders were made for another ensemble than ComparisonOptions::seeds");
+  res.seeds = {c.dem.seed};
+  res.seeds.insert(res.seeds.end(), folders.member_seeds.begin(), folders.member_seeds.end());
   cfd::SlotRunOptions so;
   so.out_dir = folders.cfd_dem.path();
   so.resume = opt.resume;

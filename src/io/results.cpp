@@ -33,4 +33,21 @@ json metrics_json(const DuneMetrics& m) {
           {"placed_mass_kg", m.placed_mass}};
 }
 
+DuneMetrics metrics_from_json(const json& j) {
+  auto angle = [](const json& v) { return v.is_null() ? std::nullopt : std::optional<double>(v.get<double>()); };
+  DuneMetrics m{};
+  m.crest_height = j.at("crest_height_m").get<double>();
+  m.crest_fraction = j.at("crest_fraction_of_H").get<double>();
+  m.crest_x_up = j.at("crest_x_up_m").get<double>();
+  m.crest_x_down = j.at("crest_x_down_m").get<double>();
+  m.build_angle_deg = angle(j.at("build_angle_deg"));
+  m.drawdown_angle_deg = angle(j.at("drawdown_angle_deg"));
+  m.unfilled_area = j.at("unfilled_area_m2").get<double>();
+  m.unfilled_fraction = j.at("unfilled_fraction").get<double>();
+  m.dune_length = j.at("dune_length_m").get<double>();
+  m.placed_volume = j.at("placed_volume_m3").get<double>();
+  m.placed_mass = j.at("placed_mass_kg").get<double>();
+  return m;
+}
+
 } // namespace propdune::io

@@ -18,7 +18,7 @@
 // compare.json, with each set's range warnings. The overlay plot and rom/ hold the case's own set
 // only.
 //
-// An ensemble (ComparisonOptions::seeds = N > 1): the CFD-DEM run is repeated with [dem] seed
+// An ensemble (ComparisonFolders made with N - 1 member seeds, `--seeds N`): the CFD-DEM run is repeated with [dem] seed
 // s, s + 1, ..., s + N - 1 (s the case's), the grains' random positions and sizes the only
 // difference; one granular run's bank is one outcome of a chaotic flow, and its angles scatter by
 // several degrees from seed to seed (docs/results.md section 5.7). Then a metric's cfd_dem is the
@@ -64,7 +64,8 @@ inline constexpr std::string_view commit_marker = "compare.json";
 struct ComparisonFolders {
   explicit ComparisonFolders(io::OutputDir& out, const std::vector<long>& member_seeds = {});
   io::OutputDir rom, cfd_dem;
-  std::vector<std::unique_ptr<io::OutputDir>> members; // the ensemble's further runs, in seed order
+  std::vector<long> member_seeds;                      // the ensemble's seeds after the case's own
+  std::vector<std::unique_ptr<io::OutputDir>> members; // their folders, in that order
 };
 
 /// The largest ensemble `compare --seeds` runs.
@@ -136,9 +137,6 @@ struct ComparisonOptions {
   std::function<void(const rom::SimulationResult&)> rom_done{};
   /// Other closure sets the ROM also runs with (load_other_sets), before the CFD-DEM run.
   std::vector<OtherSet> also_closures{};
-  /// CFD-DEM runs of the ensemble (file header; ensemble_seeds); the folders must have been made
-  /// for the same seeds.
-  int seeds = 1;
 };
 
 /// The ROM pair of a CFD-DEM sample time: the first snapshot within half a millisecond of t.
@@ -146,14 +144,14 @@ std::optional<std::size_t> rom_snapshot_at(const rom::SimulationResult& r, doubl
 
 /// The common output times of the two runs and their metrics (file header); with `members`, the
 /// ensemble's further runs, each metric's CFD-DEM side is the mean over cfd_dem and the members
-/// that define it at that time (a member without a sample within half a millisecond of it counts
-/// as not defining it).
+/// that define it at that time (a member without a sample at that time, to 1e-9 s relative,
+/// counts as not defining it).
 std::vector<CommonTime> common_times(const rom::SimulationResult& rom, const cfd::SlotRunResult& cfd_dem,
                                      const std::vector<cfd::SlotRunResult>& members = {});
 
 /// Runs the ROM (output at every numerics.output_interval up to the CFD-DEM's end time, files in
 /// folders.rom), then the CFD-DEM run (files in folders.cfd_dem) and the ensemble's further runs
-/// (folders.members; file header), and pairs them. Throws what
+/// (folders.members, of seeds folders.member_seeds; file header), and pairs them. Throws what
 /// the runs throw (InputError, SolverError, FileError); an empty `common` is not an error here.
 ComparisonResult run_comparison(const Case& c, ComparisonFolders& folders, const ComparisonOptions& opt = {});
 

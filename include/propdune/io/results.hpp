@@ -12,5 +12,8 @@ namespace propdune::io {
 
 nlohmann::json resolved_json(const Case& c);
 nlohmann::json metrics_json(const DuneMetrics& m);
+/// The inverse of metrics_json (its keys; null angles empty). Throws nlohmann::json's exceptions
+/// for a missing key or a value of the wrong type.
+DuneMetrics metrics_from_json(const nlohmann::json& j);
 
 } // namespace propdune::io
