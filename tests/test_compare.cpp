@@ -220,8 +220,8 @@ TEST_CASE("compare: the ensemble's seeds follow the case's, and a bad --seeds na
   CHECK(message(0).find("1 .. 50") != std::string::npos);
   CHECK(message(51).find("--seeds = 51") != std::string::npos);
   c.dem.seed = 1999999999;
-  CHECK(compare::ensemble_seeds(c, 2).back() == 2000000000); // the key's largest value, still allowed
-  c.dem.seed = 2000000000;
+  CHECK(compare::ensemble_seeds(c, 2).back() == DemSettings::max_seed); // the key's largest value, still allowed
+  c.dem.seed = DemSettings::max_seed;
   CHECK(message(2).find("2000000001") != std::string::npos); // the last seed, past the key's 2e9
   CHECK(message(2).find("--seeds = 2") != std::string::npos);
 }

@@ -1,6 +1,7 @@
 // CFD-DEM slot commands: `dem slot` (the seed's slot experiment as a coupled run, cfd/slot_run.hpp)
 // and `compare` (the same case through the ROM and through CFD-DEM, compare/comparison.hpp): the
 // options, the output folder and what is printed; the runs and the files are the library's.
+#include <charconv>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -160,7 +161,16 @@ void register_slot_commands(CLI::App& app, Action& action) {
   cmp->add_option("--seeds", o.seeds,
                   fmt::format("CFD-DEM runs of an ensemble, [dem] seed s, s + 1, ...: its metrics are their means, "
                               "with their standard deviation (1 .. {}; default 1)",
-                              compare::max_seeds));
+                              compare::max_seeds))
+      ->check(CLI::Validator(
+          [](const std::string& text) -> std::string { // a word or a count out of range: named with the range
+            int n = 0;
+            const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), n);
+            if (ec == std::errc() && end == text.data() + text.size() && n >= 1 && n <= compare::max_seeds) return {};
+            return fmt::format("{} is not a whole number within 1 .. {} (the CFD-DEM runs of the ensemble)",
+                               printable(text), compare::max_seeds); // CLI11 puts "--seeds: " before it
+          },
+          "", "seeds"));
   slot->callback([&action] { action = [] { return cmd_slot(o); }; });
   cmp->callback([&action] { action = [] { return cmd_compare(o); }; });
 }

@@ -133,13 +133,12 @@ std::optional<cfd::SlotRunResult> finished_run(const std::filesystem::path& dir,
 } // namespace
 
 std::vector<long> ensemble_seeds(const Case& c, int seeds) {
-  constexpr double kLargestSeed = 2e9; // the [dem] seed key's range (core/params.cpp)
   if (seeds < 1 || seeds > max_seeds)
     throw InputError(fmt::format("--seeds = {}: the number of CFD-DEM runs must be within 1 .. {}", seeds, max_seeds));
-  if (static_cast<double>(c.dem.seed) + seeds - 1 > kLargestSeed)
-    throw InputError(fmt::format("--seeds = {}: the ensemble's last seed {} passes the largest [dem] seed, {:.0f} "
+  if (c.dem.seed + seeds - 1 > DemSettings::max_seed)
+    throw InputError(fmt::format("--seeds = {}: the ensemble's last seed {} passes the largest [dem] seed, {} "
                                  "(the case's seed is {})",
-                                 seeds, c.dem.seed + seeds - 1, kLargestSeed, c.dem.seed));
+                                 seeds, c.dem.seed + seeds - 1, DemSettings::max_seed, c.dem.seed));
   std::vector<long> v;
   for (int k = 0; k < seeds; ++k) v.push_back(c.dem.seed + k);
   return v;

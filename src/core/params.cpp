@@ -410,7 +410,7 @@ const std::vector<TableSpec>& case_file_spec() {
             "Verlet-list skin as a fraction of the smallest grain diameter.", {}, {}, TO(dem.skin)},
            {"threads", K::integer, Dim::dimensionless, 0.0, 0.0, 256.0,
             "OpenMP threads of the force loop (0: all cores).", {}, {}, TO(dem.threads)},
-           {"seed", K::integer, Dim::dimensionless, 1.0, 0.0, 2e9, "Random seed (sizes, positions).", {}, {},
+           {"seed", K::integer, Dim::dimensionless, 1.0, 0.0, static_cast<double>(DemSettings::max_seed), "Random seed (sizes, positions).", {}, {},
             TO(dem.seed)},
            {"vtk", K::boolean, Dim::dimensionless, 1.0, 0, 1, "Write VTK files (particles, walls) for ParaView.", {},
             {}, TO(dem.vtk)},

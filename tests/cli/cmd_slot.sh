@@ -239,11 +239,11 @@ cmp -s "$tmp/cmp-seeds/compare.csv" "$tmp/seeds-first.csv" || fail "compare --se
 "$bin" compare "$tmp/short.toml" --out "$tmp/cmp-seeds" --quiet > /dev/null 2>&1 || fail "compare (one run) exited $?"
 [[ -e "$tmp/cmp-seeds/cfd-dem-seed-2" ]] && fail "a one-run comparison kept the former ensemble's cfd-dem-seed-2/"
 # A bad --seeds: exit 2, the option, the value and the range named, before any folder is made.
-for n in 0 51; do
-  err=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp-bad-seeds" --quiet --seeds $n 2>&1 >/dev/null)
+for n in 0 51 abc 2.5; do
+  err=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp-bad-seeds" --quiet --seeds "$n" 2>&1 >/dev/null)
   rc=$?
   [[ $rc -eq 2 ]] || fail "--seeds $n: exit $rc, expected 2: $err"
-  grep -q -- "--seeds = $n" <<<"$err" && grep -q "1 \.\. 50" <<<"$err" || fail "--seeds $n: the message does not name it and the range: $err"
+  grep -q -- "--seeds: $n is not" <<<"$err" && grep -q "1 \.\. 50" <<<"$err" || fail "--seeds $n: the message does not name it and the range: $err"
   [[ -e "$tmp/cmp-bad-seeds" ]] && fail "--seeds $n: the output folder was made"
 done
 

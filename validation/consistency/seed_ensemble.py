@@ -36,6 +36,8 @@ METRICS = ["crest_height_m", "build_angle_deg", "drawdown_angle_deg", "unfilled_
 # Also per run: the crest's mean over the samples of the last 20 % of the run, the quantity of
 # `propdune validate`'s seed-slot-cfd-dem trends (src/validate/suites_cfd_dem.cpp).
 LATE = "crest_late_m"
+# The [dem] seed key's largest value (DemSettings::max_seed, include/propdune/core/case.hpp).
+LARGEST_SEED = 2_000_000_000
 
 
 def member_case(text, seed, threads):
@@ -106,7 +108,7 @@ def main():
     ap.add_argument("--first", type=int, default=1, help="the first seed (default 1, the key's default)")
     ap.add_argument("--threads", type=int, default=0, help="[dem] threads of each member (default: the case's)")
     a = ap.parse_args()
-    if a.seeds < 2 or a.first < 0 or a.first + a.seeds - 1 > 2_000_000_000 or a.threads < 0:
+    if a.seeds < 2 or a.first < 0 or a.first + a.seeds - 1 > LARGEST_SEED or a.threads < 0:
         sys.exit("seed_ensemble: --seeds must be at least 2, the seeds within 0 .. 2e9, --threads >= 0")
     if len({c.stem for c in a.cases}) != len(a.cases):
         sys.exit("seed_ensemble: two cases with the same file name (each gets OUT/<name>/)")

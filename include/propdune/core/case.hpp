@@ -82,7 +82,8 @@ struct DemSettings {
   double rolling_damping;                        // eta_r (epsd)
   double skin;                                   // Verlet skin / smallest diameter
   int threads;                                   // 0: all cores
-  long seed;
+  long seed;                                     // 0 .. max_seed
+  static constexpr long max_seed = 2'000'000'000; // the key's largest value (core/params.cpp)
   bool vtk;
   double output_interval;     // s simulated; 0 (not given): the experiment's duration / 50
   double checkpoint_interval; // s simulated; 0 (not given): the experiment's duration / 10
