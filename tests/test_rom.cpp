@@ -463,14 +463,89 @@ TEST_CASE("no equilibrium event while nothing is pumped", "[rom][events]") {
   CHECK(r.res.balance.relative_error < 1e-6);
 }
 
-TEST_CASE("the drawdown face stands near the angle of repose", "[rom][metrics]") {
-  // At t = 2 s the front is at x ~ 0.2 m, inside the 0.25 m slot (by 4 s it has left it).
+TEST_CASE("the drawdown face stands at or above the angle of repose, within the avalanche's onset", "[rom][metrics]") {
+  // At t = 2 s the front is at x ~ 0.2 m, inside the 0.25 m slot (by 4 s it has left it). A fed
+  // face stands where the avalanche carries its feed: above repose (none flows below it), within
+  // the ramp's 2 w unless fed faster than K w (closures::avalanche_ramp). Measured 32.2 deg for
+  // 24.4 deg of repose and an onset's top at 33.2 deg.
   const auto r = run(load_case(kPaper));
   const auto& m = r.res.snapshots.back().metrics;
-  const double repose = r.set.repose_angle(r.c.contacts) * 180.0 / 3.14159265358979;
+  const double tan_r = std::tan(r.set.repose_angle(r.c.contacts));
+  const double repose = std::atan(tan_r) * 180.0 / std::numbers::pi;
+  const double onset_top = std::atan(tan_r + 2 * r.set.avalanche_width) * 180.0 / std::numbers::pi;
   REQUIRE(m.drawdown_angle_deg);
-  CHECK(*m.drawdown_angle_deg > repose - 3.0);
-  CHECK(*m.drawdown_angle_deg < repose + 4.0);
+  INFO("drawdown " << *m.drawdown_angle_deg << " deg, repose " << repose << ", onset's top " << onset_top);
+  CHECK(*m.drawdown_angle_deg > repose);
+  CHECK(*m.drawdown_angle_deg < onset_top + 1.0);
+}
+
+TEST_CASE("avalanche: a heap at or below repose stays at rest, one steeper flows downhill", "[rom][avalanche]") {
+  // No flow, no suspension: only the avalanche can move the bank. A granular face at or below its
+  // static angle does not flow (design.md 2.3.5); a softplus onset, positive everywhere, failed
+  // the first half (its flux at repose is K w ln 2).
+  const Case c = load_case(kPaper, {{"cells = 250", "cells = 100"}});
+  const auto set = closures::load_closure_set("default");
+  const rom::SlotModel m(c, set);
+  const double tan_r = std::tan(m.repose_angle());
+  const rom::SlotModel::Forcing still{0.0, 0.0, 0};
+  auto heap = [&](double slope_ratio) { // a ridge at mid-slot whose two faces stand at slope_ratio tan phi_r
+    std::vector<double> y(m.state_size(), 0.0);
+    for (int i = 0; i < m.cells(); ++i)
+      y[m.height_index(i)] = std::max(0.0, 0.02 - slope_ratio * tan_r * std::abs(m.x_center(i) - 0.125));
+    return y;
+  };
+  std::vector<double> f(m.state_size());
+  for (double ratio : {0.5, 0.9, 0.999}) { // (at 1.0 the differences of h round to either side of it)
+    const auto y = heap(ratio);
+    m.rhs(still, y, f);
+    for (int i = 0; i < m.cells(); ++i) {
+      INFO("faces at " << ratio << " tan phi_r, cell " << i);
+      CHECK(f[m.height_index(i)] == 0.0);
+    }
+  }
+  // Steeper than repose: the crest loses, its feet gain, and the bank's volume is kept.
+  const auto y = heap(1.5);
+  m.rhs(still, y, f);
+  const int crest = static_cast<int>(std::max_element(y.begin(), y.end()) - y.begin()) / m.per_cell();
+  CHECK(f[m.height_index(crest)] < 0.0);
+  double gain = 0, sum = 0, scale = 0;
+  for (int i = 0; i < m.cells(); ++i) {
+    sum += f[m.height_index(i)];
+    scale += std::abs(f[m.height_index(i)]);
+    if (f[m.height_index(i)] > 0) gain += f[m.height_index(i)];
+  }
+  CHECK(gain > 0.0);
+  CHECK(std::abs(sum) <= 1e-13 * scale);
+}
+
+TEST_CASE("avalanche ramp: zero at and below repose, C2, then the excess less the width", "[closures][avalanche]") {
+  using closures::avalanche_ramp;
+  const double w = 0.1;
+  for (double e : {-1.0, -1e-9, 0.0}) CHECK(avalanche_ramp(e, w) == 0.0);
+  CHECK(avalanche_ramp(std::nan(""), w) == 0.0);
+  CHECK(avalanche_ramp(0.5, w) == Approx(0.4).epsilon(1e-15));
+  CHECK(avalanche_ramp(0.3, 0.0) == 0.3); // w = 0: the bare excess
+  // Value, slope and curvature continuous at both joints (0 and 2w), by one-sided differences.
+  auto d1 = [&](double e, double h) { return (avalanche_ramp(e + h, w) - avalanche_ramp(e, w)) / h; };
+  auto d2 = [&](double e, double h) {
+    return (avalanche_ramp(e + h, w) - 2 * avalanche_ramp(e, w) + avalanche_ramp(e - h, w)) / (h * h);
+  };
+  const double h = 1e-5;
+  CHECK(std::abs(avalanche_ramp(h, w)) < 1e-12);     // ~ e^3 / (4 w^2)
+  CHECK(std::abs(d1(0.0, h)) < 1e-8);
+  CHECK(std::abs(d2(0.0, h)) < 1e-3);                 // g(h) / h^2 = h / (4 w^2) = 2.5e-4
+  CHECK(avalanche_ramp(2 * w, w) == Approx(w).epsilon(1e-14));
+  CHECK(d1(2 * w, h) == Approx(1.0).epsilon(1e-6));
+  CHECK(d1(2 * w - h, h) == Approx(1.0).epsilon(1e-4));
+  CHECK(std::abs(d2(2 * w, 1e-4)) < 2e-2);           // ~ (3 / w) h / (4 w) = 7.5e-3 from the left
+  // Monotone, and between 0 and the excess.
+  double prev = 0;
+  for (double e = 0; e < 1; e += 1e-3) {
+    const double r = avalanche_ramp(e, w);
+    CHECK(r >= prev);
+    CHECK(r <= e);
+    prev = r;
+  }
 }
 
 TEST_CASE("a CVODE failure names the time and the cell", "[rom][errors]") {
@@ -542,7 +617,7 @@ TEST_CASE("inlet: the inflow clears a velocity inlet of the bank, whose build fa
             Approx(expected).epsilon(1e-12).margin(1e-15));
     }
   }
-  SECTION("the paper slot at 2 s: a low toe at the inlet and a build face at repose, not a bank against the wall") {
+  SECTION("the paper slot at 2 s: a low toe at the inlet and an avalanche build face, not a bank against the wall") {
     const auto rc = run(c, cleared), rw = run(c, walled);
     const auto& mc = rc.res.snapshots.back().metrics;
     const auto& hc = rc.res.snapshots.back().h;
@@ -553,8 +628,11 @@ TEST_CASE("inlet: the inflow clears a velocity inlet of the bank, whose build fa
     CHECK(hc[0] < 0.2 * mc.crest_height);                                    // measured 0.15
     CHECK(hw[0] > 0.6 * rw.res.snapshots.back().metrics.crest_height);       // the wall holds it (0.70)
     REQUIRE(mc.build_angle_deg.has_value());
-    CHECK(std::abs(*mc.build_angle_deg - phi_r) < 3.0);                      // an avalanche face (23.1 vs 24.4)
-    CHECK(mc.unfilled_area > 3.0 * rw.res.snapshots.back().metrics.unfilled_area); // 10.1 vs 2.6 cm^2
+    // An avalanche face: above repose, within the onset's 2 w (29.3 deg against 24.4 and 33.2)
+    CHECK(*mc.build_angle_deg > phi_r);
+    CHECK(std::tan(*mc.build_angle_deg * std::numbers::pi / 180) <
+          std::tan(phi_r * std::numbers::pi / 180) + 2 * cleared.avalanche_width);
+    CHECK(mc.unfilled_area > 2.0 * rw.res.snapshots.back().metrics.unfilled_area); // 9.0 vs 3.2 cm^2 (10.1 vs 2.6 with a softplus onset)
     CHECK(rc.res.balance.relative_error < 1e-12);
     // The toe is the layer that carries the face's avalanche off at the inflow's velocity: its height
     // does not depend on the grid (125 against 250 cells within 5 %).
@@ -620,9 +698,12 @@ TEST_CASE("run warnings: a face that stands far above repose is reported", "[rom
   const Case c = load_case(kPaper, {{"duration = \"2 s\"", "duration = \"0.5 s\""}});
   auto r = run(c);
   const rom::SlotModel m(r.c, r.set);
-  CHECK(rom::run_warnings(m, r.res).empty()); // the paper slot's faces stand within ~3 deg of repose
-  const double repose = m.repose_angle() * 180 / std::numbers::pi;
-  r.res.snapshots.back().metrics.build_angle_deg = repose + 6.0;
+  CHECK(rom::run_warnings(m, r.res).empty()); // the paper slot's faces stand within the avalanche's onset
+  const double onset_top =
+      std::atan(std::tan(m.repose_angle()) + 2 * m.avalanche_onset_width()) * 180 / std::numbers::pi;
+  r.res.snapshots.back().metrics.build_angle_deg = onset_top + 4.9;
+  CHECK(rom::run_warnings(m, r.res).empty());
+  r.res.snapshots.back().metrics.build_angle_deg = onset_top + 5.1;
   const auto w = rom::run_warnings(m, r.res);
   REQUIRE(w.size() == 1);
   CHECK_THAT(w[0], Catch::Contains("build face") && Catch::Contains("avalanche.K"));

@@ -241,9 +241,14 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
                                  "as a multiple of d); fitted from collapse tests in cells of several depths.",
                                  SET(repose_wall)),
                           "0: the law as measured, no confinement term")}),
-      table("avalanche", "Downhill flux K softplus(|S| - tan phi_r) where the slope exceeds repose.",
+      table("avalanche",
+            "Downhill flux K ramp(|S| - tan phi_r) where the slope S exceeds repose, none at or below it "
+            "(docs/design.md 2.3.5).",
             {number("K", 0, 10, "K_a (m^2/s).", SET(avalanche_K)),
-             number("softplus_width", 1e-4, 1, "Width of the smooth onset, slope units.", SET(avalanche_width))}),
+             number("onset_width", 1e-4, 1,
+                    "w, slope units: the flux rises from 0 at repose over an excess of 2 w (a C2 ramp), then "
+                    "as K (excess - w).",
+                    SET(avalanche_width))}),
       table("bed_friction",
             "The bank's share of the friction in the channel over it (docs/design.md section 2.2.1).",
             {choice("partition", {"einstein", "mean"},

@@ -314,9 +314,10 @@ double SlotModel::face_flux(double Q, std::span<const double> y, int i, LocalTra
   if (lt_out) *lt_out = lt;
   double q_aval = 0.0;
   if (!last && avalanche_K_ > 0) {
-    // Avalanche where the face is steeper than repose: downhill flux, from the uphill cell.
+    // Avalanche where the face is steeper than repose: downhill flux, from the uphill cell; none
+    // at or below repose (a face at rest stays at rest).
     const double s_abs = std::sqrt(slope * slope + kSlopeRegularisation);
-    const double excess = cl::softplus(s_abs - tan_phi_, avalanche_width_);
+    const double excess = cl::avalanche_ramp(s_abs - tan_phi_, avalanche_width_);
     q_aval = -avalanche_K_ * (slope / s_abs) * excess * availability(slope > 0 ? h_next : h);
   }
   return lt.q_salt + lt.q_creep + q_aval;

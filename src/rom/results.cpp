@@ -1,6 +1,7 @@
 // The ROM's result files (see rom/results.hpp).
 #include "propdune/rom/results.hpp"
 
+#include <cmath>
 #include <numbers>
 #include <optional>
 #include <utility>
@@ -44,13 +45,16 @@ std::vector<std::string> range_warnings(const closures::ClosureSet& s, const Cas
 std::vector<std::string> run_warnings(const SlotModel& m, const SimulationResult& r) {
   std::vector<std::string> w;
   if (r.snapshots.empty()) return w;
-  constexpr double kExcessDeg = 5.0; // beyond the ~3 deg a face fed by bedload stands on the paper slot
+  // A fed face stands within the avalanche onset's 2 w above repose (closures::avalanche_ramp; the
+  // paper slot's faces at 29-32 deg, the onset's top at 33.2); 5 deg beyond that, K sets the angle.
+  constexpr double kExcessDeg = 5.0;
   const double repose = m.repose_angle() * 180.0 / std::numbers::pi;
+  const double onset_top = std::atan(std::tan(m.repose_angle()) + 2.0 * m.avalanche_onset_width()) * 180.0 / std::numbers::pi;
   const auto& mt = r.snapshots.back().metrics;
   const std::pair<const char*, std::optional<double>> faces[] = {{"build", mt.build_angle_deg},
                                                                    {"drawdown", mt.drawdown_angle_deg}};
   for (const auto& [name, angle] : faces)
-    if (angle && *angle > repose + kExcessDeg)
+    if (angle && *angle > onset_top + kExcessDeg)
       w.push_back(fmt::format(
           "the {} face stands at {:.1f} deg, {:.1f} deg above the repose angle {:.1f} deg: the avalanche relaxation "
           "(closure set avalanche.K) does not carry what settles on a face this tall, so the {} angle and the "

@@ -109,8 +109,8 @@ struct ClosureSet {
   double repose_a0, repose_a1, repose_a2; // deg
   double repose_wall = 0;                 // c_w; 0: the law as measured, no confinement term
 
-  // avalanche: downhill flux K_a softplus(|S| - tan phi_r) where the slope S exceeds repose; a
-  // face fed at a bedload flux q stands about q / K_a (in slope) above repose.
+  // avalanche: downhill flux K_a avalanche_ramp(|S| - tan phi_r, w) where the slope S exceeds
+  // repose (none at or below it); a face fed at a flux q stands about w + q / K_a (in slope) above.
   double avalanche_K; // m^2/s
   double avalanche_width; // slope units
 

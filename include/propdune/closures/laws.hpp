@@ -12,6 +12,14 @@ namespace propdune::closures {
 /// softplus_w(x) = w ln(1 + exp(x / w)): -> max(x, 0) as w -> 0, C-infinity, overflow-safe.
 double softplus(double x, double width);
 
+/// The excess of a bank face over repose that drives its avalanche flux: exactly 0 for
+/// excess e <= 0 (a granular face at or below its static angle does not flow), rising as a C2
+/// ramp over 0 < e < 2w (2w (t^3 - t^4 / 2), t = e / 2w), then e - w. A face fed at flux q stands
+/// where K ramp(e) = q: at least at repose, and w + q / K above it once fed faster than K w.
+/// (A softplus, C-infinity but positive everywhere, let an unfed face creep below repose: at
+/// w = 0.05 it carries K w ln 2 at repose itself; docs/design.md 2.3.5.)
+double avalanche_ramp(double excess, double width);
+
 // ---- settling ------------------------------------------------------------------------------
 
 enum class DragCurve {
