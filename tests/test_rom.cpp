@@ -537,7 +537,7 @@ TEST_CASE("avalanche ramp: zero at and below repose, C2, then the excess less th
   CHECK(avalanche_ramp(2 * w, w) == Approx(w).epsilon(1e-14));
   CHECK(d1(2 * w, h) == Approx(1.0).epsilon(1e-6));
   CHECK(d1(2 * w - h, h) == Approx(1.0).epsilon(1e-4));
-  CHECK(std::abs(d2(2 * w, 1e-4)) < 2e-2);           // ~ (3 / w) h / (4 w) = 7.5e-3 from the left
+  CHECK(std::abs(d2(2 * w, 1e-4)) < 2e-2);           // a few 1e-3: the left side's curvature ~ (3 / w) (2w - e) / 2w
   // Monotone, and between 0 and the excess.
   double prev = 0;
   for (double e = 0; e < 1; e += 1e-3) {
@@ -556,7 +556,7 @@ TEST_CASE("a CVODE failure names the time and the cell", "[rom][errors]") {
   REQUIRE_THROWS_WITH(rom::simulate(m, c), Catch::Contains("CVODE failed at t = ") && Catch::Contains("cell"));
 }
 
-TEST_CASE("inlet: the inflow clears a velocity inlet of the bank, whose build face stands at repose from it",
+TEST_CASE("inlet: the inflow clears a velocity inlet of the bank, whose build face stands as an avalanche face from it",
           "[rom][inlet]") {
   const Case c = load_case(kPaper);
   const auto cleared = closures::load_closure_set("default");

@@ -278,7 +278,8 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
                     "Speed of the layer the inflow sweeps off the bank at the inlet, over the inflow's excess over "
                     "what the face withstands, U_in - U_hold (1: the layer moves with the inflow, a kinematic "
                     "bound). It sets the toe's height e = q / (phi_b ratio (U_in - U_hold)); the paper slot's "
-                    "unfilled area moves from 8.5 to 11.1 cm^2 between 0.5 and 2 (docs/design.md 2.3.9).",
+                    "unfilled area moved from 8.5 to 11.1 cm^2 between 0.5 and 2 (measured with the softplus avalanche "
+                    "onset before 2026-12-25; docs/design.md 2.3.9).",
                     SET(inlet_sweep_ratio)),
              choice("perforation_slurry", {"mixed", "stream"},
                     "mixed: a perforation's slurry joins the suspension mixed over the gap at x = 0; stream: its "

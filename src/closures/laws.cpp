@@ -53,16 +53,6 @@ double log_add_exp(double a, double b) {
 // for t = x/w > 30 the correction w ln(1 + e^{-t}) < w e^{-30} ~ 1e-13 w is dropped; for
 // t < -700 the result w e^t is held at w e^{-700} ~ 1e-304 w (a constant there, but > 0 for any
 // w > ~1e-19) so that the function stays strictly positive as documented.
-// REF: none needed (a C2 piecewise polynomial: value, slope and curvature match at e = 0, where
-// all three vanish, and at e = 2w, where they are w, 1 and 0).
-double avalanche_ramp(double excess, double width) {
-  if (!(excess > 0.0)) return 0.0; // also NaN: no flux
-  if (!(width > 0.0)) return excess;
-  const double t = excess / (2.0 * width);
-  if (t >= 1.0) return excess - width;
-  return 2.0 * width * t * t * t * (1.0 - 0.5 * t);
-}
-
 double softplus(double x, double width) {
   if (!(width > 0.0)) {
     return std::max(x, 0.0); // the w -> 0 limit (also for a bad width: no exceptions here)
@@ -79,6 +69,16 @@ double softplus(double x, double width) {
     return width * std::exp(t); // log1p(e^t) = e^t to rounding
   }
   return width * std::log1p(std::exp(t));
+}
+
+// REF: none needed (a C2 piecewise polynomial: value, slope and curvature match at e = 0, where
+// all three vanish, and at e = 2w, where they are w, 1 and 0).
+double avalanche_ramp(double excess, double width) {
+  if (!(excess > 0.0)) return 0.0; // also NaN: no flux
+  if (!(width > 0.0)) return excess;
+  const double t = excess / (2.0 * width);
+  if (t >= 1.0) return excess - width;
+  return 2.0 * width * t * t * t * (1.0 - 0.5 * t);
 }
 
 // ---- settling ----------------------------------------------------------------------------

@@ -49,7 +49,8 @@ std::vector<std::string> run_warnings(const SlotModel& m, const SimulationResult
   // paper slot's faces at 29-32 deg, the onset's top at 33.2); 5 deg beyond that, K sets the angle.
   constexpr double kExcessDeg = 5.0;
   const double repose = m.repose_angle() * 180.0 / std::numbers::pi;
-  const double onset_top = std::atan(std::tan(m.repose_angle()) + 2.0 * m.avalanche_onset_width()) * 180.0 / std::numbers::pi;
+  const double onset_top =
+      std::atan(std::tan(m.repose_angle()) + 2.0 * m.avalanche_onset_width()) * 180.0 / std::numbers::pi;
   const auto& mt = r.snapshots.back().metrics;
   const std::pair<const char*, std::optional<double>> faces[] = {{"build", mt.build_angle_deg},
                                                                    {"drawdown", mt.drawdown_angle_deg}};
