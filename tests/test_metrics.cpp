@@ -1,11 +1,15 @@
 // Dune metrics on synthetic profiles with known answers.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "propdune/core/dune_metrics.hpp"
+#include "propdune/io/results.hpp"
 
 using propdune::dune_metrics;
 
@@ -49,4 +53,33 @@ TEST_CASE("metrics: an empty slot and an unresolved face", "[metrics]") {
   const auto m = dune_metrics(x, h, 0.05, 0.6, 0.006, 3000);
   CHECK_FALSE(m.drawdown_angle_deg); // crest at the outlet: no downstream face
   CHECK_FALSE(m.build_angle_deg);    // 3 points, only one in the 20-80 % band
+}
+
+TEST_CASE("metrics: the summary's JSON reads back bit for bit, a missing angle as none", "[metrics][io]") {
+  // compare --resume reads a finished run's metrics from its slot_summary.json (io::metrics_from_json).
+  const int N = 400;
+  std::vector<double> x(N), h(N);
+  for (int i = 0; i < N; ++i) {
+    x[i] = (i + 0.5) * 1e-3;
+    h[i] = std::max(0.0, 0.03 - 0.4 * std::abs(x[i] - 0.15));
+  }
+  propdune::DuneMetrics m = dune_metrics(x, h, 0.05, 0.6, 0.006, 3223.0);
+  REQUIRE(m.build_angle_deg.has_value());
+  m.drawdown_angle_deg.reset();
+  const auto text = propdune::io::metrics_json(m).dump(); // through text, as the file holds it
+  const propdune::DuneMetrics r = propdune::io::metrics_from_json(nlohmann::json::parse(text));
+  CHECK(r.crest_height == m.crest_height);
+  CHECK(r.crest_fraction == m.crest_fraction);
+  CHECK(r.crest_x_up == m.crest_x_up);
+  CHECK(r.crest_x_down == m.crest_x_down);
+  CHECK(r.build_angle_deg == m.build_angle_deg);
+  CHECK(!r.drawdown_angle_deg.has_value());
+  CHECK(r.unfilled_area == m.unfilled_area);
+  CHECK(r.unfilled_fraction == m.unfilled_fraction);
+  CHECK(r.dune_length == m.dune_length);
+  CHECK(r.placed_volume == m.placed_volume);
+  CHECK(r.placed_mass == m.placed_mass);
+  auto j = propdune::io::metrics_json(m);
+  j.erase("unfilled_area_m2");
+  CHECK_THROWS(propdune::io::metrics_from_json(j));
 }

@@ -472,7 +472,7 @@ TEST_CASE("the drawdown face stands at or above the angle of repose, within the 
   const auto& m = r.res.snapshots.back().metrics;
   const double tan_r = std::tan(r.set.repose_angle(r.c.contacts));
   const double repose = std::atan(tan_r) * 180.0 / std::numbers::pi;
-  const double onset_top = std::atan(tan_r + 2 * r.set.avalanche_width) * 180.0 / std::numbers::pi;
+  const double onset_top = std::atan(tan_r + 2 * r.set.avalanche_onset_width) * 180.0 / std::numbers::pi;
   REQUIRE(m.drawdown_angle_deg);
   INFO("drawdown " << *m.drawdown_angle_deg << " deg, repose " << repose << ", onset's top " << onset_top);
   CHECK(*m.drawdown_angle_deg > repose);
@@ -631,7 +631,7 @@ TEST_CASE("inlet: the inflow clears a velocity inlet of the bank, whose build fa
     // An avalanche face: above repose, within the onset's 2 w (29.3 deg against 24.4 and 33.2)
     CHECK(*mc.build_angle_deg > phi_r);
     CHECK(std::tan(*mc.build_angle_deg * std::numbers::pi / 180) <
-          std::tan(phi_r * std::numbers::pi / 180) + 2 * cleared.avalanche_width);
+          std::tan(phi_r * std::numbers::pi / 180) + 2 * cleared.avalanche_onset_width);
     CHECK(mc.unfilled_area > 2.0 * rw.res.snapshots.back().metrics.unfilled_area); // 9.0 vs 3.2 cm^2 (10.1 vs 2.6 with a softplus onset)
     CHECK(rc.res.balance.relative_error < 1e-12);
     // The toe is the layer that carries the face's avalanche off at the inflow's velocity: its height

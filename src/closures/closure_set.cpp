@@ -248,7 +248,7 @@ const std::vector<BasicTableSpec<ClosureSet>>& closure_set_spec() {
              number("onset_width", 1e-4, 1,
                     "w, slope units: the flux rises from 0 at repose over an excess of 2 w (a C2 ramp), then "
                     "as K (excess - w).",
-                    SET(avalanche_width))}),
+                    SET(avalanche_onset_width))}),
       table("bed_friction",
             "The bank's share of the friction in the channel over it (docs/design.md section 2.2.1).",
             {choice("partition", {"einstein", "mean"},

@@ -121,7 +121,7 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
   diffusivity_coefficient_ = set.suspension_diffusivity;
   particle_reynolds_06_ = std::pow(std::sqrt(R_ * g_ * d_) * d_ / nu_, 0.6);
   avalanche_K_ = set.avalanche_K;
-  avalanche_width_ = set.avalanche_width;
+  avalanche_onset_width_ = set.avalanche_onset_width;
   availability_height_ = set.availability_diameters * d_;
   einstein_partition_ = set.einstein_partition;
   // The inlet's lowest opening and the inflow through it: a vertical well's full height, or the
@@ -317,7 +317,7 @@ double SlotModel::face_flux(double Q, std::span<const double> y, int i, LocalTra
     // Avalanche where the face is steeper than repose: downhill flux, from the uphill cell; none
     // at or below repose (a face at rest stays at rest).
     const double s_abs = std::sqrt(slope * slope + kSlopeRegularisation);
-    const double excess = cl::avalanche_ramp(s_abs - tan_phi_, avalanche_width_);
+    const double excess = cl::avalanche_ramp(s_abs - tan_phi_, avalanche_onset_width_);
     q_aval = -avalanche_K_ * (slope / s_abs) * excess * availability(slope > 0 ? h_next : h);
   }
   return lt.q_salt + lt.q_creep + q_aval;

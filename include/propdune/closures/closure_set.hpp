@@ -112,7 +112,7 @@ struct ClosureSet {
   // avalanche: downhill flux K_a avalanche_ramp(|S| - tan phi_r, w) where the slope S exceeds
   // repose (none at or below it); a face fed at a flux q stands about w + q / K_a (in slope) above.
   double avalanche_K; // m^2/s
-  double avalanche_width; // slope units
+  double avalanche_onset_width; // slope units
 
   // the bank's share of the friction (closures/bed_shear.hpp): k_b = d (grain + mobile theta_b)
   bool einstein_partition;      // false: the smooth duct's mean wall shear for the bank too

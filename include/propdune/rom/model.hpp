@@ -158,7 +158,8 @@ public:
   double wall_factor() const { return f_w_; }
   double critical_shields_flat() const { return theta_c0_; }
   double repose_angle() const { return phi_r_; }      // rad
-  double avalanche_onset_width() const { return avalanche_width_; } // w of closures::avalanche_ramp, slope units
+  double avalanche_onset_width() const { return avalanche_onset_width_; } // closures::avalanche_ramp's w, slope
+
   double creep_coefficient() const { return creep_coefficient_; } // q = coef u*^4, s^3/m^2
   double availability(double h) const;
   double availability_height() const { return availability_height_; } // m, the mobile-layer scale of a(h)
@@ -203,7 +204,7 @@ private:
   closures::SuspensionProfile suspension_profile_; // the cloud model, or well mixed (rouse | uniform)
   double diffusivity_coefficient_; // eps = coefficient x turbulent share x u*_b x R_h
   double avalanche_K_;          // m^2/s, avalanche flux coefficient K_a
-  double avalanche_width_;      // width of the avalanche onset's ramp, slope units (closures::avalanche_ramp)
+  double avalanche_onset_width_; // slope units, the width w of closures::avalanche_ramp
   double availability_height_;  // m, mobile-layer scale h_a of the availability a(h)
   bool einstein_partition_;     // the bank's own share of the friction (else the duct's mean shear)
   closures::ChannelWalls walls_; // the channel's walls (the partition takes the gap per call)

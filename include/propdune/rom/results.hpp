@@ -22,7 +22,8 @@ nlohmann::json closure_set_json(const closures::ClosureSet& s);
 std::vector<std::string> range_warnings(const closures::ClosureSet& s, const Case& c, const EquilibriumEstimate& e);
 /// What the run's own answer says about its limits: a bank face that stands more than 5 deg above the
 /// avalanche onset's top, atan(tan phi_r + 2 w), at the end (the avalanche relaxation does not keep up
-/// with what settles on a face that tall; docs/design.md 2.3.5 and 2.3.9). Printed by `simulate` and in its JSON "warnings".
+/// with what settles on a face that tall; docs/design.md 2.3.5 and 2.3.9). Printed by `simulate` and
+/// in its JSON "warnings".
 std::vector<std::string> run_warnings(const SlotModel& m, const SimulationResult& r);
 nlohmann::json model_constants_json(const SlotModel& m);
 nlohmann::json equilibrium_json(const EquilibriumEstimate& e);
