@@ -377,12 +377,15 @@ TEST_CASE("perforations: one [[perforation]] table is the [slot] perforation, an
                                           {"[fluid]", "[[perforation]]\nheight = \"25 mm\"\n\n[fluid]"},
                                           {"duration = \"2 s\"", "duration = \"0.5 s\""}}));
   CHECK(r_table.res.snapshots.back().h == r_slot.res.snapshots.back().h);
-  // And the one jet is Rajaratnam's plane jet of the design (docs/design.md 2.2): at the bank of a
-  // 20 mm bank, 10 mm from the inlet, U = U_channel + softplus(u_j - U_channel, 0.05 U_channel) fill^2.
+  // And the one jet is Rajaratnam's plane jet of the design (docs/design.md 2.2) under the faces'
+  // friction: at the bank of a 20 mm bank, 10 mm from the inlet,
+  // U = U_channel + softplus(u_j - U_channel, 0.05 U_channel) fill^2, u_m with e^(-x f / 8W).
   {
     const double Qr = one.schedule[0].rate, hb = 0.02, xr = 0.01, W = one.slot.aperture, s = 6e-3;
-    const double gap = one.slot.height - hb, Uc = Qr / (W * gap);
-    const double um = Qr / (s * std::min(s, W)) * std::min(1.0, 2.47 * std::sqrt(s / xr));
+    const double gap = one.slot.height - hb, Uc = Qr / (W * gap), U_exit = Qr / (s * std::min(s, W));
+    const double f_exit = closures::darcy_friction_slot(U_exit * 2 * W / one.fluid.kinematic_viscosity(),
+                                                        one.slot.wall_roughness / (2 * W));
+    const double um = U_exit * std::min(1.0, 2.47 * std::sqrt(s / xr)) * std::exp(-xr * f_exit / (8 * W));
     const double b = 0.1 * xr + 0.5 * s, dz = (0.025 - hb) / b;
     const double uj = um * std::exp(-std::log(2.0) * dz * dz), fill = std::max(0.0, 1.0 - 2.0 * b / gap);
     const double expected = Uc + closures::softplus(uj - Uc, 0.05 * Uc) * fill * fill;
@@ -639,6 +642,37 @@ TEST_CASE("inlet: the inflow clears a velocity inlet of the bank, whose build fa
     const auto r125 = run(load_case(kPaper, {{"cells = 250", "cells = 125"}}), cleared);
     CHECK(r125.res.snapshots.back().h[0] == Approx(hc[0]).epsilon(0.05));
   }
+}
+
+TEST_CASE("perforation jet: the fracture faces' friction takes its momentum", "[rom][horizontal][jet]") {
+  // Laminar limit: Darcy's f = 96 / Re on D_h = 2W, so l_f = 8 W / f = U_j W^2 / (6 nu).
+  const double W = 6e-3, nu = 1e-6;
+  for (double U_j : {0.005, 0.01, 0.02}) { // Re = 60 .. 240
+    CAPTURE(U_j);
+    CHECK(rom::jet_friction_length(U_j, W, nu, 0.0) == Approx(U_j * W * W / (6 * nu)).epsilon(1e-9));
+  }
+  // Turbulent, smooth faces: f falls as Re^-1/4 (Blasius, Re 3e4) or slower (the log law, Re 1e6), so
+  // l_f = 8 W / f grows at most as U_j^1/4: 32 times the velocity, at most 2.38 times the length (32
+  // times in laminar flow), and as W^5/4 near Blasius.
+  const double l_slow = rom::jet_friction_length(2.5, W, nu, 0.0), l_fast = rom::jet_friction_length(80.0, W, nu, 0.0);
+  CHECK(l_fast / l_slow > 1.5);
+  CHECK(l_fast / l_slow < std::pow(32.0, 0.25));
+  CHECK(rom::jet_friction_length(2.5, 2 * W, nu, 0.0) / l_slow == Approx(std::pow(2.0, 1.25)).epsilon(0.15));
+  // A field wing's jet (3 m3/min through one 10 cm x 6 mm perforation, 83 m/s) is the channel flow
+  // ten friction lengths on (about 13 m). A free plane jet would still be 18 m/s there, eleven times
+  // the channel's 0.83 m/s over a bank at the perforation's height.
+  const Case f = load_case("examples/field-design.toml",
+                           {{"well = \"vertical\"",
+                             "well = \"horizontal\"\nperforation_size = \"10 cm\"\nperforation_height = \"10 m\""}});
+  const rom::SlotModel m(f, closures::load_closure_set("default"));
+  const double Q = f.schedule[1].rate, h = 10.0, gap = f.slot.height - h;
+  const double U_c = Q / (f.slot.aperture * gap), U_j = Q / (0.1 * f.slot.aperture);
+  const double l_f = rom::jet_friction_length(U_j, f.slot.aperture, f.fluid.kinematic_viscosity(), f.slot.wall_roughness);
+  INFO("friction length " << l_f << " m");
+  CHECK(l_f > 0.5);
+  CHECK(l_f < 3.0);
+  CHECK(m.local(h, 0.0, Q, 0.1 * l_f).U > 5 * U_c); // near the hole the jet scours
+  CHECK(m.local(h, 0.0, Q, 10 * l_f).U == Approx(U_c).epsilon(1e-3));
 }
 
 TEST_CASE("perforation stream: the grains' flight from a perforation and their landing on the bank", "[rom][stream]") {

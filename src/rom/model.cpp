@@ -26,16 +26,16 @@ constexpr double kJetMinDistance = 1e-9; // m: x floored so that sqrt(b0 / x) is
 constexpr double kJetExcessWidth = 0.05; // width of the smooth max of jet and channel velocity, x U
 
 /// A perforation's plane jet (exit velocity U_j, side b0, centre height z_c) at distance x and height
-/// z: its velocity u_m exp(-ln2 ((z - z_c) / b)^2), u_m = U_j min(1, 2.47 sqrt(b0 / x)), b = 0.1 x + b0/2,
-/// and the fade (1 - 2b/gap)^2 of its excess over the channel flow as it fills the open channel gap
-/// (0 once 2b reaches it). The bank's scour (SlotModel::local) and the grains' flight (stream_heights)
-/// both ride this jet.
+/// z: its velocity u_m exp(-ln2 ((z - z_c) / b)^2), u_m = U_j min(1, 2.47 sqrt(b0 / x)) e^(-x / l_f),
+/// b = 0.1 x + b0/2, l_f the faces' friction length (jet_friction_length), and the fade (1 - 2b/gap)^2
+/// of its excess over the channel flow as it fills the open channel gap (0 once 2b reaches it). The
+/// bank's scour (SlotModel::local) and the grains' flight (stream_heights) both ride this jet.
 struct JetSample {
   double velocity, fade;
 };
-JetSample plane_jet(double U_j, double b0, double z_c, double x, double z, double gap) {
+JetSample plane_jet(double U_j, double b0, double z_c, double x, double z, double gap, double friction_length) {
   const double xe = std::max(x, kJetMinDistance);
-  const double um = U_j * std::min(1.0, kJetDecay * std::sqrt(b0 / xe));
+  const double um = U_j * std::min(1.0, kJetDecay * std::sqrt(b0 / xe)) * std::exp(-xe / friction_length);
   const double b = kJetSpread * xe + 0.5 * b0, dz = (z - z_c) / b;
   const double fill = std::max(0.0, 1.0 - 2.0 * b / gap);
   return {um * std::exp(-std::numbers::ln2 * dz * dz), fill * fill};
@@ -53,12 +53,22 @@ constexpr RootTolerances kConcentrationTolerance{1e-18, 4 * std::numeric_limits<
 
 } // namespace
 
+double jet_friction_length(double U_j, double aperture, double nu, double wall_roughness) {
+  // Two faces W apart each take tau = (f/8) rho u^2 (f Darcy's, f/4 Fanning's) of the jet's
+  // momentum flux per unit aperture J = int rho u^2 dz: dJ/dx = -(f / 4W) J. The centreline excess
+  // goes as sqrt(J): e^(-x f / 8W). f is the slot law's at the exit (D_h = 2W), held along the jet.
+  const double Dh = 2.0 * aperture;
+  const double f = cl::darcy_friction_slot(std::max(U_j * Dh / nu, kMinReynolds), wall_roughness / Dh);
+  return 8.0 * aperture / f;
+}
+
 std::vector<double> stream_heights(double z0, const JetKinematics& jet, double w_s, double tau_p,
                                    std::span<const double> xs) {
   if (!(w_s > 0 && tau_p > 0 && std::isfinite(w_s) && std::isfinite(tau_p)))
     return std::vector<double>(xs.size(), z0);
   auto fluid = [&](double x, double z) {
-    const JetSample js = plane_jet(jet.exit_velocity, jet.size, jet.height, x, z, jet.channel);
+    const JetSample js =
+        plane_jet(jet.exit_velocity, jet.size, jet.height, x, z, jet.channel, jet.friction_length);
     return jet.floor_velocity + std::max(js.velocity - jet.floor_velocity, 0.0) * js.fade;
   };
   // State (x, z, u, w); the grain relaxes to the fluid's u and to the settling -w_s at the rate 1 / tau_p.
@@ -168,7 +178,9 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
         lines.resize(jets_.size() * static_cast<std::size_t>(N_ * kStreamLines));
         for (std::size_t j = 0; j < jets_.size(); ++j) {
           const Jet& jt = jets_[j];
-          const JetKinematics kin{jt.height, jt.size, jt.share * Q / jt.area, Q / (W_ * H_), H_};
+          const double U_j = jt.share * Q / jt.area;
+          const double friction = jet_friction_length(U_j, W_, nu_, ks_);
+          const JetKinematics kin{jt.height, jt.size, U_j, Q / (W_ * H_), H_, friction};
           for (int r = 0; r < kStreamLines; ++r) {
             const double z0 = jt.height + jt.size * (static_cast<double>(r) / (kStreamLines - 1) - 0.5);
             const std::vector<double> z = stream_heights(z0, kin, w_s_, tau_p, xs);
@@ -228,12 +240,19 @@ LocalTransport SlotModel::local(double h, double slope, double Q, double x) cons
     // u_m = U_j min(1, 2.47 sqrt(b0/x)), Gaussian profile of half-width b = 0.1 x + b0/2, taken
     // at the bank surface. Only a jet's excess over the channel velocity scours (smooth max, width
     // 5 % of U), and that excess fades as the jet fills the open channel: by (1 - 2b/gap)^2, 0
-    // once 2b reaches the gap, beyond which the jet is the channel flow. Several perforations'
-    // excesses add in their squares (momentum flux), Reichardt's superposition of parallel jets
-    // (Reichardt 1942, VDI-Forschungsheft 414); one jet is itself.
+    // once 2b reaches the gap, beyond which the jet is the channel flow. The faces' friction takes
+    // its momentum: e^(-x / l_f) on u_m (jet_friction_length, as a shallow jet's bed friction, Dracos,
+    // Giger & Jirka 1992). Several perforations' excesses add in their squares (momentum flux),
+    // Reichardt's superposition of parallel jets (Reichardt 1942, VDI-Forschungsheft 414); one jet is
+    // itself.
     double excess2 = 0;
     for (const Jet& j : jets_) {
-      const JetSample js = plane_jet(j.share * Q / j.area, j.size, j.height, x, std::max(h, 0.0), gap);
+      const double U_j = j.share * Q / j.area;
+      if (j.friction_rate != Q) { // the faces' friction length at this rate (one per stage: kept)
+        j.friction_rate = Q;
+        j.friction_length = jet_friction_length(U_j, W_, nu_, ks_);
+      }
+      const JetSample js = plane_jet(U_j, j.size, j.height, x, std::max(h, 0.0), gap, j.friction_length);
       const double e = cl::softplus(js.velocity - U, kJetExcessWidth * U) * js.fade;
       excess2 += e * e;
     }

@@ -32,6 +32,7 @@
 // is a linear invariant of the ODE that BDF preserves to round-off (the mass-balance check).
 #include <bit>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
 #include <vector>
@@ -55,20 +56,31 @@ struct LocalTransport {
   double mixing;   // m^2/s, vertical grain diffusivity eps of the flow over the bank (0: laminar)
 };
 
+/// The length (m) over which the two fracture faces' friction takes a perforation jet's centreline
+/// excess velocity down by e: 8 W / f, f the slot law's Darcy factor (closures::darcy_friction_slot)
+/// at the exit velocity U_j (m/s) on the hydraulic diameter 2W, for aperture W (m), kinematic
+/// viscosity nu (m^2/s) and face roughness k_s (m). The jet's momentum flux decays as e^(-x f / 4W),
+/// as a shallow jet's under its bed friction (Dracos, Giger & Jirka 1992, J. Fluid Mech. 241, 587);
+/// f is held at its exit value. About 2 m for the seed's slot, 1.3 m for a field wing's 83 m/s jet
+/// in 6 mm (docs/design.md 2.2).
+double jet_friction_length(double U_j, double aperture, double nu, double wall_roughness);
+
 /// A perforation's plane jet as it carries grains: centre height and side (m), exit velocity (m/s),
-/// the channel velocity it stands on (m/s: the empty slot's mean Q / (W H), state-independent), and
-/// the open channel it fills (m: the slot's height H).
+/// the channel velocity it stands on (m/s: the empty slot's mean Q / (W H), state-independent), the
+/// open channel it fills (m: the slot's height H), and the faces' friction length (m,
+/// jet_friction_length; infinite: a free jet).
 struct JetKinematics {
   double height, size, exit_velocity, floor_velocity, channel;
+  double friction_length = std::numeric_limits<double>::infinity();
 };
 /// Heights z(x) (m) at the points xs (ascending) of a grain released at z0 from a perforation (x = 0)
 /// with the jet's exit velocity and no vertical velocity (as the seed's particle factory injects
 /// them), whose velocity relaxes at the rate 1 / tau_p (linear drag) to the fluid's horizontal
 /// velocity at its height and to the settling velocity -w_s. The fluid is the channel velocity plus
 /// the excess of the plane jet of the bank's scour (Rajaratnam 1976: centreline U_j min(1, 2.47
-/// sqrt(b0/x)), Gaussian half-width b = 0.1 x + b0/2), faded by (1 - 2b/channel)^2 as the jet fills the
-/// channel, as in SlotModel::local() (docs/design.md 2.3.10). Heun's method in time. Once the grain
-/// is below the floor (z < 0) it has landed on any bank: the rest of xs gets that z. Non-finite or
+/// sqrt(b0/x)) e^(-x / friction_length), Gaussian half-width b = 0.1 x + b0/2), faded by
+/// (1 - 2b/channel)^2 as the jet fills the channel, as in SlotModel::local() (docs/design.md 2.3.10).
+/// Heun's method in time. Once the grain is below the floor (z < 0) it has landed on any bank: the rest of xs gets that z. Non-finite or
 /// non-positive w_s or tau_p: every point gets z0 (the grain never falls).
 std::vector<double> stream_heights(double z0, const JetKinematics& jet, double w_s, double tau_p,
                                    std::span<const double> xs);
@@ -221,6 +233,9 @@ private:
     double size;              // m, side (the jet's slot width b0)
     double share;             // of the rate
     double area;              // m^2; the exit velocity is share Q / area
+    // The faces' friction length at the rate last asked (jet_friction_length: a pure function of
+    // the rate, kept because a stage asks for one rate many times).
+    mutable double friction_rate = -1.0, friction_length = 0.0;
   };
   std::vector<Jet> jets_;
   // The inlet (docs/design.md section 2.3.9): a bank piled against a velocity inlet above its lowest
