@@ -100,7 +100,10 @@ int cmd_compare(const SlotOptions& o) {
   const auto r = compare::run_comparison(c, folders, opt);
   for (const auto& w : r.cfd_dem.warnings) fmt::print(stderr, "warning: {}\n", printable(w));
   if (!r.members.empty()) fmt::print("seed {}: ", r.seeds.front());
-  print_slot_result(r.cfd_dem);
+  if (r.cfd_dem_reused)
+    fmt::print("{}the finished run in cfd-dem/ (read back, not rerun)\n", r.members.empty() ? "CFD-DEM: " : "");
+  else
+    print_slot_result(r.cfd_dem);
   for (std::size_t k = 0; k < r.members.size(); ++k) {
     for (const auto& w : r.members[k].warnings) fmt::print(stderr, "warning: seed {}: {}\n", r.seeds[k + 1], printable(w));
     if (r.member_reused[k]) {

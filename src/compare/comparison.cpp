@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -104,12 +105,43 @@ Case ensemble_member(const Case& c, long seed) {
 
 /// The largest slot_summary.json a finished member may have (a long run's samples: a few MB).
 constexpr std::size_t kMaxSummaryBytes = 256u << 20;
+/// The largest bed_profiles.csv read back (a 0.5 m slot's 2 s at 0.05 s intervals: about 1 MB).
+constexpr std::size_t kMaxProfilesBytes = 256u << 20;
+
+/// bed_profiles.csv (t_s,x_m,h_m; the bins of each time in the same order) into r's x,
+/// profile_times and profiles; false where it does not parse or does not hold one profile per
+/// sample at the samples' times (to the file's 6 digits).
+bool read_profiles(const std::filesystem::path& file, cfd::SlotRunResult& r) {
+  std::istringstream in(io::read_regular_file(file, kMaxProfilesBytes, "bed profiles"));
+  std::string line;
+  if (!std::getline(in, line) || line != "t_s,x_m,h_m") return false;
+  while (std::getline(in, line)) {
+    double t = 0, x = 0, h = 0;
+    char c1 = 0, c2 = 0;
+    std::istringstream row(line);
+    if (!(row >> t >> c1 >> x >> c2 >> h) || c1 != ',' || c2 != ',' || !std::isfinite(t + x + h)) return false;
+    if (r.profile_times.empty() || t != r.profile_times.back()) {
+      r.profile_times.push_back(t);
+      r.profiles.emplace_back();
+    }
+    if (r.profiles.size() == 1) r.x.push_back(x);
+    r.profiles.back().push_back(h);
+  }
+  if (r.profiles.size() != r.samples.size()) return false;
+  for (std::size_t k = 0; k < r.profiles.size(); ++k)
+    if (r.profiles[k].size() != r.x.size() ||
+        std::abs(r.profile_times[k] - r.samples[k].t) > 1e-5 * std::max(std::abs(r.samples[k].t), 1e-9))
+      return false;
+  return true;
+}
 
 /// A finished run of `member` in `dir` (its slot_summary.json, the run's commit marker, written for
 /// the same resolved inputs), read back as far as the comparison needs it: the samples' times and
-/// dune metrics (its wall time is not: 0, so cfd_dem_ensemble_wall_seconds counts only the runs of
-/// this call). None when there is none, or it is unreadable or of other inputs.
-std::optional<cfd::SlotRunResult> finished_run(const std::filesystem::path& dir, const Case& member) {
+/// dune metrics, the run's wall time and warnings, and with `profiles` its bank profiles (the
+/// comparison's plot takes the first run's). None when there is none, or it is unreadable or of
+/// other inputs: the run is then made again.
+std::optional<cfd::SlotRunResult> finished_run(const std::filesystem::path& dir, const Case& member,
+                                               bool profiles) {
   const auto file = dir / "slot_summary.json";
   std::error_code ec;
   if (!std::filesystem::is_regular_file(std::filesystem::symlink_status(file, ec))) return std::nullopt;
@@ -124,6 +156,9 @@ std::optional<cfd::SlotRunResult> finished_run(const std::filesystem::path& dir,
       r.samples.push_back(s);
     }
     if (r.samples.empty()) return std::nullopt;
+    r.wall_seconds = j.at("performance").at("wall_seconds").get<double>();
+    r.warnings = j.at("numerics").at("warnings").get<std::vector<std::string>>();
+    if (profiles && !read_profiles(dir / "bed_profiles.csv", r)) return std::nullopt;
     return r;
   } catch (const std::exception&) { // unreadable, malformed or of another layout: run it again
     return std::nullopt;
@@ -246,12 +281,16 @@ ComparisonResult run_comparison(const Case& c, ComparisonFolders& folders, const
   so.out_dir = folders.cfd_dem.path();
   so.resume = opt.resume;
   so.progress = opt.progress;
-  res.cfd_dem = cfd::run_slot(c, so);
+  // A run that finished before the comparison was killed is read, not rerun (a finished run keeps
+  // no checkpoint, so run_slot would start it over).
+  auto first = opt.resume ? finished_run(so.out_dir, c, true) : std::nullopt;
+  res.cfd_dem_reused = first.has_value();
+  res.cfd_dem = first ? std::move(*first) : cfd::run_slot(c, so);
   for (std::size_t k = 1; k < res.seeds.size(); ++k) {
     const Case member = ensemble_member(c, res.seeds[k]);
     so.out_dir = folders.members[k - 1]->path();
-    if (opt.resume) // a member that finished before the comparison was killed is read, not rerun
-      if (auto done = finished_run(so.out_dir, member)) {
+    if (opt.resume)
+      if (auto done = finished_run(so.out_dir, member, false)) {
         res.members.push_back(std::move(*done));
         res.member_reused.push_back(true);
         continue;

@@ -227,14 +227,24 @@ print("\n".join(bad[:10]) if bad else f"ok: {len(j['metrics'])} rows, {differ} d
 sys.exit(1 if bad else 0)
 PY
 ) || fail "compare --seeds: $seeds_check"
-# --resume on the finished ensemble: the first run runs again (no checkpoint), the second is read
-# back from its summary; the rows come out the same.
+# --resume on the finished ensemble: both runs are read back from their summaries (the first with
+# its bank profiles, for the plot), none reruns; the rows and the plot's data come out the same.
 cp "$tmp/cmp-seeds/compare.csv" "$tmp/seeds-first.csv"
+cp "$tmp/cmp-seeds/compare_profiles.dat" "$tmp/seeds-first.dat"
 out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp-seeds" --quiet --seeds 2 --resume 2>&1) ||
   fail "compare --seeds 2 --resume exited $?: $out"
+grep -q "seed 1: the finished run in cfd-dem/ (read back, not rerun)" <<<"$out" ||
+  fail "compare --seeds --resume reran the finished first run: $out"
 grep -q "seed 2: the finished run in cfd-dem-seed-2/ (read back, not rerun)" <<<"$out" ||
   fail "compare --seeds --resume reran the finished member: $out"
 cmp -s "$tmp/cmp-seeds/compare.csv" "$tmp/seeds-first.csv" || fail "compare --seeds --resume changed the rows"
+cmp -s "$tmp/cmp-seeds/compare_profiles.dat" "$tmp/seeds-first.dat" || fail "compare --seeds --resume changed the profiles"
+# A first run whose bank profiles are damaged is made again, not read with a hole in its plot.
+sed -i '3d' "$tmp/cmp-seeds/cfd-dem/bed_profiles.csv"
+out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp-seeds" --quiet --seeds 2 --resume 2>&1) ||
+  fail "compare --seeds 2 --resume (damaged profiles) exited $?: $out"
+grep -q "seed 1: the finished run in cfd-dem/" <<<"$out" && fail "compare --resume read a damaged bed_profiles.csv: $out"
+cmp -s "$tmp/cmp-seeds/compare.csv" "$tmp/seeds-first.csv" || fail "compare --resume's rerun changed the rows"
 # A smaller ensemble in the same folder removes the former member's folder (not of this set).
 "$bin" compare "$tmp/short.toml" --out "$tmp/cmp-seeds" --quiet > /dev/null 2>&1 || fail "compare (one run) exited $?"
 [[ -e "$tmp/cmp-seeds/cfd-dem-seed-2" ]] && fail "a one-run comparison kept the former ensemble's cfd-dem-seed-2/"

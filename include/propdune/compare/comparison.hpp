@@ -26,10 +26,10 @@
 // their number, and the differences are the ROM's from that mean. The first run (the case's own
 // seed) is in cfd-dem/, the others in cfd-dem-seed-<s>/ (a former ensemble's folders beyond these
 // are removed); the overlay plot shows the first run's profiles. Each member's summary names its
-// seed (resolved inputs: dem.seed, derived). With --resume the first run continues from its
-// checkpoint (or runs again), a killed member from its own, and a member that had finished (its
-// slot_summary.json, for the same resolved inputs) is read back, not rerun (its samples' metrics
-// only: ComparisonResult::member_reused).
+// seed (resolved inputs: dem.seed, derived). With --resume a killed run continues from its
+// checkpoint, and a run that had finished (its slot_summary.json, for the same resolved inputs) is
+// read back, not rerun: its samples' metrics, wall time and warnings, and for the first run its bank
+// profiles from bed_profiles.csv (ComparisonResult::cfd_dem_reused, member_reused).
 //
 // Files (write_comparison), in the --out folder: compare.csv (the metric rows),
 // compare_profiles.dat and compare.gp (both models' bank profiles at up to five common times,
@@ -122,6 +122,7 @@ struct ComparisonResult {
   std::vector<CommonTime> common;   // in time order; empty when the runs share no output time
   std::vector<RomBeside> beside;    // one per ComparisonOptions::also_closures, in that order
   std::vector<cfd::SlotRunResult> members; // the ensemble's further runs (seeds[1], ...), file header
+  bool cfd_dem_reused = false;      // cfd_dem read back from its finished folder (--resume)
   std::vector<bool> member_reused;  // per member: read back from its finished folder (--resume)
   std::vector<long> seeds;          // [dem] seed of cfd_dem, then of each member
 
