@@ -651,28 +651,70 @@ TEST_CASE("perforation jet: the fracture faces' friction takes its momentum", "[
     CAPTURE(U_j);
     CHECK(rom::jet_friction_length(U_j, W, nu, 0.0) == Approx(U_j * W * W / (6 * nu)).epsilon(1e-9));
   }
-  // Turbulent, smooth faces: f falls as Re^-1/4 (Blasius, Re 3e4) or slower (the log law, Re 1e6), so
-  // l_f = 8 W / f grows at most as U_j^1/4: 32 times the velocity, at most 2.38 times the length (32
-  // times in laminar flow), and as W^5/4 near Blasius.
-  const double l_slow = rom::jet_friction_length(2.5, W, nu, 0.0), l_fast = rom::jet_friction_length(80.0, W, nu, 0.0);
-  CHECK(l_fast / l_slow > 1.5);
-  CHECK(l_fast / l_slow < std::pow(32.0, 0.25));
-  CHECK(rom::jet_friction_length(2.5, 2 * W, nu, 0.0) / l_slow == Approx(std::pow(2.0, 1.25)).epsilon(0.15));
+  // Turbulent, rough faces: f from Colebrook's law (an independent form of the slot law's turbulent
+  // branch, within a few per cent of Churchill's), 1/sqrt(f) = -2 log10(k/3.7 D_h + 2.51/(Re sqrt f)).
+  auto colebrook_length = [&](double U_j, double ks) {
+    const double Dh = 2 * W, Re = U_j * Dh / nu;
+    double f = 0.02;
+    for (int it = 0; it < 50; ++it) f = std::pow(-2 * std::log10(ks / (3.7 * Dh) + 2.51 / (Re * std::sqrt(f))), -2);
+    return 8 * W / f;
+  };
+  for (double U_j : {2.5, 20.0, 83.3}) { // Re 3e4 .. 1e6
+    CAPTURE(U_j);
+    CHECK(rom::jet_friction_length(U_j, W, nu, 1e-4) == Approx(colebrook_length(U_j, 1e-4)).epsilon(0.05));
+  }
   // A field wing's jet (3 m3/min through one 10 cm x 6 mm perforation, 83 m/s) is the channel flow
-  // ten friction lengths on (about 13 m). A free plane jet would still be 18 m/s there, eleven times
-  // the channel's 0.83 m/s over a bank at the perforation's height.
+  // ten friction lengths on (about 13 m). A free plane jet would still be 9.65 m/s there, eleven
+  // times the channel's 0.83 m/s over a bank at the perforation's height.
   const Case f = load_case("examples/field-design.toml",
                            {{"well = \"vertical\"",
                              "well = \"horizontal\"\nperforation_size = \"10 cm\"\nperforation_height = \"10 m\""}});
   const rom::SlotModel m(f, closures::load_closure_set("default"));
   const double Q = f.schedule[1].rate, h = 10.0, gap = f.slot.height - h;
   const double U_c = Q / (f.slot.aperture * gap), U_j = Q / (0.1 * f.slot.aperture);
-  const double l_f = rom::jet_friction_length(U_j, f.slot.aperture, f.fluid.kinematic_viscosity(), f.slot.wall_roughness);
+  const double l_f = colebrook_length(U_j, f.slot.wall_roughness);
   INFO("friction length " << l_f << " m");
-  CHECK(l_f > 0.5);
-  CHECK(l_f < 3.0);
   CHECK(m.local(h, 0.0, Q, 0.1 * l_f).U > 5 * U_c); // near the hole the jet scours
   CHECK(m.local(h, 0.0, Q, 10 * l_f).U == Approx(U_c).epsilon(1e-3));
+  // The grains' flight rides the same jet: with the stream entry the wing's grains leave the jet
+  // within a few metres and land about where the channel flow carries a grain falling from the
+  // perforation, x = U_channel z / w_s (the empty slot's U; the lines' +-5 cm and the relaxation
+  // aside). A free jet (no face friction) would fly them all past the 150 m wing.
+  auto stream_set = closures::load_closure_set("default");
+  stream_set.perforation_stream = true;
+  const Case one_stage = io::read_case_string(R"(
+[case]
+name = "field-wing-stream"
+[slot]
+length = "150 m"
+height = "20 m"
+aperture = "6 mm"
+wall_roughness = "0.1 mm"
+well = "horizontal"
+perforation_size = "10 cm"
+perforation_height = "10 m"
+[fluid]
+density = "1000 kg/m3"
+viscosity = "1 cP"
+[proppant]
+density = "2.65 g/cm3"
+mesh = "40/70"
+[[schedule]]
+name = "slurry"
+duration = "2 min"
+rate = "3 m3/min"
+concentration = "1 ppa"
+[numerics]
+cells = 150
+)", "field-wing-stream");
+  const auto r = run(one_stage, stream_set);
+  const rom::SlotModel ms(one_stage, stream_set);
+  const double x_land = Q / (f.slot.aperture * f.slot.height) * 10.0 / ms.settling_velocity();
+  CHECK(r.res.balance.flowed_out < 0.05 * r.res.balance.injected);
+  const auto& hs = r.res.snapshots.back().h;
+  const double x_peak = r.res.x[static_cast<std::size_t>(std::max_element(hs.begin(), hs.end()) - hs.begin())];
+  INFO("landing: peak of the bank at " << x_peak << " m, U z / w_s = " << x_land << " m");
+  CHECK(x_peak == Approx(x_land).epsilon(0.15));
 }
 
 TEST_CASE("perforation stream: the grains' flight from a perforation and their landing on the bank", "[rom][stream]") {

@@ -107,7 +107,7 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
       R_(c.proppant.density / c.fluid.density - 1.0), g_(c.numerics.gravity),
       phi_b_(c.proppant.packing_fraction) {
   // A horizontal well's perforations (a vertical well has none: its inlet is the full height).
-  for (const Perforation& p : c.slot.perforations) jets_.push_back({p.height, p.size, p.share, p.area(W_)});
+  for (const Perforation& p : c.slot.perforations) jets_.push_back({p.height, p.size, p.share, p.area(W_), {}});
   // Settling: terminal velocity from the drag curve (not Stokes: Re_p is O(100) for frac sand),
   // wall retardation between the faces, Richardson-Zaki exponent at the terminal Re.
   v_t_ = cl::terminal_velocity(d_, rho_s_, rho_f_, c.fluid.viscosity, g_, set.drag_curve);
@@ -164,6 +164,10 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
     stage_c_.push_back(s.concentration);
     Q_max = std::max(Q_max, s.rate);
   }
+  // Each jet's friction length at each stage's rate (the right-hand side asks for it per cell).
+  for (Jet& j : jets_)
+    for (double Q : stage_Q_)
+      j.stage_friction_length.push_back(jet_friction_length(j.share * Q / j.area, W_, nu_, ks_));
   // The slurry's stream lines from each perforation, per stage (docs/design.md 2.3.10).
   if (!jets_.empty() && set.perforation_stream) {
     // The grains' velocity relaxation time under their weight and drag, with the added mass of a
@@ -179,8 +183,7 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
         for (std::size_t j = 0; j < jets_.size(); ++j) {
           const Jet& jt = jets_[j];
           const double U_j = jt.share * Q / jt.area;
-          const double friction = jet_friction_length(U_j, W_, nu_, ks_);
-          const JetKinematics kin{jt.height, jt.size, U_j, Q / (W_ * H_), H_, friction};
+          const JetKinematics kin{jt.height, jt.size, U_j, Q / (W_ * H_), H_, jt.stage_friction_length[k]};
           for (int r = 0; r < kStreamLines; ++r) {
             const double z0 = jt.height + jt.size * (static_cast<double>(r) / (kStreamLines - 1) - 0.5);
             const std::vector<double> z = stream_heights(z0, kin, w_s_, tau_p, xs);
@@ -229,6 +232,12 @@ double SlotModel::availability(double h) const {
   return s * s / (1.0 + s * s);
 }
 
+double SlotModel::jet_friction(const Jet& j, double Q) const {
+  for (std::size_t k = 0; k < stage_Q_.size(); ++k)
+    if (stage_Q_[k] == Q) return j.stage_friction_length[k];
+  return jet_friction_length(j.share * Q / j.area, W_, nu_, ks_);
+}
+
 double SlotModel::gap(double h) const { return std::max(H_ - std::max(h, 0.0), kMinGapDiameters * d_); }
 
 LocalTransport SlotModel::local(double h, double slope, double Q, double x) const {
@@ -248,11 +257,7 @@ LocalTransport SlotModel::local(double h, double slope, double Q, double x) cons
     double excess2 = 0;
     for (const Jet& j : jets_) {
       const double U_j = j.share * Q / j.area;
-      if (j.friction_rate != Q) { // the faces' friction length at this rate (one per stage: kept)
-        j.friction_rate = Q;
-        j.friction_length = jet_friction_length(U_j, W_, nu_, ks_);
-      }
-      const JetSample js = plane_jet(U_j, j.size, j.height, x, std::max(h, 0.0), gap, j.friction_length);
+      const JetSample js = plane_jet(U_j, j.size, j.height, x, std::max(h, 0.0), gap, jet_friction(j, Q));
       const double e = cl::softplus(js.velocity - U, kJetExcessWidth * U) * js.fade;
       excess2 += e * e;
     }

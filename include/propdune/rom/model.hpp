@@ -57,12 +57,12 @@ struct LocalTransport {
 };
 
 /// The length (m) over which the two fracture faces' friction takes a perforation jet's centreline
-/// excess velocity down by e: 8 W / f, f the slot law's Darcy factor (closures::darcy_friction_slot)
-/// at the exit velocity U_j (m/s) on the hydraulic diameter 2W, for aperture W (m), kinematic
-/// viscosity nu (m^2/s) and face roughness k_s (m). The jet's momentum flux decays as e^(-x f / 4W),
-/// as a shallow jet's under its bed friction (Dracos, Giger & Jirka 1992, J. Fluid Mech. 241, 587);
-/// f is held at its exit value. About 2 m for the seed's slot, 1.3 m for a field wing's 83 m/s jet
-/// in 6 mm (docs/design.md 2.2).
+/// velocity down by e: 8 W / f, f the slot law's Darcy factor (closures::darcy_friction_slot) at the
+/// exit velocity U_j (m/s) on the hydraulic diameter 2W, for aperture W > 0 (m), kinematic viscosity
+/// nu > 0 (m^2/s) and face roughness k_s >= 0 (m). Each face takes (f/8) rho u^2, so the jet's
+/// momentum flux decays as e^(-x f / 4W), as a shallow jet's does under its bed friction (Dracos,
+/// Giger & Jirka 1992, J. Fluid Mech. 241, 587; the derivation is docs/design.md 2.2's); f is held at
+/// its exit value. About 2 m for the seed's slot, 1.3 m for a field wing's 83 m/s jet in 6 mm.
 double jet_friction_length(double U_j, double aperture, double nu, double wall_roughness);
 
 /// A perforation's plane jet as it carries grains: centre height and side (m), exit velocity (m/s),
@@ -80,8 +80,9 @@ struct JetKinematics {
 /// the excess of the plane jet of the bank's scour (Rajaratnam 1976: centreline U_j min(1, 2.47
 /// sqrt(b0/x)) e^(-x / friction_length), Gaussian half-width b = 0.1 x + b0/2), faded by
 /// (1 - 2b/channel)^2 as the jet fills the channel, as in SlotModel::local() (docs/design.md 2.3.10).
-/// Heun's method in time. Once the grain is below the floor (z < 0) it has landed on any bank: the rest of xs gets that z. Non-finite or
-/// non-positive w_s or tau_p: every point gets z0 (the grain never falls).
+/// Heun's method in time. Once the grain is below the floor (z < 0) it has landed on any bank: the
+/// rest of xs gets that z. Non-finite or non-positive w_s or tau_p: every point gets z0 (the grain
+/// never falls).
 std::vector<double> stream_heights(double z0, const JetKinematics& jet, double w_s, double tau_p,
                                    std::span<const double> xs);
 
@@ -233,10 +234,9 @@ private:
     double size;              // m, side (the jet's slot width b0)
     double share;             // of the rate
     double area;              // m^2; the exit velocity is share Q / area
-    // The faces' friction length at the rate last asked (jet_friction_length: a pure function of
-    // the rate, kept because a stage asks for one rate many times).
-    mutable double friction_rate = -1.0, friction_length = 0.0;
+    std::vector<double> stage_friction_length; // m, jet_friction_length at each stage's rate
   };
+  double jet_friction(const Jet& j, double Q) const; // the stage's length at Q, else computed
   std::vector<Jet> jets_;
   // The inlet (docs/design.md section 2.3.9): a bank piled against a velocity inlet above its lowest
   // opening is carried into suspension once the inflow passes faster than the face withstands.
