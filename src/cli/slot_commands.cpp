@@ -129,8 +129,9 @@ int cmd_compare(const SlotOptions& o) {
     print_metrics(b.common.back(), ensemble);
   }
   const std::string plot_msg = compare::write_comparison(out_dir, c, r);
-  fmt::print("\ntime: ROM {:.3g} s, CFD-DEM {:.4g} s: CFD-DEM / ROM = {:.3g}{}\n", r.rom.wall_seconds,
-             r.cfd_dem.wall_seconds, r.time_ratio(), ensemble ? " (one run of the ensemble)" : "");
+  fmt::print("\ntime: ROM {:.3g} s, CFD-DEM {:.4g} s{}: CFD-DEM / ROM = {:.3g}{}\n", r.rom.wall_seconds,
+             r.cfd_dem.wall_seconds, r.cfd_dem_reused ? " (as it ran, read back)" : "", r.time_ratio(),
+             ensemble ? " (one run of the ensemble)" : "");
   fmt::print("wrote {}/compare.csv, compare.json, {}{}rom/, cfd-dem/{}\n", printable(out_dir.path().string()),
              plot_msg.empty() ? "compare.svg, " : "", r.beside.empty() ? "" : "compare_closures.csv, ",
              ensemble ? ", cfd-dem-seed-*/" : "");

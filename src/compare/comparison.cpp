@@ -109,9 +109,12 @@ constexpr std::size_t kMaxSummaryBytes = 256u << 20;
 constexpr std::size_t kMaxProfilesBytes = 256u << 20;
 
 /// bed_profiles.csv (t_s,x_m,h_m; the bins of each time in the same order) into r's x,
-/// profile_times and profiles; false where it does not parse or does not hold one profile per
-/// sample at the samples' times (to the file's 6 digits).
+/// profile_times and profiles; false where it is a link, does not parse, puts a time on other bins
+/// than the first's, or does not hold one profile per sample at the samples' times (to the file's
+/// 6 digits: two samples closer than that merge, and the run is made again).
 bool read_profiles(const std::filesystem::path& file, cfd::SlotRunResult& r) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(std::filesystem::symlink_status(file, ec))) return false; // not a link
   std::istringstream in(io::read_regular_file(file, kMaxProfilesBytes, "bed profiles"));
   std::string line;
   if (!std::getline(in, line) || line != "t_s,x_m,h_m") return false;
@@ -120,11 +123,16 @@ bool read_profiles(const std::filesystem::path& file, cfd::SlotRunResult& r) {
     char c1 = 0, c2 = 0;
     std::istringstream row(line);
     if (!(row >> t >> c1 >> x >> c2 >> h) || c1 != ',' || c2 != ',' || !std::isfinite(t + x + h)) return false;
+    if (!(row >> std::ws).eof()) return false; // nothing after h
     if (r.profile_times.empty() || t != r.profile_times.back()) {
+      if (r.profiles.size() > 1 && r.profiles.back().size() != r.x.size()) return false;
+      if (r.profiles.size() >= r.samples.size()) return false; // more times than samples
       r.profile_times.push_back(t);
       r.profiles.emplace_back();
     }
+    const std::size_t b = r.profiles.back().size();
     if (r.profiles.size() == 1) r.x.push_back(x);
+    else if (b >= r.x.size() || x != r.x[b]) return false; // every time on the first time's bins
     r.profiles.back().push_back(h);
   }
   if (r.profiles.size() != r.samples.size()) return false;

@@ -244,7 +244,19 @@ sed -i '3d' "$tmp/cmp-seeds/cfd-dem/bed_profiles.csv"
 out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp-seeds" --quiet --seeds 2 --resume 2>&1) ||
   fail "compare --seeds 2 --resume (damaged profiles) exited $?: $out"
 grep -q "seed 1: the finished run in cfd-dem/" <<<"$out" && fail "compare --resume read a damaged bed_profiles.csv: $out"
+grep -q "seed 1: t = " <<<"$out" || fail "compare --resume did not rerun the first run with damaged profiles: $out"
+grep -q "seed 2: the finished run in cfd-dem-seed-2/ (read back, not rerun)" <<<"$out" ||
+  fail "compare --resume reran the finished member beside a damaged first run: $out"
 cmp -s "$tmp/cmp-seeds/compare.csv" "$tmp/seeds-first.csv" || fail "compare --resume's rerun changed the rows"
+cmp -s "$tmp/cmp-seeds/compare_profiles.dat" "$tmp/seeds-first.dat" || fail "compare --resume's rerun changed the profiles"
+# One run alone: read back whole, its time marked as read back; a linked bed_profiles.csv is not read.
+out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp" --quiet --resume 2>&1) || fail "compare --resume exited $?: $out"
+grep -q "CFD-DEM: the finished run in cfd-dem/ (read back, not rerun)" <<<"$out" || fail "compare --resume reran a finished run: $out"
+grep -q "(as it ran, read back)" <<<"$out" || fail "compare --resume does not mark the read-back wall time: $out"
+mv "$tmp/cmp/cfd-dem/bed_profiles.csv" "$tmp/profiles-elsewhere.csv"
+ln -s "$tmp/profiles-elsewhere.csv" "$tmp/cmp/cfd-dem/bed_profiles.csv"
+out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp" --quiet --resume 2>&1) || fail "compare --resume (linked profiles) exited $?: $out"
+grep -q "the finished run in cfd-dem/" <<<"$out" && fail "compare --resume read a linked bed_profiles.csv: $out"
 # A smaller ensemble in the same folder removes the former member's folder (not of this set).
 "$bin" compare "$tmp/short.toml" --out "$tmp/cmp-seeds" --quiet > /dev/null 2>&1 || fail "compare (one run) exited $?"
 [[ -e "$tmp/cmp-seeds/cfd-dem-seed-2" ]] && fail "a one-run comparison kept the former ensemble's cfd-dem-seed-2/"
