@@ -125,7 +125,6 @@ bool read_profiles(const std::filesystem::path& file, cfd::SlotRunResult& r) {
     if (!(row >> t >> c1 >> x >> c2 >> h) || c1 != ',' || c2 != ',' || !std::isfinite(t + x + h)) return false;
     if (!(row >> std::ws).eof()) return false; // nothing after h
     if (r.profile_times.empty() || t != r.profile_times.back()) {
-      if (r.profiles.size() > 1 && r.profiles.back().size() != r.x.size()) return false;
       if (r.profiles.size() >= r.samples.size()) return false; // more times than samples
       r.profile_times.push_back(t);
       r.profiles.emplace_back();

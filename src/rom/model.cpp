@@ -54,9 +54,10 @@ constexpr RootTolerances kConcentrationTolerance{1e-18, 4 * std::numeric_limits<
 } // namespace
 
 double jet_friction_length(double U_j, double aperture, double nu, double wall_roughness) {
-  // Two faces W apart each take tau = (f/8) rho u^2 (f Darcy's, f/4 Fanning's) of the jet's
-  // momentum flux per unit aperture J = int rho u^2 dz: dJ/dx = -(f / 4W) J. The centreline excess
-  // goes as sqrt(J): e^(-x f / 8W). f is the slot law's at the exit (D_h = 2W), held along the jet.
+  // Two faces W apart each take tau = (f/8) rho u^2 (f Darcy's, f/4 Fanning's) from the jet, whose
+  // momentum flux per unit aperture J = int rho u^2 dz then falls as dJ/dx = -(f / 4W) J. At a given
+  // spread the centreline velocity goes as sqrt(J): e^(-x f / 8W). f is the slot law's at the exit
+  // (D_h = 2W), held along the jet (docs/design.md 2.2).
   const double Dh = 2.0 * aperture;
   const double f = cl::darcy_friction_slot(std::max(U_j * Dh / nu, kMinReynolds), wall_roughness / Dh);
   return 8.0 * aperture / f;
