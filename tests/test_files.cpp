@@ -138,6 +138,21 @@ TEST_CASE("inputs are regular files of bounded size", "[io][files]") {
              Catch::Contains("cannot open the closure set"));
 }
 
+TEST_CASE("a run's own files are read only when they are no link, in the same open", "[io][files]") {
+  TempDir d;
+  const fs::path target = d.path / "elsewhere.csv", link = d.path / "bed_profiles.csv";
+  { std::ofstream(target) << "t_s,x_m,h_m\n"; }
+  fs::create_symlink(target, link);
+  // A user's input may be a link; a file propdune wrote into its output folder never is.
+  CHECK(io::read_regular_file(link, 100, "bed profiles") == "t_s,x_m,h_m\n");
+  CHECK_THAT(error_message<InputError>([&] { io::read_regular_file(link, 100, "bed profiles", io::Links::refuse); }),
+             Catch::Contains("bed_profiles.csv") && Catch::Contains("symbolic link"));
+  CHECK(io::read_regular_file(target, 100, "bed profiles", io::Links::refuse) == "t_s,x_m,h_m\n");
+  fs::remove(target); // a dangling link is a link too, not a missing file
+  CHECK_THAT(error_message<InputError>([&] { io::read_regular_file(link, 100, "bed profiles", io::Links::refuse); }),
+             Catch::Contains("symbolic link"));
+}
+
 TEST_CASE("printable escapes control bytes and keeps valid UTF-8", "[io][printable]") {
   CHECK(printable("plain name 1.4 mm") == "plain name 1.4 mm");
   CHECK(printable("red\x1b[31m") == "red\\x1b[31m");

@@ -109,13 +109,11 @@ constexpr std::size_t kMaxSummaryBytes = 256u << 20;
 constexpr std::size_t kMaxProfilesBytes = 256u << 20;
 
 /// bed_profiles.csv (t_s,x_m,h_m; the bins of each time in the same order) into r's x,
-/// profile_times and profiles; false where it is a link, does not parse, puts a time on other bins
+/// profile_times and profiles; false where it is a link (InputError from the read), does not parse, puts a time on other bins
 /// than the first's, or does not hold one profile per sample at the samples' times (to the file's
 /// 6 digits: two samples closer than that merge, and the run is made again).
 bool read_profiles(const std::filesystem::path& file, cfd::SlotRunResult& r) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(std::filesystem::symlink_status(file, ec))) return false; // not a link
-  std::istringstream in(io::read_regular_file(file, kMaxProfilesBytes, "bed profiles"));
+  std::istringstream in(io::read_regular_file(file, kMaxProfilesBytes, "bed profiles", io::Links::refuse));
   std::string line;
   if (!std::getline(in, line) || line != "t_s,x_m,h_m") return false;
   while (std::getline(in, line)) {
@@ -150,10 +148,9 @@ bool read_profiles(const std::filesystem::path& file, cfd::SlotRunResult& r) {
 std::optional<cfd::SlotRunResult> finished_run(const std::filesystem::path& dir, const Case& member,
                                                bool profiles) {
   const auto file = dir / "slot_summary.json";
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(std::filesystem::symlink_status(file, ec))) return std::nullopt;
-  try {
-    const auto j = nlohmann::json::parse(io::read_regular_file(file, kMaxSummaryBytes, "slot summary"));
+  try { // a missing file, a link or any other refusal of the read throws: the run is made again
+    const auto j =
+        nlohmann::json::parse(io::read_regular_file(file, kMaxSummaryBytes, "slot summary", io::Links::refuse));
     if (j.at("resolved_inputs") != io::resolved_json(member)) return std::nullopt;
     cfd::SlotRunResult r;
     for (const auto& q : j.at("samples")) {

@@ -116,11 +116,17 @@ namespace {
 struct RegularFile {
   int fd = -1;
   std::uint64_t size = 0;
-  RegularFile(const fs::path& file, std::string_view what) {
+  RegularFile(const fs::path& file, std::string_view what, Links links = Links::follow) {
     // O_NONBLOCK: opening a FIFO must not wait for a writer; the type is checked right after.
-    fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-    if (fd < 0)
-      throw InputError(fmt::format("{}: cannot open the {}: {}", printable(file.string()), what, std::strerror(errno)));
+    // O_NOFOLLOW: a link as the last component fails the open itself (ELOOP).
+    fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | (links == Links::refuse ? O_NOFOLLOW : 0));
+    if (fd < 0) {
+      const int err = errno;
+      if (err == ELOOP && links == Links::refuse)
+        throw InputError(fmt::format("{}: the {} is a symbolic link, where propdune writes only regular files",
+                                     printable(file.string()), what));
+      throw InputError(fmt::format("{}: cannot open the {}: {}", printable(file.string()), what, std::strerror(err)));
+    }
     struct stat st {};
     if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
       ::close(fd);
@@ -149,8 +155,8 @@ struct RegularFile {
 
 } // namespace
 
-std::string read_regular_file(const fs::path& file, std::size_t max_bytes, std::string_view what) {
-  const RegularFile f(file, what);
+std::string read_regular_file(const fs::path& file, std::size_t max_bytes, std::string_view what, Links links) {
+  const RegularFile f(file, what, links);
   if (f.size > max_bytes)
     throw InputError(fmt::format("{}: the {} has {} bytes: allowed up to {}", printable(file.string()), what, f.size,
                                  max_bytes));

@@ -47,9 +47,14 @@ void make_subfolder(const std::filesystem::path& dir);
 /// (found from /proc/self/exe); an uninstalled build, the source tree's <folder>.
 std::filesystem::path bundled_data_dir(std::string_view folder, const char* env_var);
 
+/// Whether a reader follows a symbolic link as the file's last component: an input the user names
+/// may be a link; a file a run wrote into its own output folder (read back by a resume) is never
+/// one, so a link there is refused in the same open that reads it (no check-then-open race).
+enum class Links { follow, refuse };
 /// Read a whole input file: a regular file (not a device, FIFO or folder) of at most `max_bytes`.
 /// `what` names it in errors ("case file", "closure set"); InputError on any refusal.
-std::string read_regular_file(const std::filesystem::path& file, std::size_t max_bytes, std::string_view what);
+std::string read_regular_file(const std::filesystem::path& file, std::size_t max_bytes, std::string_view what,
+                              Links links = Links::follow);
 /// The first `n` bytes of a regular file (fewer when it is shorter) and its size in bytes: lets a
 /// reader check a header's declared size against the file before reading the rest.
 struct FileHead {
