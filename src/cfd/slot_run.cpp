@@ -911,7 +911,7 @@ void SlotRun::write_vtk(double t) {
 
 void SlotRun::write_tables() const {
   if (!files_) return;
-  std::string prof = "t_s,x_m,h_m\n";
+  std::string prof = std::string(kBedProfilesHeader) + "\n";
   for (std::size_t q = 0; q < res_.profiles.size(); ++q)
     for (std::size_t b = 0; b < res_.x.size(); ++b)
       prof += fmt::format("{:.6g},{:.6g},{:.6g}\n", res_.profile_times[q], res_.x[b], res_.profiles[q][b]);
@@ -1013,6 +1013,37 @@ void SlotRun::write_summary() {
 }
 
 } // namespace
+
+/// The largest bed_profiles.csv read back (a 0.5 m slot's 2 s at 0.05 s intervals: about 1 MB).
+constexpr std::size_t kMaxProfilesBytes = 256u << 20;
+
+bool read_bed_profiles(const std::filesystem::path& file, SlotRunResult& r) {
+  std::istringstream in(io::read_regular_file(file, kMaxProfilesBytes, "bed profiles", io::Links::refuse));
+  std::string line;
+  if (!std::getline(in, line) || line != kBedProfilesHeader) return false;
+  while (std::getline(in, line)) {
+    double t = 0, x = 0, h = 0;
+    char c1 = 0, c2 = 0;
+    std::istringstream row(line);
+    if (!(row >> t >> c1 >> x >> c2 >> h) || c1 != ',' || c2 != ',' || !std::isfinite(t + x + h)) return false;
+    if (!(row >> std::ws).eof()) return false; // nothing after h
+    if (r.profile_times.empty() || t != r.profile_times.back()) {
+      if (r.profiles.size() >= r.samples.size()) return false; // more times than samples
+      r.profile_times.push_back(t);
+      r.profiles.emplace_back();
+    }
+    const std::size_t b = r.profiles.back().size();
+    if (r.profiles.size() == 1) r.x.push_back(x);
+    else if (b >= r.x.size() || x != r.x[b]) return false; // every time on the first time's bins
+    r.profiles.back().push_back(h);
+  }
+  if (r.profiles.size() != r.samples.size()) return false;
+  for (std::size_t k = 0; k < r.profiles.size(); ++k)
+    if (r.profiles[k].size() != r.x.size() ||
+        std::abs(r.profile_times[k] - r.samples[k].t) > 1e-5 * std::max(std::abs(r.samples[k].t), 1e-9))
+      return false;
+  return true;
+}
 
 BalancedInlet balanced_inlet(const std::vector<double>& shares, double rate, std::size_t placed_inlet,
                              double placed_volume, double owed_volume, double dt) {

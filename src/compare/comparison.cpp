@@ -105,41 +105,6 @@ Case ensemble_member(const Case& c, long seed) {
 
 /// The largest slot_summary.json a finished member may have (a long run's samples: a few MB).
 constexpr std::size_t kMaxSummaryBytes = 256u << 20;
-/// The largest bed_profiles.csv read back (a 0.5 m slot's 2 s at 0.05 s intervals: about 1 MB).
-constexpr std::size_t kMaxProfilesBytes = 256u << 20;
-
-/// bed_profiles.csv (t_s,x_m,h_m; the bins of each time in the same order) into r's x,
-/// profile_times and profiles; false where it is a link (InputError from the read), does not parse, puts a time on other bins
-/// than the first's, or does not hold one profile per sample at the samples' times (to the file's
-/// 6 digits: two samples closer than that merge, and the run is made again).
-bool read_profiles(const std::filesystem::path& file, cfd::SlotRunResult& r) {
-  std::istringstream in(io::read_regular_file(file, kMaxProfilesBytes, "bed profiles", io::Links::refuse));
-  std::string line;
-  if (!std::getline(in, line) || line != "t_s,x_m,h_m") return false;
-  while (std::getline(in, line)) {
-    double t = 0, x = 0, h = 0;
-    char c1 = 0, c2 = 0;
-    std::istringstream row(line);
-    if (!(row >> t >> c1 >> x >> c2 >> h) || c1 != ',' || c2 != ',' || !std::isfinite(t + x + h)) return false;
-    if (!(row >> std::ws).eof()) return false; // nothing after h
-    if (r.profile_times.empty() || t != r.profile_times.back()) {
-      if (r.profiles.size() >= r.samples.size()) return false; // more times than samples
-      r.profile_times.push_back(t);
-      r.profiles.emplace_back();
-    }
-    const std::size_t b = r.profiles.back().size();
-    if (r.profiles.size() == 1) r.x.push_back(x);
-    else if (b >= r.x.size() || x != r.x[b]) return false; // every time on the first time's bins
-    r.profiles.back().push_back(h);
-  }
-  if (r.profiles.size() != r.samples.size()) return false;
-  for (std::size_t k = 0; k < r.profiles.size(); ++k)
-    if (r.profiles[k].size() != r.x.size() ||
-        std::abs(r.profile_times[k] - r.samples[k].t) > 1e-5 * std::max(std::abs(r.samples[k].t), 1e-9))
-      return false;
-  return true;
-}
-
 /// A finished run of `member` in `dir` (its slot_summary.json, the run's commit marker, written for
 /// the same resolved inputs), read back as far as the comparison needs it: the samples' times and
 /// dune metrics, the run's wall time and warnings, and with `profiles` its bank profiles (the
@@ -162,7 +127,7 @@ std::optional<cfd::SlotRunResult> finished_run(const std::filesystem::path& dir,
     if (r.samples.empty()) return std::nullopt;
     r.wall_seconds = j.at("performance").at("wall_seconds").get<double>();
     r.warnings = j.at("numerics").at("warnings").get<std::vector<std::string>>();
-    if (profiles && !read_profiles(dir / "bed_profiles.csv", r)) return std::nullopt;
+    if (profiles && !cfd::read_bed_profiles(dir / "bed_profiles.csv", r)) return std::nullopt;
     return r;
   } catch (const std::exception&) { // unreadable, malformed or of another layout: run it again
     return std::nullopt;

@@ -168,7 +168,7 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
   // Each jet's friction length at each stage's rate (the right-hand side asks for it per cell).
   for (Jet& j : jets_)
     for (double Q : stage_Q_)
-      j.stage_friction_length.push_back(jet_friction_length(j.share * Q / j.area, W_, nu_, ks_));
+      j.stage_friction_length.push_back(jet_friction_length(j.exit_velocity(Q), W_, nu_, ks_));
   // The slurry's stream lines from each perforation, per stage (docs/design.md 2.3.10).
   if (!jets_.empty() && set.perforation_stream) {
     // The grains' velocity relaxation time under their weight and drag, with the added mass of a
@@ -183,7 +183,7 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
         lines.resize(jets_.size() * static_cast<std::size_t>(N_ * kStreamLines));
         for (std::size_t j = 0; j < jets_.size(); ++j) {
           const Jet& jt = jets_[j];
-          const double U_j = jt.share * Q / jt.area;
+          const double U_j = jt.exit_velocity(Q);
           const JetKinematics kin{jt.height, jt.size, U_j, Q / (W_ * H_), H_, jt.stage_friction_length[k]};
           for (int r = 0; r < kStreamLines; ++r) {
             const double z0 = jt.height + jt.size * (static_cast<double>(r) / (kStreamLines - 1) - 0.5);
@@ -212,7 +212,7 @@ SlotModel::SlotModel(const Case& c, const cl::ClosureSet& set)
     // bank; a jet's U is at most its exit velocity Q / a_perf, on D_h < 2 W.
     const double Re_channel = 2.0 * Q_max / (nu_ * (W_ + kMinGapDiameters * d_));
     double Re_jet = 0; // the perforations do not overlap (a case-file rule): no jet adds to another's core
-    for (const Jet& j : jets_) Re_jet = std::max(Re_jet, j.share * Q_max / j.area * 2.0 * W_ / nu_);
+    for (const Jet& j : jets_) Re_jet = std::max(Re_jet, j.exit_velocity(Q_max) * 2.0 * W_ / nu_);
     table_reynolds_max_ = 2.0 * std::max(Re_channel, Re_jet);
   }
 }
@@ -236,7 +236,7 @@ double SlotModel::availability(double h) const {
 double SlotModel::jet_friction(const Jet& j, double Q) const {
   for (std::size_t k = 0; k < stage_Q_.size(); ++k)
     if (stage_Q_[k] == Q) return j.stage_friction_length[k];
-  return jet_friction_length(j.share * Q / j.area, W_, nu_, ks_);
+  return jet_friction_length(j.exit_velocity(Q), W_, nu_, ks_);
 }
 
 double SlotModel::gap(double h) const { return std::max(H_ - std::max(h, 0.0), kMinGapDiameters * d_); }
@@ -257,7 +257,7 @@ LocalTransport SlotModel::local(double h, double slope, double Q, double x) cons
     // itself.
     double excess2 = 0;
     for (const Jet& j : jets_) {
-      const double U_j = j.share * Q / j.area;
+      const double U_j = j.exit_velocity(Q);
       const JetSample js = plane_jet(U_j, j.size, j.height, x, std::max(h, 0.0), gap, jet_friction(j, Q));
       const double e = cl::softplus(js.velocity - U, kJetExcessWidth * U) * js.fade;
       excess2 += e * e;

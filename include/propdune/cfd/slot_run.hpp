@@ -63,6 +63,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "propdune/cfd/coupling.hpp"
@@ -119,6 +120,15 @@ struct SlotRunResult {
 /// Runs the case's schedule (or to cfd.end_time). Throws InputError for a case the run cannot
 /// take and SolverError when the DEM or the fluid fails.
 SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt = {});
+
+/// The header line of bed_profiles.csv (written by run_slot, read by read_bed_profiles).
+inline constexpr std::string_view kBedProfilesHeader = "t_s,x_m,h_m";
+/// A finished run's bed_profiles.csv (the bins of each time in the same order) into r's x,
+/// profile_times and profiles, r.samples already read (from its slot_summary.json). False where the
+/// file does not parse, puts a time on other bins than the first's, or does not hold one profile
+/// per sample at the samples' times (to the file's 6 digits: two samples closer than that merge);
+/// InputError where it cannot be read or is a link (a run writes regular files only).
+bool read_bed_profiles(const std::filesystem::path& file, SlotRunResult& r);
 
 /// Bed height (m) per x bin [k bin, (k+1) bin) over [0, length) from the grains (file header).
 std::vector<double> bed_profile(const dem::Particles& p, double length, double height, double aperture, double bin,

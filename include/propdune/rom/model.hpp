@@ -233,8 +233,9 @@ private:
     double height;            // m, centre above the slot bottom
     double size;              // m, side (the jet's slot width b0)
     double share;             // of the rate
-    double area;              // m^2; the exit velocity is share Q / area
+    double area;              // m^2
     std::vector<double> stage_friction_length; // m, jet_friction_length at each stage's rate
+    double exit_velocity(double Q) const { return share * Q / area; } // m/s at the slot's rate Q
   };
   double jet_friction(const Jet& j, double Q) const; // the stage's length at Q, else computed
   std::vector<Jet> jets_;
