@@ -147,6 +147,15 @@ CountedRun run_and_count(Case c, const std::string& tag) {
   REQUIRE_FALSE(std::filesystem::exists(dir / "vtk" / fmt::format("slot_{:05d}_grains.vtu", out.r.samples.size())));
   out.last = read_grains_vtu(frame);
   out.means = read_mean_fields(dir / "vtk" / fmt::format("slot_{:05d}_fluid.vti", out.r.samples.size() - 1));
+  // bed_profiles.csv reads back (as compare --resume reads a finished run) to its 6 digits.
+  cfd::SlotRunResult back;
+  back.samples = out.r.samples;
+  REQUIRE(cfd::read_bed_profiles(dir / "bed_profiles.csv", back));
+  REQUIRE(back.profiles.size() == out.r.profiles.size());
+  REQUIRE(back.x.size() == out.r.x.size());
+  for (std::size_t k = 0; k < back.profiles.size(); ++k)
+    for (std::size_t b = 0; b < back.x.size(); ++b)
+      REQUIRE(back.profiles[k][b] == Approx(out.r.profiles[k][b]).epsilon(1e-5).margin(1e-12));
   return out;
 }
 
@@ -690,6 +699,33 @@ TEST_CASE("cfd: the grain flux of a bed moving at u is phi u h, split at the sur
   // the surface must be bed_columns' (one height per bin)
   CHECK_THROWS_AS(cfd::grain_flux_profile(g.particles(), L, W, bin, std::vector<double>(5, 4 * d), band),
                   std::invalid_argument);
+}
+
+TEST_CASE("cfd: a bed_profiles.csv that is not one profile per sample on one set of bins is refused",
+          "[cfd][slot][resume]") {
+  const propdune::testing::ScratchDir scratch("bed-profiles");
+  const auto file = scratch.path / "bed_profiles.csv";
+  auto read = [&](const std::string& text, int samples) {
+    { std::ofstream(file) << text; }
+    cfd::SlotRunResult r;
+    for (int k = 0; k < samples; ++k) r.samples.push_back({});
+    r.samples.back().t = samples > 1 ? 0.1 : 0.0;
+    return cfd::read_bed_profiles(file, r) ? r : cfd::SlotRunResult{};
+  };
+  const std::string good = "t_s,x_m,h_m\n0,0.001,0\n0,0.003,0\n0.1,0.001,0.002\n0.1,0.003,0.001\n";
+  const auto r = read(good, 2);
+  REQUIRE(r.profiles.size() == 2);
+  CHECK(r.x == std::vector<double>{0.001, 0.003});
+  CHECK(r.profiles[1] == std::vector<double>{0.002, 0.001});
+  CHECK(read("t_s,x_m,h\n0,0.001,0\n", 1).profiles.empty());                          // another header
+  CHECK(read("t_s,x_m,h_m\n0,0.001,nan\n", 1).profiles.empty());                      // not finite
+  CHECK(read("t_s,x_m,h_m\n0,0.001,0 7\n", 1).profiles.empty());                      // text after h
+  CHECK(read("t_s,x_m,h_m\n0,0.001;0\n", 1).profiles.empty());                        // not a comma
+  CHECK(read("t_s,x_m,h_m\n0,0.001,0\n0.1,0.002,0\n", 2).profiles.empty());          // other bins
+  CHECK(read("t_s,x_m,h_m\n0,0.001,0\n0.1,0.001,0\n0.2,0.001,0\n", 2).profiles.empty()); // a time too many
+  CHECK(read("t_s,x_m,h_m\n0,0.001,0\n0,0.003,0\n0.1,0.001,0\n", 2).profiles.empty()); // a bin short
+  CHECK(read("t_s,x_m,h_m\n0,0.001,0\n0.2,0.001,0\n", 2).profiles.empty());          // not the samples' time
+  CHECK(read(good, 3).profiles.empty());                                               // a sample without a profile
 }
 
 TEST_CASE("cfd: a short slot run builds a growing bank, closes the mass balance and leaks nothing",
