@@ -46,7 +46,7 @@ target_compile_definitions(propdune_core PUBLIC
 
 # The build's git commit, for the provenance of a fitted closure set: a header regenerated at every
 # build (cmake/GitCommit.cmake; "+dirty" for a tree that differs from HEAD, "unknown" outside a git
-# tree), which calib/closure_fit.cpp alone includes, so a new commit recompiles one file. Read at
+# tree), which calib/closure_fit.cpp and cfd/slot_run.cpp alone include, so a new commit recompiles two files. Read at
 # configure time it went stale, and a fitted set named a commit older than its code.
 find_package(Git QUIET)
 set(PROPDUNE_GIT_COMMIT_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/propdune_git_commit.hpp)
@@ -58,6 +58,9 @@ add_custom_target(propdune_git_commit
   VERBATIM)
 add_dependencies(propdune_calib propdune_git_commit)
 target_include_directories(propdune_calib PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+# cfd/slot_run.cpp records it in slot_summary.json: a finished slot run is read back by its own build only.
+add_dependencies(propdune_cfd propdune_git_commit)
+target_include_directories(propdune_cfd PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 # Every module but cli: what the tests, the benchmarks and the fuzzers link. The commands are the
 # executable's alone (none of them is tested through the library), and leaving them out keeps a

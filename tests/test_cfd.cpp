@@ -150,7 +150,7 @@ CountedRun run_and_count(Case c, const std::string& tag) {
   // bed_profiles.csv reads back (as compare --resume reads a finished run) to its 6 digits.
   cfd::SlotRunResult back;
   back.samples = out.r.samples;
-  REQUIRE(cfd::read_bed_profiles(dir / "bed_profiles.csv", back));
+  REQUIRE(cfd::read_bed_profiles(dir / "bed_profiles.csv", out.r.x, c.slot.height, back));
   REQUIRE(back.profiles.size() == out.r.profiles.size());
   REQUIRE(back.x.size() == out.r.x.size());
   for (std::size_t k = 0; k < back.profiles.size(); ++k)
@@ -701,31 +701,45 @@ TEST_CASE("cfd: the grain flux of a bed moving at u is phi u h, split at the sur
                   std::invalid_argument);
 }
 
-TEST_CASE("cfd: a bed_profiles.csv that is not one profile per sample on one set of bins is refused",
-          "[cfd][slot][resume]") {
+TEST_CASE("cfd: a bed_profiles.csv that is not the run's, as the run wrote it, is refused", "[cfd][slot][resume]") {
+  // A 4 mm slot in 2 mm bins (centres 1 and 3 mm), 50 mm high; samples at 0 and 0.1 s.
   const propdune::testing::ScratchDir scratch("bed-profiles");
   const auto file = scratch.path / "bed_profiles.csv";
+  const std::vector<double> bins = cfd::profile_bin_centres(0.004, 0.002);
+  REQUIRE(bins == std::vector<double>{0.001, 0.003});
+  const std::vector<double> cut = cfd::profile_bin_centres(0.005, 0.002); // the last bin cut at 5 mm
+  REQUIRE(cut.size() == 3);
+  CHECK(cut[2] == Approx(0.0045).epsilon(1e-12));
   auto read = [&](const std::string& text, int samples) {
     { std::ofstream(file) << text; }
     cfd::SlotRunResult r;
     for (int k = 0; k < samples; ++k) r.samples.push_back({});
     r.samples.back().t = samples > 1 ? 0.1 : 0.0;
-    return cfd::read_bed_profiles(file, r) ? r : cfd::SlotRunResult{};
+    return cfd::read_bed_profiles(file, bins, 0.05, r) ? r : cfd::SlotRunResult{};
   };
-  const std::string good = "t_s,x_m,h_m\n0,0.001,0\n0,0.003,0\n0.1,0.001,0.002\n0.1,0.003,0.001\n";
+  const std::string head = "t_s,x_m,h_m\n", t0 = "0,0.001,0\n0,0.003,0\n";
+  const std::string good = head + t0 + "0.1,0.001,0.002\n0.1,0.003,0.001\n";
   const auto r = read(good, 2);
   REQUIRE(r.profiles.size() == 2);
-  CHECK(r.x == std::vector<double>{0.001, 0.003});
+  CHECK(r.x == bins);
   CHECK(r.profiles[1] == std::vector<double>{0.002, 0.001});
-  CHECK(read("t_s,x_m,h\n0,0.001,0\n", 1).profiles.empty());                          // another header
-  CHECK(read("t_s,x_m,h_m\n0,0.001,nan\n", 1).profiles.empty());                      // not finite
-  CHECK(read("t_s,x_m,h_m\n0,0.001,0 7\n", 1).profiles.empty());                      // text after h
-  CHECK(read("t_s,x_m,h_m\n0,0.001;0\n", 1).profiles.empty());                        // not a comma
-  CHECK(read("t_s,x_m,h_m\n0,0.001,0\n0.1,0.002,0\n", 2).profiles.empty());          // other bins
-  CHECK(read("t_s,x_m,h_m\n0,0.001,0\n0.1,0.001,0\n0.2,0.001,0\n", 2).profiles.empty()); // a time too many
-  CHECK(read("t_s,x_m,h_m\n0,0.001,0\n0,0.003,0\n0.1,0.001,0\n", 2).profiles.empty()); // a bin short
-  CHECK(read("t_s,x_m,h_m\n0,0.001,0\n0.2,0.001,0\n", 2).profiles.empty());          // not the samples' time
-  CHECK(read(good, 3).profiles.empty());                                               // a sample without a profile
+  CHECK(read(good.substr(0, good.size() - 1), 2).profiles.empty());            // cut short: no last newline
+  CHECK(read(good.substr(0, good.size() - 3), 2).profiles.empty());            // cut inside a number (0.001 read 0.0)
+  CHECK(read("t_s,x_m,h\n" + t0, 1).profiles.empty());                        // another header
+  CHECK(read(head + "0,0.001,nan\n0,0.003,0\n", 1).profiles.empty());        // not finite
+  CHECK(read(head + "0,0.001,0 7\n0,0.003,0\n", 1).profiles.empty());        // text after h
+  CHECK(read(head + "0,0.001;0\n0,0.003,0\n", 1).profiles.empty());          // not a comma
+  CHECK(read(head + "0,0.001,-0.001\n0,0.003,0\n", 1).profiles.empty());     // a bank below the floor
+  CHECK(read(head + "0,0.001,0.06\n0,0.003,0\n", 1).profiles.empty());       // above the slot top
+  CHECK(read(head + "0,0.001,0\n", 1).profiles.empty());                      // one sample, a bin short
+  CHECK(read(head + "0,0.003,0\n0,0.001,0\n", 1).profiles.empty());          // the bins out of order
+  CHECK(read(head + "0,0.001,0\n0,0.0031,0\n", 1).profiles.empty());         // other bins (another case)
+  CHECK(read(head + "0,0.001,0\n0,0.003,0\n0,0.005,0\n", 1).profiles.empty()); // a bin too many
+  CHECK(read(head + t0 + "0.1,0.001,0\n", 2).profiles.empty());               // a later time a bin short
+  CHECK(read(head + t0 + "0.1,0.001,0\n0.1,0.003,0\n0.2,0.001,0\n0.2,0.003,0\n", 2).profiles.empty()); // a time too many
+  CHECK(read(head + t0 + "0.2,0.001,0\n0.2,0.003,0\n", 2).profiles.empty()); // not the samples' time
+  CHECK(read(good, 3).profiles.empty());                                      // a sample without a profile
+  CHECK(read(head, 1).profiles.empty());                                      // no rows at all
 }
 
 TEST_CASE("cfd: a short slot run builds a growing bank, closes the mass balance and leaks nothing",

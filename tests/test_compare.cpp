@@ -200,6 +200,8 @@ TEST_CASE("compare: an ensemble's CFD-DEM side is the mean of the runs that defi
   CHECK(j.at("metrics")[6].at("cfd_dem_runs") == 4);
   CHECK(j.at("metrics")[6].at("cfd_dem_sd").get<double>() == Approx(sd));
   CHECK(j.at("cfd_dem_ensemble_wall_seconds").get<double>() == Approx(40.0));
+  CHECK(j.at("cfd_dem_read_back") == false); // run here, not read back by --resume
+  CHECK(j.at("cfd_dem_members_read_back").size() == r.member_reused.size());
   fs::remove_all(dir);
 }
 

@@ -22,6 +22,7 @@
 #include "propdune/io/files.hpp"
 #include "propdune/io/results.hpp"
 #include "propdune/io/vtk.hpp"
+#include "propdune_git_commit.hpp" // generated at build time (cmake/GitCommit.cmake): PROPDUNE_GIT_COMMIT
 
 namespace propdune::cfd {
 
@@ -473,8 +474,7 @@ void SlotRun::set_up_outputs() {
                                             : t_end_ / default_checkpoints_per_run;
   bin_ = cf_.profile_bin > 0 ? cf_.profile_bin : profile_bin_diameters * sz_.mass_mean();
   layer_ = sz_.mass_mean();
-  const int nbins = bin_count(L_, bin_);
-  for (int b = 0; b < nbins; ++b) res_.x.push_back(std::min((b + 0.5) * bin_, 0.5 * (b * bin_ + L_)));
+  res_.x = profile_bin_centres(L_, bin_);
   bed_layer_band_ = bed_layer_band_diameters * sz_.mass_mean();
   res_.bed_layer_band = bed_layer_band_;
   for (auto* v : {&sum_grains_, &sum_bed_layer_, &sum_fluid_, &sum_pressure_}) v->assign(res_.x.size(), 0.0);
@@ -970,6 +970,7 @@ void SlotRun::write_summary() {
   const double steps_per_s = res_.timing.dem > 0 ? res_.particle_steps / res_.timing.dem : 0.0;
   json summary = {
       {"propdune_version", PROPDUNE_VERSION},
+      {"git_commit", PROPDUNE_GIT_COMMIT},
       {"run", "cfd-dem slot"},
       {"case", c_.name},
       {"numerics",
@@ -1014,11 +1015,27 @@ void SlotRun::write_summary() {
 
 } // namespace
 
+std::vector<double> profile_bin_centres(double length, double bin) {
+  std::vector<double> x;
+  const int nbins = bin_count(length, bin);
+  for (int b = 0; b < nbins; ++b) x.push_back(std::min((b + 0.5) * bin, 0.5 * (b * bin + length)));
+  return x;
+}
+
+std::string_view build_commit() { return PROPDUNE_GIT_COMMIT; }
+
 /// The largest bed_profiles.csv read back (a 0.5 m slot's 2 s at 0.05 s intervals: about 1 MB).
 constexpr std::size_t kMaxProfilesBytes = 256u << 20;
 
-bool read_bed_profiles(const std::filesystem::path& file, SlotRunResult& r) {
-  std::istringstream in(io::read_regular_file(file, kMaxProfilesBytes, "bed profiles", io::Links::refuse));
+bool read_bed_profiles(const std::filesystem::path& file, std::span<const double> bins, double height,
+                       SlotRunResult& r) {
+  const std::string text = io::read_regular_file(file, kMaxProfilesBytes, "bed profiles", io::Links::refuse);
+  if (text.empty() || text.back() != '\n') return false; // cut short: the writer ends every row
+  // The file's 6 significant digits against the value it was written from.
+  auto same6 = [](double file_value, double value) {
+    return std::abs(file_value - value) <= 1e-5 * std::max(std::abs(value), 1e-9);
+  };
+  std::istringstream in(text);
   std::string line;
   if (!std::getline(in, line) || line != kBedProfilesHeader) return false;
   while (std::getline(in, line)) {
@@ -1027,21 +1044,22 @@ bool read_bed_profiles(const std::filesystem::path& file, SlotRunResult& r) {
     std::istringstream row(line);
     if (!(row >> t >> c1 >> x >> c2 >> h) || c1 != ',' || c2 != ',' || !std::isfinite(t + x + h)) return false;
     if (!(row >> std::ws).eof()) return false; // nothing after h
+    if (!(h >= 0 && h <= height * (1 + 1e-5))) return false; // a bank inside the slot
     if (r.profile_times.empty() || t != r.profile_times.back()) {
       if (r.profiles.size() >= r.samples.size()) return false; // more times than samples
+      if (!r.profiles.empty() && r.profiles.back().size() != bins.size()) return false; // a time short of bins
       r.profile_times.push_back(t);
       r.profiles.emplace_back();
     }
     const std::size_t b = r.profiles.back().size();
-    if (r.profiles.size() == 1) r.x.push_back(x);
-    else if (b >= r.x.size() || x != r.x[b]) return false; // every time on the first time's bins
+    if (b >= bins.size() || !same6(x, bins[b])) return false; // the run's bins, in order, at every time
     r.profiles.back().push_back(h);
   }
-  if (r.profiles.size() != r.samples.size()) return false;
+  if (r.profiles.empty() || r.profiles.size() != r.samples.size() || r.profiles.back().size() != bins.size())
+    return false;
   for (std::size_t k = 0; k < r.profiles.size(); ++k)
-    if (r.profiles[k].size() != r.x.size() ||
-        std::abs(r.profile_times[k] - r.samples[k].t) > 1e-5 * std::max(std::abs(r.samples[k].t), 1e-9))
-      return false;
+    if (!same6(r.profile_times[k], r.samples[k].t)) return false;
+  r.x.assign(bins.begin(), bins.end());
   return true;
 }
 

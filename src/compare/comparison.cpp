@@ -105,11 +105,15 @@ Case ensemble_member(const Case& c, long seed) {
 
 /// The largest slot_summary.json a finished member may have (a long run's samples: a few MB).
 constexpr std::size_t kMaxSummaryBytes = 256u << 20;
+/// The most profile bins a summary's bin width may imply (a 1 m slot at 1 um bins).
+constexpr double kMaxProfileBins = 1e6;
 /// A finished run of `member` in `dir` (its slot_summary.json, the run's commit marker, written for
 /// the same resolved inputs), read back as far as the comparison needs it: the samples' times and
 /// dune metrics, the run's wall time and warnings, and with `profiles` its bank profiles (the
-/// comparison's plot takes the first run's). None when there is none, or it is unreadable or of
-/// other inputs: the run is then made again.
+/// comparison's plot takes the first run's). None when there is none, or it is unreadable, of
+/// other inputs, made by another build (its git commit: the physics may have changed since) or not
+/// as a run writes it (sample times not increasing, a wall time that is not a time, bank profiles
+/// on other bins): the run is then made again.
 std::optional<cfd::SlotRunResult> finished_run(const std::filesystem::path& dir, const Case& member,
                                                bool profiles) {
   const auto file = dir / "slot_summary.json";
@@ -117,17 +121,26 @@ std::optional<cfd::SlotRunResult> finished_run(const std::filesystem::path& dir,
     const auto j =
         nlohmann::json::parse(io::read_regular_file(file, kMaxSummaryBytes, "slot summary", io::Links::refuse));
     if (j.at("resolved_inputs") != io::resolved_json(member)) return std::nullopt;
+    if (j.at("git_commit").get<std::string>() != cfd::build_commit()) return std::nullopt;
     cfd::SlotRunResult r;
     for (const auto& q : j.at("samples")) {
       cfd::SlotSample s;
       s.t = q.at("t_s").get<double>();
+      if (!(std::isfinite(s.t) && s.t >= 0 && (r.samples.empty() || s.t > r.samples.back().t))) return std::nullopt;
       s.metrics = io::metrics_from_json(q);
       r.samples.push_back(s);
     }
     if (r.samples.empty()) return std::nullopt;
     r.wall_seconds = j.at("performance").at("wall_seconds").get<double>();
+    if (!(std::isfinite(r.wall_seconds) && r.wall_seconds >= 0)) return std::nullopt;
     r.warnings = j.at("numerics").at("warnings").get<std::vector<std::string>>();
-    if (profiles && !cfd::read_bed_profiles(dir / "bed_profiles.csv", r)) return std::nullopt;
+    if (profiles) {
+      // The bins the run wrote its profiles on: its bin width (in the summary) over the case's slot.
+      const double bin = j.at("numerics").at("profile_bin_m").get<double>(), L = member.slot.length;
+      if (!(std::isfinite(bin) && bin > 0 && L / bin <= kMaxProfileBins)) return std::nullopt;
+      if (!cfd::read_bed_profiles(dir / "bed_profiles.csv", cfd::profile_bin_centres(L, bin), member.slot.height, r))
+        return std::nullopt;
+    }
     return r;
   } catch (const std::exception&) { // unreadable, malformed or of another layout: run it again
     return std::nullopt;

@@ -157,6 +157,10 @@ std::string write_comparison(io::OutputDir& out, const Case& c, const Comparison
                   {"cfd_dem_wall_seconds", r.cfd_dem.wall_seconds},
                   {"cfd_dem_seeds", r.seeds},
                   {"cfd_dem_ensemble_wall_seconds", ensemble_wall_seconds(r)},
+                  // With --resume a run read back keeps the wall time it stored when it ran (another
+                  // session's, perhaps on other threads): these say which times those are.
+                  {"cfd_dem_read_back", r.cfd_dem_reused},
+                  {"cfd_dem_members_read_back", r.member_reused},
                   {"time_ratio_cfd_dem_over_rom", r.time_ratio()},
                   {"metrics", metrics_json(r.common)},
                   {"beside", beside_json(r)},

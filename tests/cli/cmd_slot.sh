@@ -253,6 +253,16 @@ cmp -s "$tmp/cmp-seeds/compare_profiles.dat" "$tmp/seeds-first.dat" || fail "com
 out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp" --quiet --resume 2>&1) || fail "compare --resume exited $?: $out"
 grep -q "CFD-DEM: the finished run in cfd-dem/ (read back, not rerun)" <<<"$out" || fail "compare --resume reran a finished run: $out"
 grep -q "(as it ran, read back)" <<<"$out" || fail "compare --resume does not mark the read-back wall time: $out"
+python3 -c 'import json, sys; sys.exit(0 if json.load(open(sys.argv[1]))["cfd_dem_read_back"] is True else 1)' \
+  "$tmp/cmp/compare.json" || fail "compare.json does not mark the CFD-DEM run (and its wall time) as read back"
+# A finished run of another build (its git commit) is made again: the physics may have changed.
+python3 - "$tmp/cmp/cfd-dem/slot_summary.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1])); j["git_commit"] = "0" * 40
+open(sys.argv[1], "w").write(json.dumps(j, indent=2) + "\n")
+PY
+out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp" --quiet --resume 2>&1) || fail "compare --resume (other build) exited $?: $out"
+grep -q "the finished run in cfd-dem/" <<<"$out" && fail "compare --resume read back another build's run: $out"
 mv "$tmp/cmp/cfd-dem/bed_profiles.csv" "$tmp/profiles-elsewhere.csv"
 ln -s "$tmp/profiles-elsewhere.csv" "$tmp/cmp/cfd-dem/bed_profiles.csv"
 out=$("$bin" compare "$tmp/short.toml" --out "$tmp/cmp" --quiet --resume 2>&1) || fail "compare --resume (linked profiles) exited $?: $out"

@@ -62,6 +62,7 @@
 // change), from which validation/consistency/plateau_budget.py takes a column's budget.
 #include <filesystem>
 #include <functional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -123,12 +124,19 @@ SlotRunResult run_slot(const Case& c, const SlotRunOptions& opt = {});
 
 /// The header line of bed_profiles.csv (written by run_slot, read by read_bed_profiles).
 inline constexpr std::string_view kBedProfilesHeader = "t_s,x_m,h_m";
-/// A finished run's bed_profiles.csv (the bins of each time in the same order) into r's x,
-/// profile_times and profiles, r.samples already read (from its slot_summary.json). False where the
-/// file does not parse, puts a time on other bins than the first's, or does not hold one profile
-/// per sample at the samples' times (to the file's 6 digits: two samples closer than that merge);
-/// InputError where it cannot be read or is a link (a run writes regular files only).
-bool read_bed_profiles(const std::filesystem::path& file, SlotRunResult& r);
+/// The x bins' centres (m) of a slot of `length` cut into bins of width `bin`: ceil(length / bin)
+/// bins, the last one cut at `length` and centred on what is left of it.
+std::vector<double> profile_bin_centres(double length, double bin);
+/// A finished run's bed_profiles.csv into r's x, profile_times and profiles, r.samples already read
+/// (from its slot_summary.json). True only for the file as run_slot writes it: the header, one row
+/// per bin and time, the bins `bins` (to the file's 6 digits) in order at every time, heights in
+/// [0, height], one profile per sample at the sample's time, the last row ended by its newline (a
+/// file cut short is not taken). InputError where it cannot be read or is a link.
+bool read_bed_profiles(const std::filesystem::path& file, std::span<const double> bins, double height,
+                       SlotRunResult& r);
+/// The git commit of this build ("+dirty" for a tree that differed from it, "unknown" outside git):
+/// slot_summary.json records it, and a finished run is read back only by the build that made it.
+std::string_view build_commit();
 
 /// Bed height (m) per x bin [k bin, (k+1) bin) over [0, length) from the grains (file header).
 std::vector<double> bed_profile(const dem::Particles& p, double length, double height, double aperture, double bin,

@@ -29,9 +29,11 @@
 // seed (resolved inputs: dem.seed, derived). With --resume a killed run continues from its
 // checkpoint, and a run that had finished (its slot_summary.json, for the same resolved inputs) is
 // read back, not rerun: its samples' metrics, wall time and warnings, and for the first run its bank
-// profiles from bed_profiles.csv (ComparisonResult::cfd_dem_reused, member_reused). A run read back
-// keeps the wall time it stored when it ran (a run that was itself resumed from a checkpoint stores
-// its last session's), so time_ratio() then sets that against this call's ROM.
+// profiles from bed_profiles.csv (ComparisonResult::cfd_dem_reused, member_reused). Only a run of
+// this build (slot_summary.json's git_commit) whose files are as a run writes them is read back;
+// any other is made again. A run read back keeps the wall time it stored when it ran (a run that was
+// itself resumed from a checkpoint stores its last session's), so time_ratio() then sets that
+// against this call's ROM; compare.json says which (cfd_dem_read_back, cfd_dem_members_read_back).
 //
 // Files (write_comparison), in the --out folder: compare.csv (the metric rows),
 // compare_profiles.dat and compare.gp (both models' bank profiles at up to five common times,
