@@ -46,8 +46,9 @@ target_compile_definitions(propdune_core PUBLIC
 
 # The build's git commit, for the provenance of a fitted closure set: a header regenerated at every
 # build (cmake/GitCommit.cmake; "+dirty" for a tree that differs from HEAD, "unknown" outside a git
-# tree), which calib/closure_fit.cpp and cfd/slot_run.cpp alone include, so a new commit recompiles two files. Read at
-# configure time it went stale, and a fitted set named a commit older than its code.
+# tree), which calib/closure_fit.cpp, calib/closure_matrix.cpp and cfd/slot_run.cpp alone include, so a
+# new commit recompiles three files. Read at configure time it went stale, and a fitted set named a
+# commit older than its code.
 find_package(Git QUIET)
 set(PROPDUNE_GIT_COMMIT_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/propdune_git_commit.hpp)
 add_custom_target(propdune_git_commit

@@ -195,6 +195,16 @@ TEST_CASE("closure fit: the ROM's coefficients recovered from cells of its own l
   CHECK(fit.range.rom_shields.max > 0.5);
 }
 
+TEST_CASE("closure matrix: runs made by other builds are named in the fitted set's provenance", "[closurefit]") {
+  std::vector<calib::MatrixRunResult> runs(4);
+  for (auto& r : runs) r.git_commit = "abc";
+  CHECK(calib::runs_of_other_builds(runs, "abc").empty()); // one build made every run
+  runs[1].git_commit = "old";
+  runs[3].git_commit = "unknown"; // saved before runs recorded their build
+  CHECK(calib::runs_of_other_builds(runs, "abc") ==
+        "2 of its 4 runs were made by other builds (resumed): old (1), unknown (1)");
+}
+
 TEST_CASE("closure fit: a held-out cell without transport is scored at the no-transport flux", "[closurefit]") {
   // Held out every 7th from 3: cells 3, 10, 17. Cell 3's flux set to 0 (the cell carried nothing)
   // where the ROM predicts transport: its relative error is |q_pred| / (q*_0 sqrt(R g d^3)), for

@@ -474,7 +474,8 @@ closures::SetProvenance fit_provenance(const std::filesystem::path& matrix) {
   gmtime_r(&now, &utc);
   char date[32];
   std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", &utc);
-  return {PROPDUNE_VERSION, PROPDUNE_GIT_COMMIT, std::filesystem::absolute(matrix).lexically_normal().string(), date};
+  return {PROPDUNE_VERSION, PROPDUNE_GIT_COMMIT, std::filesystem::absolute(matrix).lexically_normal().string(), date,
+          {}};
 }
 
 namespace {
@@ -538,14 +539,14 @@ std::string fitted_set_toml(const ClosureFit& fit, std::string_view base_text, c
       "provenance",
       fmt::format("propdune {} (commit {}) calibrate closures {} on {}: {} fitted by weighted least squares in the "
                   "ROM's variables to {} periodic bedload cell runs ({} held out: rms {:.3g} m^2/s, max relative "
-                  "{:.3g}{}); {}; every other coefficient from the base set '{}'",
+                  "{:.3g}{}); {}; every other coefficient from the base set '{}'{}",
                   prov.version, prov.git_commit, prov.matrix, prov.date, fitted, fit.fitted_ids.size(),
                   fit.held_ids.size(), fit.hold_out_rms, fit.hold_out_max_relative,
                   fit.static_base_diameters > 0
                       ? fmt::format("; {} excluded by the validity rule: transport layer within {:g} d of the floor",
                                     fit.excluded_ids.size(), fit.static_base_diameters)
                       : std::string(),
-                  repose_words, fit.base_set));
+                  repose_words, fit.base_set, prov.runs_note.empty() ? std::string() : fmt::format("; {}", prov.runs_note)));
 
   toml::table ft;
   for (const auto& c : fit.coefficients) {

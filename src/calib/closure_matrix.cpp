@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <regex>
 #include <sstream>
 #include <system_error>
@@ -19,6 +20,7 @@
 #include "propdune/io/markup.hpp"
 #include "propdune/io/param_reader.hpp"
 #include "propdune/io/results.hpp"
+#include "propdune_git_commit.hpp" // generated at build time (cmake/GitCommit.cmake): PROPDUNE_GIT_COMMIT
 
 namespace propdune::calib {
 
@@ -462,6 +464,7 @@ ClosureMatrix read_closure_matrix(const std::filesystem::path& file) {
 json saved_matrix_run_json(const MatrixRunResult& r) {
   return {{"id", r.run.id},
           {"index", r.run.index},
+          {"git_commit", r.git_commit},
           {"overrides", overrides_json(r.run.overrides)},
           {"resolved_inputs", io::resolved_json(r.run.c)},
           {"bedload", bedload_result_to_json(r.result)}};
@@ -507,7 +510,24 @@ MatrixRunResult read_saved_matrix_run(const std::filesystem::path& file, const M
   } catch (const InputError& e) {
     throw bad(e.what());
   }
+  // Runs saved before the build was recorded (2026-12-25) have none: "unknown".
+  r.git_commit = j.contains("git_commit") && j.at("git_commit").is_string() ? j.at("git_commit").get<std::string>()
+                                                                           : std::string("unknown");
   return r;
+}
+
+std::string runs_of_other_builds(const std::vector<MatrixRunResult>& runs, std::string_view commit) {
+  std::map<std::string, std::size_t> others; // commit -> runs, in a fixed order
+  std::size_t n = 0;
+  for (const auto& r : runs)
+    if (r.git_commit != commit) {
+      ++others[r.git_commit];
+      ++n;
+    }
+  if (n == 0) return {};
+  std::string list;
+  for (const auto& [c, k] : others) list += fmt::format("{}{} ({})", list.empty() ? "" : ", ", c, k);
+  return fmt::format("{} of its {} runs were made by other builds (resumed): {}", n, runs.size(), list);
 }
 
 std::vector<MatrixRunResult> run_closure_matrix(io::OutputDir& out, const ClosureMatrix& m,
@@ -553,6 +573,7 @@ std::vector<MatrixRunResult> run_closure_matrix(io::OutputDir& out, const Closur
     const auto start = std::chrono::steady_clock::now();
     MatrixRunResult r;
     r.run = run;
+    r.git_commit = PROPDUNE_GIT_COMMIT;
     r.result = opt.runner(run.c, e);
     wall_done += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     ++ran;
@@ -595,8 +616,10 @@ ClosureCalibration calibrate_closures(io::OutputDir& out, const ClosureMatrix& m
   const std::string description =
       fmt::format("Closures fitted to the periodic bedload cell (DEM) runs of the matrix '{}'{}{}", m.name,
                   m.description.empty() ? "" : ": ", m.description);
+  closures::SetProvenance prov = fit_provenance(m.file);
+  prov.runs_note = cal.runs_note = runs_of_other_builds(cal.runs, prov.git_commit);
   const std::string text = fitted_set_toml(cal.fit, io::read_regular_file(base_set.path, kMaxCaseBytes, "closure set"),
-                                           fit_provenance(m.file), "dem", description);
+                                           prov, "dem", description);
   cal.written = write_fitted_set(cal.set_file, text);
   // Beside the fitted set: the given (literature) set as it stands, and Eq. 27 as it stands in it.
   cal.report = report_equilibrium(cal.fit, given_set, m.report_cases);
@@ -688,6 +711,7 @@ json closure_matrix_json(const ClosureMatrix& m, const ClosureCalibration& cal) 
                     {"held_out", i < cal.fit.rows.size() && cal.fit.rows[i].held_out},
                     {"excluded", i < cal.fit.rows.size() && cal.fit.rows[i].excluded},
                     {"done_before", r.done_before},
+                    {"git_commit", r.git_commit},
                     {"saved", "runs/" + r.run.id + ".json"},
                     {"bedload", b}});
   }

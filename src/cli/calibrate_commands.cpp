@@ -67,6 +67,8 @@ int cmd_closures(const CalibrateOptions& o) {
     };
   const auto cal = calib::calibrate_closures(out, m, opt, o.write_set);
   const auto& f = cal.fit;
+  if (!cal.runs_note.empty()) // the set's provenance says so too
+    fmt::print(stderr, "warning: {}: the fit mixes builds; delete runs/ and rerun for one\n", printable(cal.runs_note));
 
   fmt::print("\n{:<4} {:<44} {:>8} {:>10} {:>11} {:>11} {:>11} {:>9} {:>7}\n", "", "run", "gap/d", "flow m2/s",
              "ROM theta", "q_s m2/s", "q_pred", "resid/sd", "base/d");

@@ -49,6 +49,10 @@ checks = [
      refused_rc == 5 and "--resume" in open(f"{tmp}/refused.txt").read()),
     ("--resume runs nothing again", progress.count("done before") == n and "running" not in progress),
     ("--resume fits the same coefficients", first == resumed and len(first) >= 1),
+    ("each run names the build that ran it, one build: no mixed-build note in the set or on stderr",
+     len({r["git_commit"] for r in m["runs"]}) == 1 and m["runs"][0]["git_commit"]
+     and all(json.load(open(f"{tmp}/fit/runs/{r['id']}.json"))["git_commit"] == r["git_commit"] for r in m["runs"])
+     and "other builds" not in open(f"{tmp}/again.toml").read() and "mixes builds" not in progress),
 ]
 for name, ok in checks: print(f"  [{'ok' if ok else 'FAIL'}] {name}")
 sys.exit(0 if all(ok for _, ok in checks) else 1)

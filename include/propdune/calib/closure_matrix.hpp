@@ -122,7 +122,11 @@ struct MatrixRunResult {
   MatrixRun run;
   BedloadResult result;
   bool done_before = false;
+  std::string git_commit; // of the build that ran it (a saved run of an older build: "unknown")
 };
+/// "" when every run was made by `commit` (this build); else what the fitted set's provenance says of
+/// the others, e.g. "17 of its 55 runs were made by other builds (resumed): <commit> (17)".
+std::string runs_of_other_builds(const std::vector<MatrixRunResult>& runs, std::string_view commit);
 
 /// Run every run of `m` in `out` (held by the caller): matrix.json removed first, runs/ made, each
 /// result saved at once. FileError for a folder holding runs without `resume`; InputError for a
@@ -144,6 +148,7 @@ struct ClosureCalibration {
   closures::ClosureSet written; // the set as loaded back from its file
   std::filesystem::path set_file;
   double wall_seconds = 0;
+  std::string runs_note; // runs_of_other_builds: "" when this build made every run
 };
 
 /// Run the matrix, fit, write matrix.csv, the set (to `set_file`; empty: out/dem.toml) and

@@ -69,6 +69,7 @@ struct SetProvenance {
   std::string git_commit; // of the build ("unknown" outside a git tree)
   std::string matrix;     // the matrix file fitted
   std::string date;       // UTC, ISO 8601
+  std::string runs_note;  // runs made by other builds (calib::runs_of_other_builds), "" if none; in the text only
 };
 
 struct ClosureSet {
