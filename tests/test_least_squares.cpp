@@ -7,6 +7,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -105,6 +106,34 @@ TEST_CASE("least squares: a straight line against the closed form", "[calib][fit
   CHECK(fit.value[1] == Approx(b).epsilon(1e-8));
   CHECK(fit.standard_error[1] == Approx(std::sqrt(s2 * n / den)).epsilon(1e-6));
   CHECK(fit.standard_error[0] == Approx(std::sqrt(s2 * sxx / den)).epsilon(1e-6));
+}
+
+TEST_CASE("least squares: a model not finite beyond the minimum is stepped around, and past it no false minimum is reported",
+          "[calib][fit]") {
+  // y = a^3 x (data with a small wobble), the model NaN for a > 1.2. Started at a = 0.1, the
+  // Gauss-Newton step is about +33, deep into the NaN region (GSL's EDOM made it retry that step
+  // until its iterations ran out): such steps must be rejected and the fit end at the true a.
+  const std::vector<double> x{1, 2, 3, 4, 5, 6};
+  auto make = [&](double a_true) {
+    calib::LeastSquaresProblem pr;
+    pr.names = {"a"};
+    pr.initial = {0.1};
+    for (std::size_t i = 0; i < x.size(); ++i)
+      pr.observed.push_back(a_true * a_true * a_true * x[i] + (i % 2 ? 1e-3 : -1e-3));
+    pr.model = [&x](const std::vector<double>& p, std::size_t i) {
+      return p[0] > 1.2 ? std::numeric_limits<double>::quiet_NaN() : p[0] * p[0] * p[0] * x[i];
+    };
+    return pr;
+  };
+  const auto fit = calib::fit_least_squares(make(1.0));
+  CHECK(fit.value[0] == Approx(1.0).epsilon(1e-3));
+  // Truth a = 2 lies in the NaN region: the fit cannot reach it, and must not report the edge it
+  // stops at as a minimum.
+  CHECK_THROWS_AS(calib::fit_least_squares(make(2.0)), SolverError);
+  // A model that throws: its own exception, not a GSL status, reaches the caller.
+  auto pr = make(1.0);
+  pr.model = [](const std::vector<double>&, std::size_t) -> double { throw InputError("the model's own error"); };
+  CHECK_THROWS_WITH(calib::fit_least_squares(pr), "the model's own error");
 }
 
 TEST_CASE("least squares: the hold-out split fits on the rest and reports the error on it", "[calib][fit]") {

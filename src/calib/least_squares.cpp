@@ -2,6 +2,7 @@
 #include "propdune/calib/least_squares.hpp"
 
 #include <cmath>
+#include <exception>
 #include <memory>
 
 #include <fmt/format.h>
@@ -20,18 +21,49 @@ namespace {
 struct Callback {
   const LeastSquaresProblem* problem;
   std::vector<double> p;
+  std::exception_ptr error; // thrown by the model: kept here, never unwound through GSL's C frames
 };
+
+/// The weighted residual given where the model is not finite. GSL's trust region takes a status
+/// other than success as a failure of the whole fit (an EDOM made it retry the same trial step
+/// until its iterations ran out): a residual this large instead makes the trial step's cost rise,
+/// so the step is rejected and the region shrinks. Small enough that n of them squared stay finite.
+constexpr double kRejectedResidual = 1e100;
 
 int residuals(const gsl_vector* x, void* data, gsl_vector* f) {
   auto* cb = static_cast<Callback*>(data);
   const auto& pr = *cb->problem;
   for (std::size_t j = 0; j < cb->p.size(); ++j) cb->p[j] = gsl_vector_get(x, j);
-  for (std::size_t i = 0; i < pr.observed.size(); ++i) {
-    const double r = pr.model(cb->p, i) - pr.observed[i];
-    if (!std::isfinite(r)) return GSL_EDOM; // the trust region shrinks and tries again
-    gsl_vector_set(f, i, pr.sigma.empty() ? r : r / pr.sigma[i]);
+  try {
+    for (std::size_t i = 0; i < pr.observed.size(); ++i) {
+      const double r = pr.model(cb->p, i) - pr.observed[i];
+      gsl_vector_set(f, i, !std::isfinite(r) ? kRejectedResidual : pr.sigma.empty() ? r : r / pr.sigma[i]);
+    }
+  } catch (...) {
+    cb->error = std::current_exception();
+    return GSL_EBADFUNC;
   }
   return GSL_SUCCESS;
+}
+
+/// Whether x is a stationary point of the weighted cost: every column of the Jacobian J is nearly
+/// orthogonal to the residual f, |J_j . f| <= tol |J_j| |f| (a zero column passes), or the residual
+/// is below 1e-8 of the weighted data `data_norm` (data fitted to rounding: f is noise, its angle
+/// to J means nothing). GSL stops on a small step, which a run of rejected steps also gives, away
+/// from any minimum.
+bool stationary(const gsl_matrix* J, const gsl_vector* f, double tol, double data_norm) {
+  double f2 = 0;
+  for (std::size_t i = 0; i < f->size; ++i) f2 += gsl_vector_get(f, i) * gsl_vector_get(f, i);
+  if (std::sqrt(f2) <= 1e-8 * data_norm) return true;
+  for (std::size_t j = 0; j < J->size2; ++j) {
+    double dot = 0, c2 = 0;
+    for (std::size_t i = 0; i < J->size1; ++i) {
+      dot += gsl_matrix_get(J, i, j) * gsl_vector_get(f, i);
+      c2 += gsl_matrix_get(J, i, j) * gsl_matrix_get(J, i, j);
+    }
+    if (!(std::abs(dot) <= tol * std::sqrt(c2 * f2))) return false; // also a NaN
+  }
+  return true;
 }
 
 void check_problem(const LeastSquaresProblem& pr) {
@@ -73,7 +105,7 @@ LeastSquaresFit fit_least_squares(const LeastSquaresProblem& pr) {
   std::unique_ptr<gsl_multifit_nlinear_workspace, decltype(&gsl_multifit_nlinear_free)> w(
       gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &params, n, p), &gsl_multifit_nlinear_free);
   if (!w) throw SolverError("least squares: GSL could not allocate the workspace");
-  Callback cb{&pr, std::vector<double>(p)};
+  Callback cb{&pr, std::vector<double>(p), nullptr};
   gsl_multifit_nlinear_fdf fdf{};
   fdf.f = residuals;
   fdf.df = nullptr; // forward differences
@@ -84,15 +116,32 @@ LeastSquaresFit fit_least_squares(const LeastSquaresProblem& pr) {
   std::vector<double> start = pr.initial;
   gsl_vector_view x0 = gsl_vector_view_array(start.data(), p);
   int status = gsl_multifit_nlinear_init(&x0.vector, &fdf, w.get());
+  if (cb.error) std::rethrow_exception(cb.error);
   if (status != GSL_SUCCESS)
     throw SolverError(fmt::format("least squares: the model cannot be evaluated at the start ({})", gsl_strerror(status)));
+  for (std::size_t i = 0; i < n; ++i)
+    if (gsl_vector_get(gsl_multifit_nlinear_residual(w.get()), i) == kRejectedResidual)
+      throw SolverError(fmt::format("least squares: the model is not finite at the start (point {})", i));
   int info = 0;
   // Stop when the step changes each coefficient by < 1e-10 relative, or the gradient vanishes.
   status = gsl_multifit_nlinear_driver(static_cast<std::size_t>(pr.max_iterations), 1e-10, 1e-12, 0.0, nullptr,
                                        nullptr, &info, w.get());
+  if (cb.error) std::rethrow_exception(cb.error);
   if (status != GSL_SUCCESS)
     throw SolverError(fmt::format("least squares: no convergence after {} iterations ({})",
                                   gsl_multifit_nlinear_niter(w.get()), gsl_strerror(status)));
+  // Where it stopped must be a minimum: a stationary point, not a collapsed step (info 1) at a
+  // point where the trial steps kept failing. 1e-4: the cosine between the residual and each
+  // column of the Jacobian (forward differences at a relative step of ~1e-8 are good to ~1e-7).
+  double data2 = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double yw = pr.sigma.empty() ? pr.observed[i] : pr.observed[i] / pr.sigma[i];
+    data2 += yw * yw;
+  }
+  if (!stationary(gsl_multifit_nlinear_jac(w.get()), gsl_multifit_nlinear_residual(w.get()), 1e-4, std::sqrt(data2)))
+    throw SolverError(fmt::format("least squares: stopped after {} iterations ({}) at a point that is not a minimum "
+                                  "of the weighted cost (its gradient is not zero)",
+                                  gsl_multifit_nlinear_niter(w.get()), info == 1 ? "a small step" : "a small gradient"));
 
   LeastSquaresFit fit;
   fit.iterations = static_cast<int>(gsl_multifit_nlinear_niter(w.get()));
