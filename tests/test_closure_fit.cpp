@@ -235,6 +235,37 @@ TEST_CASE("closure fit: a held-out cell without transport is scored at the no-tr
   CHECK(fit.base_error.hold_out_worst_id == cells[3].id);
 }
 
+TEST_CASE("closure fit: cells without transport do not shrink the errors' scale", "[closurefit]") {
+  // Cells whose stated errors are a third of their scatter (chi2/dof ~ 9, so the Birge ratio acts),
+  // fitted alone and with 8 more cells at a flow far below the threshold (flux 0, weighted by the
+  // no-transport floor). Those add nothing to chi2; counted in the dof they would shrink every
+  // standard error by sqrt(18/26) = 0.83.
+  const auto truth = truth_set();
+  const auto base = closures::load_closure_set("default");
+  auto cells = synthetic_cells(truth, 11);
+  for (auto& o : cells) o.r.flux_stderr /= 3;
+  auto with_zeros = cells;
+  for (int k = 0; k < 8; ++k) {
+    auto o = cells[static_cast<std::size_t>(k)];
+    o.id = "still" + std::to_string(k);
+    o.c.bedload.flow_rate *= 0.005;
+    o.r.flow_rate = o.c.bedload.flow_rate;
+    const double d = o.c.proppant.diameter(), R = o.c.proppant.density / o.c.fluid.density - 1;
+    const double floor = synthetic_options().no_transport_flux_star * std::sqrt(R * o.c.numerics.gravity * d * d * d);
+    REQUIRE(calib::predict_cell(o.c, o.r, truth).flux < 0.1 * floor); // the law carries nothing to speak of there
+    o.r.flux = o.r.flux_star = o.r.flux_stderr = 0;
+    with_zeros.push_back(o);
+  }
+  const auto a = calib::fit_closures(base, cells, synthetic_options());
+  const auto b = calib::fit_closures(base, with_zeros, synthetic_options());
+  REQUIRE(a.chi2_per_dof > 3); // the scale acts
+  for (std::size_t j = 0; j < a.coefficients.size(); ++j) {
+    INFO(a.coefficients[j].name << ": " << a.coefficients[j].standard_error << " alone, "
+                                << b.coefficients[j].standard_error << " with the still cells");
+    CHECK(b.coefficients[j].standard_error == Approx(a.coefficients[j].standard_error).epsilon(0.05));
+  }
+}
+
 TEST_CASE("closure fit: the 68 % intervals cover the truth in 55-80 % of noise seeds", "[closurefit]") {
   const auto truth = truth_set();
   const auto base = closures::load_closure_set("default");

@@ -366,7 +366,23 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
 
   const HoldOutFit hf = fit_with_hold_out(pr, opt.hold_out, excluded);
   const LeastSquaresFit& f = hf.fit;
-  const double birge2 = f.dof > 0 ? std::max(1.0, f.chi2 / static_cast<double>(f.dof)) : 1.0; // see the header
+  // The errors' scale (see the header): chi^2 / dof over the fitted cells that carry transport. A
+  // cell without any is weighted by the no-transport floor, far above its scatter (its flux is 0 and
+  // so is the law's): it adds nothing to chi^2, and counted in the dof it would dilute the ratio
+  // (the review of 2026-12-25: `dem`'s 107.6 over all 33 fitted cells, 144.5 over the 25 with
+  // transport). Where too few carry transport to estimate it, all fitted cells.
+  double chi2_transport = 0;
+  std::size_t n_transport = 0;
+  for (std::size_t k = 0; k < hf.kept.size(); ++k) {
+    const std::size_t i = hf.kept[k];
+    if (!(cells[i].r.flux / sqrt_rgd3(cells[i]) >= opt.no_transport_flux_star)) continue;
+    chi2_transport += std::pow(f.residual[k] / sigma[i], 2);
+    ++n_transport;
+  }
+  const std::size_t n_free = free.size();
+  const double birge2 = n_transport > n_free ? std::max(1.0, chi2_transport / static_cast<double>(n_transport - n_free))
+                        : f.dof > 0         ? std::max(1.0, f.chi2 / static_cast<double>(f.dof))
+                                            : 1.0;
   for (std::size_t j = 0; j < free.size(); ++j) {
     const double v = from_parameter(free[j], f.value[j]);
     const double se = std::abs(derivative(free[j], f.value[j])) * f.standard_error[j] * std::sqrt(birge2);

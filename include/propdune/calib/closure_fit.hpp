@@ -22,6 +22,9 @@
 // carried to the coefficients by the delta method (dK = K dt; dphi = 80 s (1 - s) dt), and scaled
 // by sqrt(chi2/dof) when that is above 1 (the Birge ratio: the cells scatter about the ROM's law
 // more than their stated errors, so the stated errors alone would understate the uncertainty).
+// chi2 and dof are taken over the fitted cells that carry transport (n - p): a cell without any
+// sits at the absolute floor below, far above its scatter, and would dilute the ratio (since
+// 2026-12-25; closures/dem.toml was fitted before, its errors ~16 % too small, docs/results.md 5.2).
 // Weights: sigma_i = max(sqrt(stderr_i^2 + (f q_i)^2), q*_0 sqrt(R g d^3)): the cell's batch-mean
 // standard error with a relative floor f (default 5 %: what batch means of a correlated series
 // and the cell's finite size leave unmeasured) and an absolute one at the no-transport resolution
