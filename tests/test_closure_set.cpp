@@ -35,6 +35,15 @@ TEST_CASE("the default repose law is the least-squares fit of seed Table 5", "[c
   }
   Contacts best{0.21, 0.6, 0.05, 0.24, 0.19, 0.005};
   CHECK(set.repose_angle(best) * 180 / std::numbers::pi == Approx(24.22).margin(0.3));
+  // A law that puts the case's contacts outside 5 .. 60 deg is refused by name, not clamped unseen
+  // (a0_deg = -90 is a legal key value: the law gives -76.6 deg for the seed's best pair).
+  auto bent = set;
+  bent.repose_a0 = -90;
+  CHECK_THROWS_WITH(bent.repose_angle(best), Catch::Contains("repose law") && Catch::Contains("-76.6") &&
+                                                 Catch::Contains("pp_static_friction = 0.6") &&
+                                                 Catch::Contains("5 .. 60 deg"));
+  bent.repose_a0 = 90;
+  CHECK_THROWS_AS(bent.repose_angle(best), InputError);
 }
 
 TEST_CASE("closure sets: listing, unknown names, bad values", "[closures]") {

@@ -6,6 +6,8 @@
 #include "propdune/closures/laws.hpp"
 #include "propdune/core/error.hpp"
 
+#include "test_helpers.hpp"
+
 #include <array>
 #include <cmath>
 #include <initializer_list>
@@ -141,6 +143,16 @@ TEST_CASE("terminal velocity: force balance and regime for 1.4 mm proppant in wa
   // Stokes would be off by several times (literature sheet): here by more than 5x.
   const double v_stokes = R * kG * kD * kD / (18.0 * kNu);
   CHECK(v_stokes / v_cgw > 5.0);
+}
+
+TEST_CASE("terminal velocity: a grain outside the drag curve's range is refused by its case keys",
+          "[closures][settling]") {
+  // 10 um, 1 kg/m3 heavier than a 10 Pa s fluid: Ar ~ 1e-13, a settling Re far below 1e-9.
+  const std::string msg = propdune::testing::error_message<propdune::InputError>(
+      [] { (void)terminal_velocity(10e-6, 1001.0, 1000.0, 10.0, kG, DragCurve::brown_lawler); });
+  CHECK_THAT(msg, Catch::Contains("proppant.diameter") && Catch::Contains("proppant.density") &&
+                      Catch::Contains("fluid.viscosity") && Catch::Contains("settling Reynolds number") &&
+                      Catch::Contains("1e-09 .. 200000"));
 }
 
 TEST_CASE("terminal velocity: Stokes limit for a 10 um grain", "[closures][settling]") {

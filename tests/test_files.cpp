@@ -195,6 +195,14 @@ TEST_CASE("gnuplot gets the labels as data: a hostile name runs nothing", "[io][
   io::write_file_atomic(d.path / "bad.gp", "set output ARG1\nthis is not gnuplot\n");
   CHECK_FALSE(io::render_gnuplot(d.path, "bad.gp", "bad.svg", {}).empty());
   CHECK_FALSE(fs::exists(d.path / "bad.svg"));
+  // gnuplot exits 0 when its writes fail (a full disk cuts the SVG in the middle of a path): an SVG
+  // without its closing tag is no plot. Here the script itself writes the cut file.
+  io::write_file_atomic(d.path / "cut.gp", "set print ARG1\nprint \"<svg><path d='M 0 0 L 1\"\n");
+  CHECK_THAT(io::render_gnuplot(d.path, "cut.gp", "cut.svg", {}), Catch::Contains("cut short"));
+  CHECK_FALSE(fs::exists(d.path / "cut.svg"));
+  io::write_file_atomic(d.path / "whole.gp", "set print ARG1\nprint \"<svg><path d='M 0 0 L 1'/></svg>\"\n");
+  CHECK(io::render_gnuplot(d.path, "whole.gp", "whole.svg", {}).empty());
+  CHECK(fs::exists(d.path / "whole.svg"));
   for (const auto& e : fs::directory_iterator(d.path))
     CHECK(e.path().filename().string().rfind(".propdune-tmp.", 0) != 0);
 }

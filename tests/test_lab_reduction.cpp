@@ -402,6 +402,9 @@ TEST_CASE("bad forward-model and other inputs name the quantity", "[lab][errors]
   CHECK_THROWS_WITH(rolling_friction_eq1(0.0, 1.0), Contains("F_s = 0 N"));
   CHECK_THROWS_WITH(rolling_friction_eq1(1.0, -2.0), Contains("F_n = -2 N"));
   CHECK_THROWS_WITH(rolling_friction_torque_balance(inf_v, 1.0), Contains("F_s = inf N"));
+  // Finite forces whose ratio overflows give no friction coefficient (it printed inf, exit 0).
+  CHECK_THROWS_WITH(rolling_friction_eq1(1e308, 1e-308), Contains("gives inf") && Contains("F_n = 1e-308 N"));
+  CHECK_THROWS_WITH(rolling_friction_torque_balance(1e308, 1e-308), Contains("gives inf"));
   CHECK_THROWS_WITH(plate_test_contact_forces(0.03, 0.6, 0), Contains("number of particles = 0"));
   CHECK_THROWS_WITH(plate_test_contact_forces(-0.03, 0.6, 3), Contains("sensor force = -0.03 N"));
   CHECK_THROWS_WITH(plate_test_contact_forces(0.03, 0.0, 3), Contains("upper plate weight = 0 N"));
@@ -409,6 +412,18 @@ TEST_CASE("bad forward-model and other inputs name the quantity", "[lab][errors]
   CHECK_THROWS_WITH(repose_angle(0.0, 0.04), Contains("pile height H = 0 m"));
   CHECK_THROWS_WITH(repose_angle(0.02, -0.04), Contains("run-out length L = -0.04 m"));
   CHECK_THROWS_WITH(repose_angle(0.02, nan_v), Contains("run-out length L"));
+}
+
+TEST_CASE("sieve openings outside 1 um .. 100 mm are refused by group (d^3 under- or overflowed: -nan)",
+          "[lab][errors]") {
+  for (double lo : {1e-306, 1e-106, 1e294}) {
+    const std::vector<SieveGroup> g{{lo, 2 * lo, 1.0}};
+    for (auto corr : {SieveCorrection::none, SieveCorrection::paper_eq6})
+      CHECK_THROWS_WITH(reduce_sieve(g, corr), Contains("sieve group 1") && Contains("upper opening") &&
+                                                   Contains("1 um .. 100000 um"));
+  }
+  const std::vector<SieveGroup> ok{{212e-6, 425e-6, 0.5}, {425e-6, 850e-6, 0.5}};
+  CHECK(reduce_sieve(ok, SieveCorrection::none).groups.size() == 2);
 }
 
 TEST_CASE("bad sieve input names the file, line and column", "[lab][errors]") {

@@ -222,10 +222,21 @@ ContactForces plate_test_contact_forces(double sensor_force, double plate_weight
   return {sensor_force / n, plate_weight / n};
 }
 
+namespace {
+/// A ratio of two forces that must be a friction coefficient: finite (1e308 N over 1e-308 N is not).
+double force_ratio(double F_s, double F_n, double ratio, std::string_view context) {
+  if (!std::isfinite(ratio))
+    throw InputError(fmt::format("{}: F_s = {} N over F_n = {} N gives {}: no friction coefficient; give forces "
+                                 "of the test's scale",
+                                 context, F_s, F_n, ratio));
+  return ratio;
+}
+} // namespace
+
 double rolling_friction_eq1(double F_s, double F_n) {
   require_positive(F_s, "Eq. 1", "tangential force per contact F_s", "N");
   require_positive(F_n, "Eq. 1", "normal force per contact F_n", "N");
-  return F_s / (2.0 * F_n); // REF: seed Eq. 1, as printed
+  return force_ratio(F_s, F_n, F_s / (2.0 * F_n), "Eq. 1"); // REF: seed Eq. 1, as printed
 }
 
 double rolling_friction_eq1(const ContactForces& f) { return rolling_friction_eq1(f.F_s, f.F_n); }
@@ -233,7 +244,7 @@ double rolling_friction_eq1(const ContactForces& f) { return rolling_friction_eq
 double rolling_friction_torque_balance(double F_s, double F_n) {
   require_positive(F_s, "rolling torque balance", "tangential force per contact F_s", "N");
   require_positive(F_n, "rolling torque balance", "normal force per contact F_n", "N");
-  return F_s / F_n; // 2 F_s R = 2 mu_r F_n R (header)
+  return force_ratio(F_s, F_n, F_s / F_n, "rolling torque balance"); // 2 F_s R = 2 mu_r F_n R (header)
 }
 
 double rolling_friction_torque_balance(const ContactForces& f) {

@@ -384,7 +384,16 @@ std::string case_file_reference_markdown() { return case_tables_reference_markdo
 
 double ClosureSet::repose_angle(const Contacts& k, double diameter_over_aperture) const {
   const double phi_deg = repose_a0 + repose_a1 * k.pp_static_friction + repose_a2 * std::sqrt(k.pp_rolling_friction);
-  const double phi = std::clamp(phi_deg, kMinFrictionAngleDeg, kMaxFrictionAngleDeg) * deg;
+  // A derived value is checked against its range like a given one: a law that puts the case's
+  // contacts outside 5 .. 60 deg is refused, not clamped into it unseen.
+  if (!(phi_deg >= kMinFrictionAngleDeg && phi_deg <= kMaxFrictionAngleDeg))
+    throw InputError(fmt::format(
+        "closure set '{}': its repose law (a0_deg + a1_deg mu_s + a2_deg sqrt(mu_r), [repose] {} + {} x {} + {} x "
+        "sqrt({})) gives {:.4g} deg for the case's contacts.pp_static_friction = {} and pp_rolling_friction = {}: a "
+        "repose angle must lie in {} .. {} deg",
+        printable(name), repose_a0, repose_a1, k.pp_static_friction, repose_a2, k.pp_rolling_friction, phi_deg,
+        k.pp_static_friction, k.pp_rolling_friction, kMinFrictionAngleDeg, kMaxFrictionAngleDeg));
+  const double phi = phi_deg * deg;
   if (!(repose_wall > 0) || !(diameter_over_aperture > 0)) return phi;
   const double tan_phi = std::tan(phi) + repose_wall * k.pw_static_friction * diameter_over_aperture;
   return std::min(std::atan(tan_phi), kMaxFrictionAngleDeg * deg);

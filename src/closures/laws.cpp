@@ -239,9 +239,10 @@ double terminal_velocity(double d, double rho_s, double rho_f, double mu, double
   // Checked here (brent_root would refuse the bracket too) to name the input that puts it out.
   if (g_lo > 0.0 || g_hi < 0.0) {
     throw InputError(fmt::format(
-        "terminal_velocity: Archimedes number Ar = {:.4g} (d = {} m, rho_s = {}, rho_f = {}, "
-        "mu = {}) puts the settling Reynolds number outside {:g} .. {:g}",
-        Ar, d, rho_s, rho_f, mu, Re_lo, Re_hi));
+        "the grain's settling: proppant.diameter = {} m, proppant.density = {} kg/m3, fluid.density = {} kg/m3 "
+        "and fluid.viscosity = {} Pa s give the Archimedes number {:.4g}, whose settling Reynolds number lies "
+        "outside {:g} .. {:g} (the drag curve's range): change one of them",
+        d, rho_s, rho_f, mu, Ar, Re_lo, Re_hi));
   }
   if (g_lo == 0.0) {
     return Re_lo * nu / d;

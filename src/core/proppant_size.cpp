@@ -154,6 +154,11 @@ SizeDistribution monodisperse(double d) {
   return {{d}, {1.0}, {d}, {d}};
 }
 
+namespace {
+constexpr double kMinSieveOpening = 1e-6; // m: 1 um
+constexpr double kMaxSieveOpening = 0.1;  // m: 100 mm
+} // namespace
+
 SizeDistribution from_sieve_groups(const std::vector<SieveGroup>& groups, SieveCorrection corr) {
   if (groups.empty()) throw InputError("sieve groups: none given");
   double total = 0.0;
@@ -164,6 +169,13 @@ SizeDistribution from_sieve_groups(const std::vector<SieveGroup>& groups, SieveC
       throw InputError(fmt::format(
           "sieve group {} ({} to {}): the lower opening must be >= 0 and below the upper one",
           i + 1, micrometres(g.lower), micrometres(g.upper)));
+    }
+    // Openings of a sieve stack, with room: beyond them d^3 (the number fractions) under- or
+    // overflows, and no proppant is that size.
+    if (!(g.upper >= kMinSieveOpening && g.upper <= kMaxSieveOpening)) {
+      throw InputError(fmt::format("sieve group {} ({} to {}): the upper opening must lie in {} .. {}", i + 1,
+                                   micrometres(g.lower), micrometres(g.upper), micrometres(kMinSieveOpening),
+                                   micrometres(kMaxSieveOpening)));
     }
     if (!(g.mass_fraction >= 0.0 && g.mass_fraction <= 1.0)) {
       throw InputError(fmt::format("sieve group {} ({} to {}): mass fraction {} outside [0, 1]{}",

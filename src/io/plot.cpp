@@ -1,9 +1,13 @@
 // gnuplot renderer (see plot.hpp).
 #include "propdune/io/plot.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <csignal>
+#include <cstdint>
 #include <cstdlib>
+#include <string>
 #include <string_view>
 
 #include <fcntl.h>
@@ -38,6 +42,19 @@ std::string find_gnuplot() {
     if (colon == std::string_view::npos) return {};
     rest.remove_prefix(colon + 1);
   }
+}
+
+/// Whether the file of `size` bytes ends in "</svg>" (and white space).
+bool ends_with_svg_close(const fs::path& file, std::uint64_t size) {
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
+  if (fd < 0) return false;
+  const std::uint64_t n = std::min<std::uint64_t>(size, 64);
+  std::string tail(n, '\0');
+  const ssize_t got = ::pread(fd, tail.data(), n, static_cast<off_t>(size - n));
+  ::close(fd);
+  if (got != static_cast<ssize_t>(n)) return false;
+  while (!tail.empty() && std::isspace(static_cast<unsigned char>(tail.back()))) tail.pop_back();
+  return tail.ends_with("</svg>");
 }
 
 } // namespace
@@ -100,6 +117,13 @@ std::string render_gnuplot(const fs::path& dir, const std::string& script, const
   if (!ok) {
     ::unlink(tmp.c_str());
     return fmt::format("gnuplot failed on {}: the plot was not made; the data files are written", script);
+  }
+  // gnuplot exits 0 when its own writes fail (a full disk leaves the SVG cut in the middle of a
+  // path): a plot is taken only whole, its closing tag the last thing in it.
+  if (output.ends_with(".svg") && !ends_with_svg_close(tmp, static_cast<std::uint64_t>(st.st_size))) {
+    ::unlink(tmp.c_str());
+    return fmt::format("gnuplot's {} is cut short (a full disk?): the plot was not made; the data files are written",
+                       output);
   }
   sync_and_close(::open(tmp.c_str(), O_RDONLY | O_CLOEXEC), tmp);
   commit_temporary(tmp, dir / output);
