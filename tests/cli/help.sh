@@ -31,6 +31,10 @@ done
 
 "$bin" closures >/dev/null 2>&1 || fail "closures exited $?"
 "$bin" closures 2>/dev/null | grep -q '^default ' || fail "closures does not list 'default'"
+# A PROPDUNE_CLOSURES folder without sets is an error that names it, not an empty list and exit 0.
+out=$(PROPDUNE_CLOSURES=/nonexistent "$bin" closures 2>&1); rc=$?
+((rc == 2)) && grep -q "no closure sets" <<<"$out" && grep -q "PROPDUNE_CLOSURES" <<<"$out" ||
+  fail "closures with PROPDUNE_CLOSURES=/nonexistent: exit $rc, '$out'"
 "$bin" reference 2>/dev/null | grep -q '^# Case-file reference' || fail "reference has no title"
 
 ((fails == 0)) && echo "help.sh: all checks passed"
