@@ -44,11 +44,10 @@ target_compile_definitions(propdune_core PUBLIC
   PROPDUNE_VERSION="${PROJECT_VERSION}"
   PROPDUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# The build's git commit, for the provenance of a fitted closure set: a header regenerated at every
-# build (cmake/GitCommit.cmake; "+dirty" for a tree that differs from HEAD, "unknown" outside a git
-# tree), which calib/closure_fit.cpp, calib/closure_matrix.cpp and cfd/slot_run.cpp alone include, so a
-# new commit recompiles three files. Read at configure time it went stale, and a fitted set named a
-# commit older than its code.
+# The build's git commit (core/build_info.hpp: provenance of a fitted set, of saved runs): a header
+# regenerated at every build (cmake/GitCommit.cmake; "+dirty" for a tree that differs from HEAD,
+# "unknown" outside a git tree), which core/build_info.cpp alone includes, so a new commit recompiles
+# one file. Read at configure time it went stale, and a fitted set named a commit older than its code.
 find_package(Git QUIET)
 set(PROPDUNE_GIT_COMMIT_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/propdune_git_commit.hpp)
 add_custom_target(propdune_git_commit
@@ -57,11 +56,8 @@ add_custom_target(propdune_git_commit
   BYPRODUCTS ${PROPDUNE_GIT_COMMIT_HEADER}
   COMMENT "propdune: the build's git commit"
   VERBATIM)
-add_dependencies(propdune_calib propdune_git_commit)
-target_include_directories(propdune_calib PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-# cfd/slot_run.cpp records it in slot_summary.json: a finished slot run is read back by its own build only.
-add_dependencies(propdune_cfd propdune_git_commit)
-target_include_directories(propdune_cfd PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_dependencies(propdune_core propdune_git_commit)
+target_include_directories(propdune_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 # Every module but cli: what the tests, the benchmarks and the fuzzers link. The commands are the
 # executable's alone (none of them is tested through the library), and leaving them out keeps a

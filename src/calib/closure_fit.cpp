@@ -14,10 +14,10 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include "propdune/core/build_info.hpp"
 #include "propdune/core/error.hpp"
 #include "propdune/io/files.hpp"
 
-#include "propdune_git_commit.hpp" // generated at build time (cmake/GitCommit.cmake): PROPDUNE_GIT_COMMIT
 
 namespace propdune::calib {
 
@@ -325,11 +325,11 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
 
   // The validity rule (see the header): the static base under each cell's transport layer.
   std::vector<double> static_base(cells.size(), 0.0);
-  std::vector<bool> excluded(cells.size(), false);
+  std::vector<bool> excluded(cells.size(), false), transport(cells.size(), false);
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const auto& o = cells[i];
-    const bool transport = o.r.flux / sqrt_rgd3(o) >= opt.no_transport_flux_star;
-    if (!transport) continue;
+    transport[i] = o.r.flux / sqrt_rgd3(o) >= opt.no_transport_flux_star;
+    if (!transport[i]) continue;
     static_base[i] = (o.r.transport_layer_bottom - bedload_floor_top(o.c)) / o.c.proppant.diameter();
     excluded[i] = opt.static_base_diameters > 0 && static_base[i] < opt.static_base_diameters;
   }
@@ -375,7 +375,7 @@ ClosureFit fit_closures(const closures::ClosureSet& base, const std::vector<Cell
   std::size_t n_transport = 0;
   for (std::size_t k = 0; k < hf.kept.size(); ++k) {
     const std::size_t i = hf.kept[k];
-    if (!(cells[i].r.flux / sqrt_rgd3(cells[i]) >= opt.no_transport_flux_star)) continue;
+    if (!transport[i]) continue;
     chi2_transport += std::pow(f.residual[k] / sigma[i], 2);
     ++n_transport;
   }
@@ -490,7 +490,7 @@ closures::SetProvenance fit_provenance(const std::filesystem::path& matrix) {
   gmtime_r(&now, &utc);
   char date[32];
   std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", &utc);
-  return {PROPDUNE_VERSION, PROPDUNE_GIT_COMMIT, std::filesystem::absolute(matrix).lexically_normal().string(), date,
+  return {PROPDUNE_VERSION, std::string(build_commit()), std::filesystem::absolute(matrix).lexically_normal().string(), date,
           {}};
 }
 

@@ -14,13 +14,13 @@
 #include <toml++/toml.h>
 
 #include "propdune/calib/bedload_json.hpp"
+#include "propdune/core/build_info.hpp"
 #include "propdune/core/error.hpp"
 #include "propdune/core/params.hpp"
 #include "propdune/io/case_file.hpp"
 #include "propdune/io/markup.hpp"
 #include "propdune/io/param_reader.hpp"
 #include "propdune/io/results.hpp"
-#include "propdune_git_commit.hpp" // generated at build time (cmake/GitCommit.cmake): PROPDUNE_GIT_COMMIT
 
 namespace propdune::calib {
 
@@ -573,7 +573,7 @@ std::vector<MatrixRunResult> run_closure_matrix(io::OutputDir& out, const Closur
     const auto start = std::chrono::steady_clock::now();
     MatrixRunResult r;
     r.run = run;
-    r.git_commit = PROPDUNE_GIT_COMMIT;
+    r.git_commit = build_commit();
     r.result = opt.runner(run.c, e);
     wall_done += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     ++ran;

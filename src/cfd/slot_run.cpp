@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "propdune/core/build_info.hpp"
 #include "propdune/core/error.hpp"
 #include "propdune/dem/case_setup.hpp"
 #include "propdune/dem/checkpoint_format.hpp"
@@ -22,7 +23,6 @@
 #include "propdune/io/files.hpp"
 #include "propdune/io/results.hpp"
 #include "propdune/io/vtk.hpp"
-#include "propdune_git_commit.hpp" // generated at build time (cmake/GitCommit.cmake): PROPDUNE_GIT_COMMIT
 
 namespace propdune::cfd {
 
@@ -970,7 +970,7 @@ void SlotRun::write_summary() {
   const double steps_per_s = res_.timing.dem > 0 ? res_.particle_steps / res_.timing.dem : 0.0;
   json summary = {
       {"propdune_version", PROPDUNE_VERSION},
-      {"git_commit", PROPDUNE_GIT_COMMIT},
+      {"git_commit", std::string(build_commit())},
       {"run", "cfd-dem slot"},
       {"case", c_.name},
       {"numerics",
@@ -1021,8 +1021,6 @@ std::vector<double> profile_bin_centres(double length, double bin) {
   for (int b = 0; b < nbins; ++b) x.push_back(std::min((b + 0.5) * bin, 0.5 * (b * bin + length)));
   return x;
 }
-
-std::string_view build_commit() { return PROPDUNE_GIT_COMMIT; }
 
 /// The largest bed_profiles.csv read back (a 0.5 m slot's 2 s at 0.05 s intervals: about 1 MB).
 constexpr std::size_t kMaxProfilesBytes = 256u << 20;

@@ -153,11 +153,11 @@ int cmd_simulate(const std::string& file, const std::string& out_dir, bool quiet
 
 int cmd_closures() {
   const auto names = closures::available_closure_sets();
-  if (names.empty()) // a folder without sets (a PROPDUNE_CLOSURES that names none): say so, not nothing
+  if (names.empty()) { // a folder without sets (a PROPDUNE_CLOSURES that names none): say so, not nothing
+    const char* env = std::getenv("PROPDUNE_CLOSURES");
     throw InputError(fmt::format("closures: no closure sets (*.toml) in {}{}", printable(closures::closures_dir().string()),
-                                 std::getenv("PROPDUNE_CLOSURES") && *std::getenv("PROPDUNE_CLOSURES")
-                                     ? " (the folder PROPDUNE_CLOSURES names)"
-                                     : ""));
+                                 env && *env ? " (the folder PROPDUNE_CLOSURES names)" : ""));
+  }
   for (const auto& n : names) {
     const auto s = closures::load_closure_set(n);
     fmt::print("{:<10} {}\n", printable(s.name), printable(s.description));

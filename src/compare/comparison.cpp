@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "propdune/closures/closure_set.hpp"
+#include "propdune/core/build_info.hpp"
 #include "propdune/core/error.hpp"
 #include "propdune/core/params.hpp"
 #include "propdune/io/results.hpp"
@@ -121,7 +122,7 @@ std::optional<cfd::SlotRunResult> finished_run(const std::filesystem::path& dir,
     const auto j =
         nlohmann::json::parse(io::read_regular_file(file, kMaxSummaryBytes, "slot summary", io::Links::refuse));
     if (j.at("resolved_inputs") != io::resolved_json(member)) return std::nullopt;
-    if (j.at("git_commit").get<std::string>() != cfd::build_commit()) return std::nullopt;
+    if (j.at("git_commit").get<std::string>() != build_commit()) return std::nullopt;
     cfd::SlotRunResult r;
     for (const auto& q : j.at("samples")) {
       cfd::SlotSample s;

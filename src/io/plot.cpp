@@ -44,15 +44,11 @@ std::string find_gnuplot() {
   }
 }
 
-/// Whether the file of `size` bytes ends in "</svg>" (and white space).
-bool ends_with_svg_close(const fs::path& file, std::uint64_t size) {
-  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
-  if (fd < 0) return false;
+/// Whether the open file `fd` of `size` bytes ends in "</svg>" (and white space).
+bool ends_with_svg_close(int fd, std::uint64_t size) {
   const std::uint64_t n = std::min<std::uint64_t>(size, 64);
   std::string tail(n, '\0');
-  const ssize_t got = ::pread(fd, tail.data(), n, static_cast<off_t>(size - n));
-  ::close(fd);
-  if (got != static_cast<ssize_t>(n)) return false;
+  if (::pread(fd, tail.data(), n, static_cast<off_t>(size - n)) != static_cast<ssize_t>(n)) return false;
   while (!tail.empty() && std::isspace(static_cast<unsigned char>(tail.back()))) tail.pop_back();
   return tail.ends_with("</svg>");
 }
@@ -120,12 +116,14 @@ std::string render_gnuplot(const fs::path& dir, const std::string& script, const
   }
   // gnuplot exits 0 when its own writes fail (a full disk leaves the SVG cut in the middle of a
   // path): a plot is taken only whole, its closing tag the last thing in it.
-  if (output.ends_with(".svg") && !ends_with_svg_close(tmp, static_cast<std::uint64_t>(st.st_size))) {
+  const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
+  if (output.ends_with(".svg") && !(fd >= 0 && ends_with_svg_close(fd, static_cast<std::uint64_t>(st.st_size)))) {
+    if (fd >= 0) ::close(fd);
     ::unlink(tmp.c_str());
     return fmt::format("gnuplot's {} is cut short (a full disk?): the plot was not made; the data files are written",
                        output);
   }
-  sync_and_close(::open(tmp.c_str(), O_RDONLY | O_CLOEXEC), tmp);
+  sync_and_close(fd, tmp);
   commit_temporary(tmp, dir / output);
   return {};
 }

@@ -134,9 +134,6 @@ std::vector<double> profile_bin_centres(double length, double bin);
 /// file cut short is not taken). InputError where it cannot be read or is a link.
 bool read_bed_profiles(const std::filesystem::path& file, std::span<const double> bins, double height,
                        SlotRunResult& r);
-/// The git commit of this build ("+dirty" for a tree that differed from it, "unknown" outside git):
-/// slot_summary.json records it, and a finished run is read back only by the build that made it.
-std::string_view build_commit();
 
 /// Bed height (m) per x bin [k bin, (k+1) bin) over [0, length) from the grains (file header).
 std::vector<double> bed_profile(const dem::Particles& p, double length, double height, double aperture, double bin,
